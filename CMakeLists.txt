@@ -1,0 +1,79 @@
+cmake_minimum_required(VERSION 3.20)
+project(cavg VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(CAVG_NATIVE "Tune for the build machine (-march=native); turn off for portable binaries" ON)
+option(CAVG_BUILD_TESTS "Build the GoogleTest suites" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(Threads REQUIRED)
+
+# libsumo (in-process SUMO) ships without a CMake package on Debian.
+find_path(LIBSUMO_INCLUDE_DIR libsumo/libsumo.h)
+find_library(LIBSUMO_LIBRARY sumocpp)
+if(NOT LIBSUMO_INCLUDE_DIR OR NOT LIBSUMO_LIBRARY)
+  message(FATAL_ERROR "libsumo not found: install Debian's 'sumo' package (tools/setup.sh does)")
+endif()
+add_library(libsumo_imported SHARED IMPORTED)
+set_target_properties(libsumo_imported PROPERTIES
+  IMPORTED_LOCATION "${LIBSUMO_LIBRARY}"
+  INTERFACE_INCLUDE_DIRECTORIES "${LIBSUMO_INCLUDE_DIR}")
+
+add_library(cavg_options INTERFACE)
+target_compile_options(cavg_options INTERFACE -Wall -Wextra)
+target_include_directories(cavg_options INTERFACE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
+target_compile_definitions(cavg_options INTERFACE
+  CAVG_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CAVG_VERSION="${PROJECT_VERSION}")
+if(CAVG_NATIVE)
+  target_compile_options(cavg_options INTERFACE -march=native)
+endif()
+target_link_libraries(cavg_options INTERFACE Eigen3::Eigen)
+
+# One static library per layer, made of every .cpp in src/<layer>/.
+function(cavg_layer name)
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
+  add_library(cavg_${name} STATIC ${srcs})
+  target_link_libraries(cavg_${name} PUBLIC cavg_options ${ARGN})
+endfunction()
+
+cavg_layer(common yaml-cpp spdlog::spdlog)                  # errors, config, files, csv, json
+cavg_layer(scenario cavg_common)                            # pure-data networks + XML writer
+cavg_layer(sim cavg_scenario libsumo_imported)              # the only layer that includes libsumo
+cavg_layer(env cavg_sim)                                    # multi-agent env, graph, rewards
+cavg_layer(nn cavg_common)                                  # layers, Adam, checkpoints
+cavg_layer(rl cavg_nn cavg_env)                             # buffers, GAE, PPO, policies, trainer
+
+file(GLOB cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
+add_executable(cavg ${cli_srcs})
+target_link_libraries(cavg PRIVATE cavg_rl cavg_env Threads::Threads)
+
+if(CAVG_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  # tests/<group>/*.cpp -> one binary test_<group>; each test runs in its own process under ctest,
+  # which libsumo (one simulation per process) needs.
+  file(GLOB test_groups LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/tests/*)
+  foreach(dir ${test_groups})
+    if(IS_DIRECTORY ${dir})
+      get_filename_component(group ${dir} NAME)
+      file(GLOB tsrcs CONFIGURE_DEPENDS ${dir}/*.cpp)
+      if(tsrcs)
+        add_executable(test_${group} ${tsrcs})
+        target_link_libraries(test_${group} PRIVATE cavg_rl cavg_env GTest::gtest GTest::gtest_main)
+        target_compile_definitions(test_${group} PRIVATE CAVG_BINARY="$<TARGET_FILE:cavg>")
+        add_dependencies(test_${group} cavg)
+        gtest_discover_tests(test_${group} TEST_PREFIX "${group}." DISCOVERY_TIMEOUT 60
+          PROPERTIES LABELS ${group} TIMEOUT 600)
+      endif()
+    endif()
+  endforeach()
+endif()

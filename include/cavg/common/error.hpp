@@ -1,0 +1,70 @@
+// Project errors. Every error that reaches the CLI is printed as one line on stderr; the exception
+// type decides the exit code (interface.md): 2 for bad usage, config or input files, 1 for failures
+// while running (SUMO errors, NaNs in training, I/O failures).
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+namespace cavg {
+
+/// Base of every project error. `what()` is the complete one-line message.
+class Error : public std::runtime_error {
+ public:
+  explicit Error(const std::string& msg) : std::runtime_error(msg) {}
+  /// Exit code the CLI returns for this error.
+  virtual int exit_code() const { return 1; }
+};
+
+/// Bad command line (unknown flag, missing argument). Exit code 2.
+class UsageError : public Error {
+ public:
+  explicit UsageError(const std::string& msg) : Error(msg) {}
+  int exit_code() const override { return 2; }
+};
+
+/// Bad configuration: unknown key, wrong type, out-of-range value. Names the file and the key.
+class ConfigError : public Error {
+ public:
+  ConfigError(const std::string& where, const std::string& key, const std::string& msg)
+      : Error(where + ": " + (key.empty() ? std::string() : "key '" + key + "': ") + msg),
+        key_(key) {}
+  const std::string& key() const { return key_; }
+  int exit_code() const override { return 2; }
+
+ private:
+  std::string key_;
+};
+
+/// A required input is missing or unreadable (config file, network file, checkpoint, a tool such
+/// as netconvert). Exit code 2.
+class InputError : public Error {
+ public:
+  explicit InputError(const std::string& msg) : Error(msg) {}
+  int exit_code() const override { return 2; }
+};
+
+/// SUMO reported an error. Carries the simulation time and the vehicle involved, when known.
+class SumoError : public Error {
+ public:
+  SumoError(const std::string& msg, double sim_time_s, const std::string& vehicle_id)
+      : Error("SUMO error at t=" + std::to_string(sim_time_s) + " s" +
+              (vehicle_id.empty() ? std::string() : " (vehicle '" + vehicle_id + "')") + ": " +
+              msg),
+        sim_time_s_(sim_time_s),
+        vehicle_id_(vehicle_id) {}
+  double sim_time_s() const { return sim_time_s_; }
+  const std::string& vehicle_id() const { return vehicle_id_; }
+
+ private:
+  double sim_time_s_;
+  std::string vehicle_id_;
+};
+
+/// A failure while running that is not SUMO's: non-finite values in training, I/O failure.
+class RuntimeError : public Error {
+ public:
+  explicit RuntimeError(const std::string& msg) : Error(msg) {}
+};
+
+}  // namespace cavg

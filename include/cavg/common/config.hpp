@@ -1,0 +1,183 @@
+// Typed run configuration. YAML (and `--set key=value` overrides) is parsed once into these structs
+// by load_config(); every key is described in one schema table in config.cpp, so unknown keys, wrong
+// types and out-of-range values are all reported with the file and the dotted key. Defaults that
+// depend on the scenario (horizon, warm-up, action bounds, vehicle counts) are filled in by
+// load_config() after parsing unless the key was given.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace cavg {
+
+enum class ScenarioName { kRing, kFigureEight, kMerge };
+enum class AdjacencyMode { kBoth, kPosition, kVelocity };
+enum class NoiseScaling { kPerStep, kSqrtDt };
+enum class MethodName { kIdm, kPpo, kDdpg, kMappo, kMaddpg, kMarlCavg };
+
+const char* to_string(ScenarioName v);
+const char* to_string(AdjacencyMode v);
+const char* to_string(NoiseScaling v);
+const char* to_string(MethodName v);
+
+struct RingConfig {
+  double length_min_m = 230.0;  ///< ring length L; equal to length_max_m for a fixed ring
+  double length_max_m = 230.0;  ///< a two-element list [min, max] draws an integer L per reset
+  int lanes = 1;
+  double speed_limit_mps = 30.0;
+  bool length_is_range() const { return length_max_m > length_min_m; }
+};
+
+struct FigureEightConfig {
+  double radius_m = 30.0;
+  int lanes = 1;
+  double speed_limit_mps = 30.0;
+};
+
+struct MergeConfig {
+  double inflow_vph = 2000.0;        ///< total highway inflow (humans + CAVs)
+  double ramp_inflow_vph = 100.0;    ///< ramp inflow, humans only
+  double inflow_length_m = 100.0;    ///< inflow_highway edge
+  double premerge_length_m = 500.0;  ///< "left" edge
+  double postmerge_length_m = 100.0; ///< "center" edge
+  double ramp_inflow_length_m = 100.0;  ///< inflow_merge edge
+  double merge_length_m = 100.0;     ///< "bottom" edge
+  int highway_lanes = 1;
+  int merge_lanes = 1;
+  double speed_limit_mps = 30.0;
+  double highway_depart_speed_mps = 10.0;
+  double ramp_depart_speed_mps = 7.5;
+};
+
+struct ScenarioConfig {
+  ScenarioName name = ScenarioName::kRing;
+  RingConfig ring;
+  FigureEightConfig figure_eight;
+  MergeConfig merge;
+};
+
+struct TrafficConfig {
+  int vehicles = 22;          ///< vehicle count on closed networks (ring, figure eight)
+  double penetration = 0.18;  ///< CAV share
+  int max_agents = 22;        ///< agent slots (merge: CAVs beyond this drive as humans)
+};
+
+struct HumanConfig {
+  double v0_mps = 30.0;
+  double time_headway_s = 1.0;  ///< T
+  double a_max_mps2 = 1.0;
+  double b_mps2 = 1.5;
+  double delta = 4.0;
+  double s0_m = 2.0;
+  double noise_std = 0.2;  ///< m/s^2
+  NoiseScaling noise_scaling = NoiseScaling::kPerStep;
+};
+
+struct EnvConfig {
+  int horizon = 3000;       ///< decision steps after warm-up
+  int warmup_steps = 750;   ///< steps with every vehicle human before control starts
+  double sim_step_s = 0.1;
+  int sims_per_step = 1;
+  double target_speed_mps = 30.0 / 3.6;  ///< v_T
+  double action_min_mps2 = -1.0;
+  double action_max_mps2 = 1.0;
+  double w_v = 2.0;
+  double w_a = 4.0;
+  double w_h = 0.1;
+  double accel_threshold_mps2 = 0.0;  ///< a_hat
+  double t_min_s = 1.0;
+  double collision_penalty = -1.0;  ///< < 0: derived so a crash is worse than any full episode
+  bool cav_relative_features = false;  ///< add leading/following CAV relative features
+};
+
+struct GraphConfig {
+  double scan_scale_m = 40.0;  ///< SC: Euclidean radius of the neighbour set
+  int max_neighbors = 6;       ///< m: neighbours besides self
+  AdjacencyMode adjacency = AdjacencyMode::kBoth;
+  double length_scale_m = 4.0;  ///< sigma of the position kernel
+  double amplitude = 1.0;       ///< A
+};
+
+struct ModelConfig {
+  int hidden = 64;
+  int heads = 8;  ///< 0 = no attention
+  int head_dim = 8;
+  double init_log_std = -0.5;
+};
+
+struct MethodConfig {
+  MethodName name = MethodName::kMarlCavg;
+};
+
+struct TrainConfig {
+  int episodes = 100;           ///< total training episodes
+  int episodes_per_update = 1;  ///< rollout length in episodes
+  int epochs = 4;
+  int minibatch = 4096;         ///< samples (time x agent) per minibatch
+  double lr = 3e-4;
+  double gamma = 0.99;
+  double gae_lambda = 0.95;
+  double clip = 0.2;
+  double vf_coef = 0.5;
+  double ent_coef = 0.0;
+  double max_grad_norm = 0.5;
+  bool normalize_advantages = true;
+  int checkpoint_every = 5;  ///< updates
+  // off-policy methods (DDPG, MADDPG)
+  int replay_size = 200000;
+  int batch_size = 256;
+  double tau = 0.005;
+  double exploration_std = 0.2;
+  int warm_start_steps = 1000;
+};
+
+struct EvalConfig {
+  int episodes = 3;
+  double automation_on_s = 0.0;  ///< CAV control switches on at this time after warm-up
+  int spacetime_every = 1;       ///< write every N-th step to spacetime.csv
+};
+
+struct SumoConfig {
+  std::string netconvert = "netconvert";  ///< netconvert executable (name on PATH or path)
+  std::string network_dir = "";           ///< where generated networks go; "" = <out>/network
+};
+
+struct Config {
+  std::uint64_t seed = 1;
+  ScenarioConfig scenario;
+  TrafficConfig traffic;
+  HumanConfig human;
+  EnvConfig env;
+  GraphConfig graph;
+  ModelConfig model;
+  MethodConfig method;
+  TrainConfig train;
+  EvalConfig eval;
+  SumoConfig sumo;
+
+  std::string source;  ///< where it came from (file name) for error messages
+};
+
+/// Loads `path` (YAML), applies `overrides` ("dotted.key=value", value parsed as YAML), validates
+/// every key (unknown -> ConfigError naming the key; wrong type; out of range), then fills the
+/// scenario-dependent defaults of keys that were not given. Missing file -> InputError.
+Config load_config(const std::string& path, const std::vector<std::string>& overrides = {});
+
+/// As load_config() but from YAML text (`source` names it in errors).
+Config parse_config(const std::string& yaml_text, const std::string& source,
+                    const std::vector<std::string>& overrides = {});
+
+/// The resolved config as YAML, every key present, in schema order. Parsing it gives back an equal
+/// Config.
+std::string to_yaml(const Config& cfg);
+
+/// Stable 64-bit FNV-1a hash of to_yaml(cfg), as 16 hex digits.
+std::string config_hash(const Config& cfg);
+
+/// Every dotted key of the schema (for --help and tests).
+std::vector<std::string> config_keys();
+
+}  // namespace cavg

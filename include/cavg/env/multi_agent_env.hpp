@@ -1,0 +1,69 @@
+// The multi-agent environment contract shared by the simulator side (env layer) and the learners
+// (rl layer). Agents are CAV slots 0..max_agents-1; a CAV keeps its slot while present and a slot
+// that has been vacated never revives within the same episode. Every buffer is allocated once at
+// construction; reset() and step() only write into them.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+
+namespace cavg::env {
+
+using RowMatXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using RowMatXi = Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+/// Fixed sizes of an environment, known after construction.
+struct EnvDims {
+  int max_agents = 0;     ///< agent slots
+  int obs_dim = 0;        ///< local observation width (6, or 10 with CAV relative features)
+  int max_neighbors = 0;  ///< m; neighbour slots per agent = max_neighbors + 1 (self in column 0)
+  float action_min = -1.0f;  ///< m/s^2
+  float action_max = 1.0f;   ///< m/s^2
+  int horizon = 0;           ///< decision steps per episode
+  /// Width of the centralised (single-agent) observation: max_agents * obs_dim + max_agents (mask).
+  int central_obs_dim() const { return max_agents * obs_dim + max_agents; }
+  int neighbor_slots() const { return max_neighbors + 1; }
+};
+
+/// Per-step information (method.md section 5 metrics are accumulated from it).
+struct StepInfo {
+  double mean_speed_mps = 0.0;       ///< all vehicles in the network
+  double cav_accel_abs_mps2 = 0.0;   ///< mean |commanded acceleration| of the controlled CAVs
+  int collisions = 0;                ///< collisions detected in this step
+  int arrived = 0;                   ///< vehicles that left the network in this step (merge outflow)
+  double mean_time_headway_s = 0.0;  ///< mean gap/speed of CAVs with a leader that move
+  double min_time_headway_s = 0.0;   ///< minimum of the same (0 if none)
+  int vehicles = 0;                  ///< vehicles in the network
+  int cavs = 0;                      ///< CAVs in the network (controlled or not)
+  double time_s = 0.0;               ///< simulation time after the step
+};
+
+/// Everything the env publishes after reset() or step(). Shapes are fixed by EnvDims.
+struct EnvOutput {
+  RowMatXf obs;           ///< (max_agents x obs_dim) local observations; zeros for dead slots
+  RowMatXf central_obs;   ///< (1 x central_obs_dim) all observations flattened + alive mask
+  Eigen::VectorXf alive;  ///< (max_agents) 1 = slot holds a CAV present this step, else 0
+  RowMatXi nbr_idx;       ///< (max_agents x K) agent slots of N_i, col 0 = i, -1 = empty
+  RowMatXf nbr_w;         ///< (max_agents x K) adjacency weights M(i,j), 0 for empty slots
+  float reward = 0.0f;    ///< shared reward of the last step (collision penalty included)
+  bool done = false;      ///< horizon reached or collision
+  bool collided = false;  ///< the episode ended with a collision
+  int step = 0;           ///< decision steps taken in this episode
+  StepInfo info;
+};
+
+/// Abstract environment. The public methods do the bookkeeping and call the protected hooks.
+class MultiAgentEnv {
+ public:
+  virtual ~MultiAgentEnv() = default;
+  virtual const EnvDims& dims() const = 0;
+  /// Starts an episode from `seed` (SUMO seed and noise RNG derive from it), runs the warm-up and
+  /// returns the first observation.
+  virtual const EnvOutput& reset(std::uint64_t seed) = 0;
+  /// Applies `actions` (max_agents, m/s^2; entries of dead slots are ignored, values are clipped to
+  /// the bounds) and advances one decision step. Allocates nothing.
+  virtual const EnvOutput& step(const Eigen::Ref<const Eigen::VectorXf>& actions) = 0;
+  virtual const EnvOutput& output() const = 0;
+};
+
+}  // namespace cavg::env

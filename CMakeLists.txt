@@ -28,7 +28,9 @@ set_target_properties(libsumo_imported PROPERTIES
   INTERFACE_INCLUDE_DIRECTORIES "${LIBSUMO_INCLUDE_DIR}")
 
 add_library(cavg_options INTERFACE)
-target_compile_options(cavg_options INTERFACE -Wall -Wextra)
+target_compile_options(cavg_options INTERFACE -Wall -Wextra
+  # GCC 12 false positives inside its AVX-512 intrinsics (through Eigen) and std::string.
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized -Wno-restrict>)
 target_include_directories(cavg_options INTERFACE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(cavg_options INTERFACE
   CAVG_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CAVG_VERSION="${PROJECT_VERSION}")
@@ -40,8 +42,13 @@ target_link_libraries(cavg_options INTERFACE Eigen3::Eigen)
 # One static library per layer, made of every .cpp in src/<layer>/.
 function(cavg_layer name)
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
-  add_library(cavg_${name} STATIC ${srcs})
-  target_link_libraries(cavg_${name} PUBLIC cavg_options ${ARGN})
+  if(srcs)
+    add_library(cavg_${name} STATIC ${srcs})
+    target_link_libraries(cavg_${name} PUBLIC cavg_options ${ARGN})
+  else()  # a layer not written yet
+    add_library(cavg_${name} INTERFACE)
+    target_link_libraries(cavg_${name} INTERFACE cavg_options ${ARGN})
+  endif()
 endfunction()
 
 cavg_layer(common yaml-cpp spdlog::spdlog)                  # errors, config, files, csv, json

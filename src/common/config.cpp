@@ -1,0 +1,558 @@
+// The config schema: one table entry per dotted key, each with its type, its accessor into Config,
+// and its allowed range. Parsing, overrides, validation and the resolved YAML all go through it.
+#include "cavg/common/config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <set>
+#include <sstream>
+
+#include "cavg/common/error.hpp"
+
+namespace cavg {
+
+const char* to_string(ScenarioName v) {
+  switch (v) {
+    case ScenarioName::kRing: return "ring";
+    case ScenarioName::kFigureEight: return "figure_eight";
+    case ScenarioName::kMerge: return "merge";
+  }
+  return "?";
+}
+const char* to_string(AdjacencyMode v) {
+  switch (v) {
+    case AdjacencyMode::kBoth: return "both";
+    case AdjacencyMode::kPosition: return "position";
+    case AdjacencyMode::kVelocity: return "velocity";
+  }
+  return "?";
+}
+const char* to_string(NoiseScaling v) {
+  switch (v) {
+    case NoiseScaling::kPerStep: return "per_step";
+    case NoiseScaling::kSqrtDt: return "sqrt_dt";
+  }
+  return "?";
+}
+const char* to_string(MethodName v) {
+  switch (v) {
+    case MethodName::kIdm: return "idm";
+    case MethodName::kPpo: return "ppo";
+    case MethodName::kDdpg: return "ddpg";
+    case MethodName::kMappo: return "mappo";
+    case MethodName::kMaddpg: return "maddpg";
+    case MethodName::kMarlCavg: return "marl_cavg";
+  }
+  return "?";
+}
+
+namespace {
+
+std::string format_double(double v) {
+  char buf[64];
+  auto res = std::to_chars(buf, buf + sizeof(buf), v);
+  std::string s(buf, res.ptr);
+  // Keep a float-looking literal so the YAML reads back as a number of the same kind.
+  if (s.find_first_of(".eE") == std::string::npos && s.find("inf") == std::string::npos &&
+      s.find("nan") == std::string::npos)
+    s += ".0";
+  return s;
+}
+
+std::string where_of(const std::string& source, const YAML::Node& node) {
+  const YAML::Mark m = node.Mark();
+  if (m.line >= 0 && source != "--set") return source + ":" + std::to_string(m.line + 1);
+  return source;
+}
+
+// One schema entry. `set` parses and range-checks a YAML value; `get` renders the current value as
+// YAML flow text.
+struct KeySpec {
+  std::string key;
+  std::string help;
+  std::function<void(Config&, const YAML::Node&, const std::string& where)> set;
+  std::function<std::string(const Config&)> get;
+};
+
+template <typename T>
+T scalar_as(const YAML::Node& n, const std::string& where, const std::string& key,
+            const char* type_name) {
+  if (!n.IsScalar()) throw ConfigError(where, key, std::string("expected ") + type_name);
+  try {
+    return n.as<T>();
+  } catch (const YAML::Exception&) {
+    throw ConfigError(where, key,
+                      std::string("expected ") + type_name + ", got '" + n.Scalar() + "'");
+  }
+}
+
+double as_double(const YAML::Node& n, const std::string& where, const std::string& key) {
+  const double v = scalar_as<double>(n, where, key, "a number");
+  if (!std::isfinite(v)) throw ConfigError(where, key, "must be finite");
+  return v;
+}
+
+void check_range(double v, double lo, double hi, const std::string& where,
+                 const std::string& key) {
+  if (v < lo || v > hi) {
+    std::ostringstream os;
+    os << "value " << format_double(v) << " out of range [" << format_double(lo) << ", "
+       << format_double(hi) << "]";
+    throw ConfigError(where, key, os.str());
+  }
+}
+
+template <typename E>
+struct EnumChoice {
+  const char* name;
+  E value;
+};
+
+class Schema {
+ public:
+  using DoubleRef = std::function<double&(Config&)>;
+  using IntRef = std::function<int&(Config&)>;
+
+  void add_double(const std::string& key, DoubleRef ref, double lo, double hi,
+                  const std::string& help) {
+    entries_.push_back(
+        {key, help,
+         [=](Config& c, const YAML::Node& n, const std::string& w) {
+           const double v = as_double(n, w, key);
+           check_range(v, lo, hi, w, key);
+           ref(c) = v;
+         },
+         [=](const Config& c) { return format_double(ref(const_cast<Config&>(c))); }});
+  }
+  void add_int(const std::string& key, IntRef ref, long lo, long hi, const std::string& help) {
+    entries_.push_back(
+        {key, help,
+         [=](Config& c, const YAML::Node& n, const std::string& w) {
+           const std::string text = n.IsScalar() ? n.Scalar() : std::string();
+           long v = 0;
+           auto res = std::from_chars(text.data(), text.data() + text.size(), v);
+           if (!n.IsScalar() || res.ec != std::errc() || res.ptr != text.data() + text.size())
+             throw ConfigError(w, key, "expected an integer, got '" + text + "'");
+           check_range(static_cast<double>(v), static_cast<double>(lo), static_cast<double>(hi),
+                       w, key);
+           ref(c) = static_cast<int>(v);
+         },
+         [=](const Config& c) { return std::to_string(ref(const_cast<Config&>(c))); }});
+  }
+  void add_bool(const std::string& key, std::function<bool&(Config&)> ref,
+                const std::string& help) {
+    entries_.push_back({key, help,
+                        [=](Config& c, const YAML::Node& n, const std::string& w) {
+                          ref(c) = scalar_as<bool>(n, w, key, "true or false");
+                        },
+                        [=](const Config& c) {
+                          return std::string(ref(const_cast<Config&>(c)) ? "true" : "false");
+                        }});
+  }
+  void add_string(const std::string& key, std::function<std::string&(Config&)> ref,
+                  const std::string& help) {
+    entries_.push_back({key, help,
+                        [=](Config& c, const YAML::Node& n, const std::string& w) {
+                          ref(c) = scalar_as<std::string>(n, w, key, "a string");
+                        },
+                        [=](const Config& c) {
+                          YAML::Emitter e;
+                          e << YAML::DoubleQuoted << ref(const_cast<Config&>(c));
+                          return std::string(e.c_str());
+                        }});
+  }
+  template <typename E>
+  void add_enum(const std::string& key, std::function<E&(Config&)> ref,
+                std::vector<EnumChoice<E>> choices, const std::string& help) {
+    entries_.push_back(
+        {key, help,
+         [=](Config& c, const YAML::Node& n, const std::string& w) {
+           const std::string s = scalar_as<std::string>(n, w, key, "a string");
+           std::string allowed;
+           for (const auto& ch : choices) {
+             if (s == ch.name) {
+               ref(c) = ch.value;
+               return;
+             }
+             allowed += (allowed.empty() ? "" : ", ") + std::string(ch.name);
+           }
+           throw ConfigError(w, key, "unknown value '" + s + "' (allowed: " + allowed + ")");
+         },
+         [=](const Config& c) { return std::string(to_string(ref(const_cast<Config&>(c)))); }});
+  }
+  void add_custom(KeySpec spec) { entries_.push_back(std::move(spec)); }
+
+  const KeySpec* find(const std::string& key) const {
+    for (const auto& e : entries_)
+      if (e.key == key) return &e;
+    return nullptr;
+  }
+  bool is_prefix(const std::string& prefix) const {
+    const std::string p = prefix + ".";
+    for (const auto& e : entries_)
+      if (e.key.compare(0, p.size(), p) == 0) return true;
+    return false;
+  }
+  const std::vector<KeySpec>& entries() const { return entries_; }
+
+ private:
+  std::vector<KeySpec> entries_;
+};
+
+#define CAVG_REF(type, member) [](Config& c) -> type& { return c.member; }
+
+const Schema& schema() {
+  static const Schema s = [] {
+    Schema s;
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    s.add_custom({"seed", "run seed; episode seeds derive from it",
+                  [](Config& c, const YAML::Node& n, const std::string& w) {
+                    const std::string text = n.IsScalar() ? n.Scalar() : std::string();
+                    std::uint64_t v = 0;
+                    auto res = std::from_chars(text.data(), text.data() + text.size(), v);
+                    if (!n.IsScalar() || res.ec != std::errc() ||
+                        res.ptr != text.data() + text.size())
+                      throw ConfigError(w, "seed",
+                                        "expected a non-negative integer, got '" + text + "'");
+                    c.seed = v;
+                  },
+                  [](const Config& c) { return std::to_string(c.seed); }});
+    s.add_enum<ScenarioName>("scenario.name", CAVG_REF(ScenarioName, scenario.name),
+                             {{"ring", ScenarioName::kRing},
+                              {"figure_eight", ScenarioName::kFigureEight},
+                              {"merge", ScenarioName::kMerge}},
+                             "scenario");
+    s.add_custom(
+        {"scenario.ring.length_m", "ring length L (m), or [min, max] drawn per reset",
+         [](Config& c, const YAML::Node& n, const std::string& w) {
+           const std::string key = "scenario.ring.length_m";
+           double lo = 0, hi = 0;
+           if (n.IsSequence()) {
+             if (n.size() != 2) throw ConfigError(w, key, "expected a number or [min, max]");
+             lo = as_double(n[0], w, key);
+             hi = as_double(n[1], w, key);
+             if (hi < lo) throw ConfigError(w, key, "range [min, max] has max < min");
+           } else {
+             lo = hi = as_double(n, w, key);
+           }
+           check_range(lo, 50.0, 5000.0, w, key);
+           check_range(hi, 50.0, 5000.0, w, key);
+           c.scenario.ring.length_min_m = lo;
+           c.scenario.ring.length_max_m = hi;
+         },
+         [](const Config& c) {
+           const auto& r = c.scenario.ring;
+           if (!r.length_is_range()) return format_double(r.length_min_m);
+           return "[" + format_double(r.length_min_m) + ", " + format_double(r.length_max_m) + "]";
+         }});
+    s.add_int("scenario.ring.lanes", CAVG_REF(int, scenario.ring.lanes), 1, 4, "ring lanes");
+    s.add_double("scenario.ring.speed_limit_mps", CAVG_REF(double, scenario.ring.speed_limit_mps),
+                 1, 70, "ring speed limit");
+    s.add_double("scenario.figure_eight.radius_m",
+                 CAVG_REF(double, scenario.figure_eight.radius_m), 5, 1000, "ring radius r");
+    s.add_int("scenario.figure_eight.lanes", CAVG_REF(int, scenario.figure_eight.lanes), 1, 4,
+              "lanes");
+    s.add_double("scenario.figure_eight.speed_limit_mps",
+                 CAVG_REF(double, scenario.figure_eight.speed_limit_mps), 1, 70, "speed limit");
+    s.add_double("scenario.merge.inflow_vph", CAVG_REF(double, scenario.merge.inflow_vph), 0,
+                 10000, "highway inflow (veh/h)");
+    s.add_double("scenario.merge.ramp_inflow_vph",
+                 CAVG_REF(double, scenario.merge.ramp_inflow_vph), 0, 10000, "ramp inflow");
+    s.add_double("scenario.merge.inflow_length_m",
+                 CAVG_REF(double, scenario.merge.inflow_length_m), 1, 10000, "");
+    s.add_double("scenario.merge.premerge_length_m",
+                 CAVG_REF(double, scenario.merge.premerge_length_m), 1, 10000, "");
+    s.add_double("scenario.merge.postmerge_length_m",
+                 CAVG_REF(double, scenario.merge.postmerge_length_m), 1, 10000, "");
+    s.add_double("scenario.merge.ramp_inflow_length_m",
+                 CAVG_REF(double, scenario.merge.ramp_inflow_length_m), 1, 10000, "");
+    s.add_double("scenario.merge.merge_length_m", CAVG_REF(double, scenario.merge.merge_length_m),
+                 1, 10000, "");
+    s.add_int("scenario.merge.highway_lanes", CAVG_REF(int, scenario.merge.highway_lanes), 1, 4,
+              "");
+    s.add_int("scenario.merge.merge_lanes", CAVG_REF(int, scenario.merge.merge_lanes), 1, 4, "");
+    s.add_double("scenario.merge.speed_limit_mps",
+                 CAVG_REF(double, scenario.merge.speed_limit_mps), 1, 70, "");
+    s.add_double("scenario.merge.highway_depart_speed_mps",
+                 CAVG_REF(double, scenario.merge.highway_depart_speed_mps), 0, 70, "");
+    s.add_double("scenario.merge.ramp_depart_speed_mps",
+                 CAVG_REF(double, scenario.merge.ramp_depart_speed_mps), 0, 70, "");
+
+    s.add_int("traffic.vehicles", CAVG_REF(int, traffic.vehicles), 1, 1000,
+              "vehicles on closed networks");
+    s.add_double("traffic.penetration", CAVG_REF(double, traffic.penetration), 0, 1, "CAV share");
+    s.add_int("traffic.max_agents", CAVG_REF(int, traffic.max_agents), 1, 1000, "agent slots");
+
+    s.add_double("human.v0_mps", CAVG_REF(double, human.v0_mps), 0.1, 100, "IDM v0");
+    s.add_double("human.time_headway_s", CAVG_REF(double, human.time_headway_s), 0, 10, "IDM T");
+    s.add_double("human.a_max_mps2", CAVG_REF(double, human.a_max_mps2), 0.01, 20, "IDM a");
+    s.add_double("human.b_mps2", CAVG_REF(double, human.b_mps2), 0.01, 20, "IDM b");
+    s.add_double("human.delta", CAVG_REF(double, human.delta), 0.1, 20, "IDM delta");
+    s.add_double("human.s0_m", CAVG_REF(double, human.s0_m), 0, 50, "IDM s0");
+    s.add_double("human.noise_std", CAVG_REF(double, human.noise_std), 0, 10,
+                 "IDM acceleration noise std (m/s^2)");
+    s.add_enum<NoiseScaling>("human.noise_scaling", CAVG_REF(NoiseScaling, human.noise_scaling),
+                             {{"per_step", NoiseScaling::kPerStep},
+                              {"sqrt_dt", NoiseScaling::kSqrtDt}},
+                             "noise form");
+
+    s.add_int("env.horizon", CAVG_REF(int, env.horizon), 1, 1000000, "decision steps");
+    s.add_int("env.warmup_steps", CAVG_REF(int, env.warmup_steps), 0, 1000000, "warm-up steps");
+    s.add_double("env.sim_step_s", CAVG_REF(double, env.sim_step_s), 0.001, 10, "SUMO step");
+    s.add_int("env.sims_per_step", CAVG_REF(int, env.sims_per_step), 1, 100, "");
+    s.add_double("env.target_speed_mps", CAVG_REF(double, env.target_speed_mps), 0, 100, "v_T");
+    s.add_double("env.action_min_mps2", CAVG_REF(double, env.action_min_mps2), -20, 0, "a_dec");
+    s.add_double("env.action_max_mps2", CAVG_REF(double, env.action_max_mps2), 0, 20, "a_acc");
+    s.add_double("env.w_v", CAVG_REF(double, env.w_v), 0, 1000, "speed weight");
+    s.add_double("env.w_a", CAVG_REF(double, env.w_a), 0, 1000, "acceleration weight");
+    s.add_double("env.w_h", CAVG_REF(double, env.w_h), 0, 1000, "headway weight");
+    s.add_double("env.accel_threshold_mps2", CAVG_REF(double, env.accel_threshold_mps2), 0, 20,
+                 "a_hat");
+    s.add_double("env.t_min_s", CAVG_REF(double, env.t_min_s), 0.01, 100, "t_min");
+    s.add_double("env.collision_penalty", CAVG_REF(double, env.collision_penalty), -1e12, 0,
+                 "terminal penalty (< 0); -1 = derived default");
+    s.add_bool("env.cav_relative_features", CAVG_REF(bool, env.cav_relative_features),
+               "add leading/following CAV features");
+
+    s.add_double("graph.scan_scale_m", CAVG_REF(double, graph.scan_scale_m), 0, 10000, "SC");
+    s.add_int("graph.max_neighbors", CAVG_REF(int, graph.max_neighbors), 0, 256, "m");
+    s.add_enum<AdjacencyMode>("graph.adjacency", CAVG_REF(AdjacencyMode, graph.adjacency),
+                              {{"both", AdjacencyMode::kBoth},
+                               {"position", AdjacencyMode::kPosition},
+                               {"velocity", AdjacencyMode::kVelocity}},
+                              "adjacency information");
+    s.add_double("graph.length_scale_m", CAVG_REF(double, graph.length_scale_m), 1e-3, 10000,
+                 "sigma");
+    s.add_double("graph.amplitude", CAVG_REF(double, graph.amplitude), 1e-6, 1e6, "A");
+
+    s.add_int("model.hidden", CAVG_REF(int, model.hidden), 1, 4096, "hidden width");
+    s.add_int("model.heads", CAVG_REF(int, model.heads), 0, 64, "attention heads");
+    s.add_int("model.head_dim", CAVG_REF(int, model.head_dim), 1, 1024, "width per head");
+    s.add_double("model.init_log_std", CAVG_REF(double, model.init_log_std), -10, 2, "");
+
+    s.add_enum<MethodName>("method.name", CAVG_REF(MethodName, method.name),
+                           {{"idm", MethodName::kIdm},
+                            {"ppo", MethodName::kPpo},
+                            {"ddpg", MethodName::kDdpg},
+                            {"mappo", MethodName::kMappo},
+                            {"maddpg", MethodName::kMaddpg},
+                            {"marl_cavg", MethodName::kMarlCavg}},
+                           "method");
+
+    s.add_int("train.episodes", CAVG_REF(int, train.episodes), 1, 10000000, "");
+    s.add_int("train.episodes_per_update", CAVG_REF(int, train.episodes_per_update), 1, 100000,
+              "");
+    s.add_int("train.epochs", CAVG_REF(int, train.epochs), 1, 1000, "");
+    s.add_int("train.minibatch", CAVG_REF(int, train.minibatch), 1, 10000000, "");
+    s.add_double("train.lr", CAVG_REF(double, train.lr), 0, 1, "");
+    s.add_double("train.gamma", CAVG_REF(double, train.gamma), 0, 1, "");
+    s.add_double("train.gae_lambda", CAVG_REF(double, train.gae_lambda), 0, 1, "");
+    s.add_double("train.clip", CAVG_REF(double, train.clip), 0, 10, "");
+    s.add_double("train.vf_coef", CAVG_REF(double, train.vf_coef), 0, 1000, "");
+    s.add_double("train.ent_coef", CAVG_REF(double, train.ent_coef), 0, 1000, "");
+    s.add_double("train.max_grad_norm", CAVG_REF(double, train.max_grad_norm), 0, 1e9,
+                 "0 = no clipping");
+    s.add_bool("train.normalize_advantages", CAVG_REF(bool, train.normalize_advantages), "");
+    s.add_int("train.checkpoint_every", CAVG_REF(int, train.checkpoint_every), 1, 1000000, "");
+    s.add_int("train.replay_size", CAVG_REF(int, train.replay_size), 1, 100000000, "");
+    s.add_int("train.batch_size", CAVG_REF(int, train.batch_size), 1, 1000000, "");
+    s.add_double("train.tau", CAVG_REF(double, train.tau), 0, 1, "");
+    s.add_double("train.exploration_std", CAVG_REF(double, train.exploration_std), 0, 100, "");
+    s.add_int("train.warm_start_steps", CAVG_REF(int, train.warm_start_steps), 0, 100000000, "");
+
+    s.add_int("eval.episodes", CAVG_REF(int, eval.episodes), 1, 100000, "");
+    s.add_double("eval.automation_on_s", CAVG_REF(double, eval.automation_on_s), 0, kInf, "");
+    s.add_int("eval.spacetime_every", CAVG_REF(int, eval.spacetime_every), 0, 1000000,
+              "0 = no space-time CSV");
+
+    s.add_string("sumo.netconvert", CAVG_REF(std::string, sumo.netconvert),
+                 "netconvert executable");
+    s.add_string("sumo.network_dir", CAVG_REF(std::string, sumo.network_dir),
+                 "generated network dir; empty = <out>/network");
+    return s;
+  }();
+  return s;
+}
+
+void flatten(const YAML::Node& node, const std::string& prefix, const std::string& source,
+             std::vector<std::pair<std::string, YAML::Node>>& out) {
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    const std::string name = it->first.as<std::string>();
+    const std::string key = prefix.empty() ? name : prefix + "." + name;
+    const YAML::Node value = it->second;
+    if (schema().find(key)) {
+      out.emplace_back(key, value);
+    } else if (schema().is_prefix(key)) {
+      if (value.IsNull()) continue;
+      if (!value.IsMap()) throw ConfigError(where_of(source, value), key, "expected a mapping");
+      flatten(value, key, source, out);
+    } else {
+      throw ConfigError(where_of(source, it->first), key, "unknown key");
+    }
+  }
+}
+
+// Scenario-dependent defaults for keys the user did not give.
+void apply_scenario_defaults(Config& c, const std::set<std::string>& given) {
+  auto def = [&](const char* key, auto& field, auto value) {
+    if (!given.count(key)) field = value;
+  };
+  switch (c.scenario.name) {
+    case ScenarioName::kRing:
+      def("traffic.vehicles", c.traffic.vehicles, 22);
+      def("traffic.penetration", c.traffic.penetration, 0.18);
+      def("env.horizon", c.env.horizon, 3000);
+      def("env.warmup_steps", c.env.warmup_steps, 750);
+      def("env.action_min_mps2", c.env.action_min_mps2, -1.0);
+      def("env.action_max_mps2", c.env.action_max_mps2, 1.0);
+      def("env.target_speed_mps", c.env.target_speed_mps, 30.0 / 3.6);
+      def("env.w_v", c.env.w_v, 2.0);
+      break;
+    case ScenarioName::kFigureEight:
+      def("traffic.vehicles", c.traffic.vehicles, 14);
+      def("traffic.penetration", c.traffic.penetration, 0.5);
+      def("env.horizon", c.env.horizon, 1500);
+      def("env.warmup_steps", c.env.warmup_steps, 0);
+      def("env.action_min_mps2", c.env.action_min_mps2, -3.0);
+      def("env.action_max_mps2", c.env.action_max_mps2, 3.0);
+      def("env.target_speed_mps", c.env.target_speed_mps, 25.0 / 3.6);
+      def("env.w_v", c.env.w_v, 2.0);
+      break;
+    case ScenarioName::kMerge:
+      def("traffic.penetration", c.traffic.penetration, 0.25);
+      def("traffic.max_agents", c.traffic.max_agents, 24);
+      def("env.horizon", c.env.horizon, 600);
+      def("env.warmup_steps", c.env.warmup_steps, 1200);
+      def("env.action_min_mps2", c.env.action_min_mps2, -1.5);
+      def("env.action_max_mps2", c.env.action_max_mps2, 1.5);
+      def("env.target_speed_mps", c.env.target_speed_mps, 30.0 / 3.6);
+      def("env.w_v", c.env.w_v, 1.0);
+      break;
+  }
+  if (c.scenario.name != ScenarioName::kMerge && !given.count("traffic.max_agents")) {
+    // One slot per CAV on closed networks (at least one so shapes are never empty).
+    c.traffic.max_agents = std::max(
+        1, static_cast<int>(std::lround(c.traffic.penetration * c.traffic.vehicles)));
+  }
+}
+
+void validate(const Config& c, const std::string& source) {
+  if (!(c.env.action_min_mps2 < c.env.action_max_mps2))
+    throw ConfigError(source, "env.action_min_mps2", "must be below env.action_max_mps2");
+  if (c.scenario.name != ScenarioName::kMerge) {
+    const int n_cav = static_cast<int>(std::lround(c.traffic.penetration * c.traffic.vehicles));
+    if (c.traffic.max_agents < n_cav)
+      throw ConfigError(source, "traffic.max_agents",
+                        "is " + std::to_string(c.traffic.max_agents) + " but the scenario has " +
+                            std::to_string(n_cav) + " CAVs");
+  }
+  if (c.eval.automation_on_s > c.env.horizon * c.env.sim_step_s * c.env.sims_per_step)
+    throw ConfigError(source, "eval.automation_on_s", "is beyond the episode's end");
+}
+
+Config parse_root(const YAML::Node& root, const std::string& source,
+                  const std::vector<std::string>& overrides) {
+  std::vector<std::pair<std::string, YAML::Node>> flat;
+  if (root.IsDefined() && !root.IsNull()) {
+    if (!root.IsMap()) throw ConfigError(source, "", "top level must be a mapping");
+    flatten(root, "", source, flat);
+  }
+  std::vector<std::pair<std::string, YAML::Node>> over;
+  for (const auto& o : overrides) {
+    const auto eq = o.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw ConfigError("--set", o, "expected key=value");
+    const std::string key = o.substr(0, eq);
+    if (!schema().find(key)) throw ConfigError("--set", key, "unknown key");
+    YAML::Node value;
+    try {
+      value = YAML::Load(o.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+      throw ConfigError("--set", key, std::string("cannot parse value: ") + e.what());
+    }
+    over.emplace_back(key, value);
+  }
+
+  Config cfg;
+  cfg.source = source;
+  std::set<std::string> given;
+  // scenario.name first: the scenario decides the defaults the rest is laid over.
+  auto apply = [&](const std::pair<std::string, YAML::Node>& kv, const std::string& src) {
+    schema().find(kv.first)->set(cfg, kv.second, where_of(src, kv.second));
+    given.insert(kv.first);
+  };
+  for (const auto& kv : flat) apply(kv, source);
+  for (const auto& kv : over) apply(kv, "--set");
+  apply_scenario_defaults(cfg, given);
+  validate(cfg, source);
+  return cfg;
+}
+
+}  // namespace
+
+Config parse_config(const std::string& yaml_text, const std::string& source,
+                    const std::vector<std::string>& overrides) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError(source + ":" + std::to_string(e.mark.line + 1), "",
+                      "YAML syntax error: " + e.msg);
+  }
+  return parse_root(root, source, overrides);
+}
+
+Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open config file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_config(ss.str(), path, overrides);
+}
+
+std::string to_yaml(const Config& cfg) {
+  // Nested mapping in schema order, written by hand so the text is stable across yaml-cpp versions.
+  std::ostringstream os;
+  std::vector<std::string> open;  // currently open mapping path
+  for (const auto& e : schema().entries()) {
+    std::vector<std::string> parts;
+    std::stringstream ks(e.key);
+    for (std::string p; std::getline(ks, p, '.');) parts.push_back(p);
+    size_t common = 0;
+    while (common < open.size() && common + 1 < parts.size() && open[common] == parts[common])
+      ++common;
+    open.resize(common);
+    for (size_t i = common; i + 1 < parts.size(); ++i) {
+      os << std::string(2 * i, ' ') << parts[i] << ":\n";
+      open.push_back(parts[i]);
+    }
+    os << std::string(2 * (parts.size() - 1), ' ') << parts.back() << ": " << e.get(cfg) << "\n";
+  }
+  return os.str();
+}
+
+std::string config_hash(const Config& cfg) {
+  const std::string text = to_yaml(cfg);
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char ch : text) {
+    h ^= ch;
+    h *= 1099511628211ull;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+std::vector<std::string> config_keys() {
+  std::vector<std::string> keys;
+  for (const auto& e : schema().entries()) keys.push_back(e.key);
+  return keys;
+}
+
+}  // namespace cavg

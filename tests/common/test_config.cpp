@@ -1,0 +1,134 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "cavg/common/config.hpp"
+#include "cavg/common/error.hpp"
+
+using cavg::Config;
+using cavg::ConfigError;
+using cavg::parse_config;
+
+namespace {
+
+std::string error_of(const std::string& yaml, const std::vector<std::string>& over = {}) {
+  try {
+    parse_config(yaml, "test.yaml", over);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(Config, DefaultsFollowTheScenario) {
+  const Config ring = parse_config("scenario: {name: ring}", "t");
+  EXPECT_EQ(ring.traffic.vehicles, 22);
+  EXPECT_EQ(ring.env.horizon, 3000);
+  EXPECT_EQ(ring.env.warmup_steps, 750);
+  EXPECT_EQ(ring.traffic.max_agents, 4);  // round(0.18 * 22)
+  const Config eight = parse_config("scenario: {name: figure_eight}", "t");
+  EXPECT_EQ(eight.traffic.vehicles, 14);
+  EXPECT_EQ(eight.traffic.max_agents, 7);
+  EXPECT_DOUBLE_EQ(eight.env.action_max_mps2, 3.0);
+  EXPECT_NEAR(eight.env.target_speed_mps, 25 / 3.6, 1e-12);
+  const Config merge = parse_config("scenario: {name: merge}", "t");
+  EXPECT_EQ(merge.env.horizon, 600);
+  EXPECT_EQ(merge.env.warmup_steps, 1200);
+  EXPECT_DOUBLE_EQ(merge.env.w_v, 1.0);
+  EXPECT_DOUBLE_EQ(merge.traffic.penetration, 0.25);
+}
+
+TEST(Config, GivenValuesBeatScenarioDefaults) {
+  const Config c = parse_config("scenario: {name: merge}\nenv: {horizon: 50}\n", "t");
+  EXPECT_EQ(c.env.horizon, 50);
+}
+
+TEST(Config, RingLengthScalarOrRange) {
+  Config c = parse_config("scenario: {ring: {length_m: 250}}", "t");
+  EXPECT_FALSE(c.scenario.ring.length_is_range());
+  EXPECT_DOUBLE_EQ(c.scenario.ring.length_min_m, 250);
+  c = parse_config("scenario: {ring: {length_m: [220, 270]}}", "t");
+  EXPECT_TRUE(c.scenario.ring.length_is_range());
+  EXPECT_DOUBLE_EQ(c.scenario.ring.length_max_m, 270);
+  EXPECT_NE(error_of("scenario: {ring: {length_m: [270, 220]}}").find("max < min"),
+            std::string::npos);
+}
+
+TEST(Config, UnknownKeyIsNamedWithLine) {
+  const std::string e = error_of("seed: 1\nenv:\n  horizonn: 5\n");
+  EXPECT_NE(e.find("test.yaml:3"), std::string::npos) << e;
+  EXPECT_NE(e.find("'env.horizonn'"), std::string::npos) << e;
+  EXPECT_NE(e.find("unknown key"), std::string::npos) << e;
+}
+
+TEST(Config, WrongTypeIsNamed) {
+  std::string e = error_of("env: {horizon: lots}");
+  EXPECT_NE(e.find("'env.horizon'"), std::string::npos) << e;
+  EXPECT_NE(e.find("expected an integer"), std::string::npos) << e;
+  e = error_of("env: {horizon: 2.5}");
+  EXPECT_NE(e.find("expected an integer"), std::string::npos) << e;
+  e = error_of("graph: {adjacency: sideways}");
+  EXPECT_NE(e.find("allowed: both, position, velocity"), std::string::npos) << e;
+  e = error_of("env: {target_speed_mps: [1, 2]}");
+  EXPECT_NE(e.find("expected a number"), std::string::npos) << e;
+  e = error_of("env: 3");
+  EXPECT_NE(e.find("expected a mapping"), std::string::npos) << e;
+}
+
+TEST(Config, OutOfRangeIsNamed) {
+  const std::string e = error_of("traffic: {penetration: 1.5}");
+  EXPECT_NE(e.find("'traffic.penetration'"), std::string::npos) << e;
+  EXPECT_NE(e.find("out of range [0.0, 1.0]"), std::string::npos) << e;
+  EXPECT_NE(error_of("env: {action_min_mps2: 0, action_max_mps2: 0}").find("env.action_min"),
+            std::string::npos);
+}
+
+TEST(Config, OverridesAreValidatedLikeTheFile) {
+  const Config c = parse_config("seed: 1", "t", {"scenario.ring.length_m=[220, 270]", "seed=7",
+                                                 "graph.adjacency=position"});
+  EXPECT_EQ(c.seed, 7u);
+  EXPECT_TRUE(c.scenario.ring.length_is_range());
+  EXPECT_EQ(c.graph.adjacency, cavg::AdjacencyMode::kPosition);
+  std::string e = error_of("", {"nope.key=1"});
+  EXPECT_NE(e.find("--set: key 'nope.key': unknown key"), std::string::npos) << e;
+  e = error_of("", {"env.horizon=-3"});
+  EXPECT_NE(e.find("--set: key 'env.horizon'"), std::string::npos) << e;
+  e = error_of("", {"env.horizon"});
+  EXPECT_NE(e.find("expected key=value"), std::string::npos) << e;
+}
+
+TEST(Config, ResolvedYamlRoundTrips) {
+  const Config a = parse_config("scenario: {name: merge}\nenv: {target_speed_mps: 8.3333}\n", "t",
+                                {"seed=42", "sumo.netconvert=\"my netconvert\""});
+  const std::string text = cavg::to_yaml(a);
+  const Config b = parse_config(text, "resolved");
+  EXPECT_EQ(text, cavg::to_yaml(b));
+  EXPECT_EQ(cavg::config_hash(a), cavg::config_hash(b));
+  EXPECT_EQ(b.sumo.netconvert, "my netconvert");
+  EXPECT_EQ(b.seed, 42u);
+  // Every schema key appears in the resolved text.
+  for (const auto& k : cavg::config_keys()) {
+    const std::string leaf = k.substr(k.rfind('.') + 1);
+    EXPECT_NE(text.find(leaf + ":"), std::string::npos) << k;
+  }
+  const Config c = parse_config(text, "resolved", {"seed=43"});
+  EXPECT_NE(cavg::config_hash(a), cavg::config_hash(c));
+}
+
+TEST(Config, MissingFileIsInputError) {
+  try {
+    cavg::load_config("does/not/exist.yaml");
+    FAIL();
+  } catch (const cavg::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("does/not/exist.yaml"), std::string::npos);
+    EXPECT_EQ(e.exit_code(), 2);
+  }
+}
+
+TEST(Config, SyntaxErrorNamesLine) {
+  const std::string e = error_of("env: {horizon: 3\nseed: [");
+  EXPECT_NE(e.find("YAML syntax error"), std::string::npos) << e;
+}

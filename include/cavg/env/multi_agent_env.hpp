@@ -6,6 +6,8 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
+#include <vector>
 
 namespace cavg::env {
 
@@ -52,6 +54,18 @@ struct EnvOutput {
   StepInfo info;
 };
 
+/// One vehicle's state after a step, for the space-time recorder (interface.md spacetime.csv).
+struct VehicleRecord {
+  std::string id;
+  bool cav = false;      ///< vehicle type "cav" (whether or not it is controlled)
+  std::string edge;      ///< current edge (internal edges start with ':')
+  int lane = 0;
+  double position_m = 0.0;  ///< position along the network (scenarios.md section 5)
+  double x_m = 0.0, y_m = 0.0;
+  double speed_mps = 0.0;
+  double accel_mps2 = 0.0;  ///< acceleration applied in the last step
+};
+
 /// Abstract environment. The public methods do the bookkeeping and call the protected hooks.
 class MultiAgentEnv {
  public:
@@ -64,6 +78,13 @@ class MultiAgentEnv {
   /// the bounds) and advances one decision step. Allocates nothing.
   virtual const EnvOutput& step(const Eigen::Ref<const Eigen::VectorXf>& actions) = 0;
   virtual const EnvOutput& output() const = 0;
+  /// Every vehicle in the network after the last reset()/step(); entries [0, vehicle_count()) are
+  /// valid (the vector keeps its capacity between steps).
+  virtual const std::vector<VehicleRecord>& vehicles() const = 0;
+  virtual int vehicle_count() const = 0;
+  /// false: CAVs drive with the human model (IDM baseline, before eval.automation_on_s) and the
+  /// actions are ignored; true: CAVs obey the actions. Default true.
+  virtual void set_cav_control(bool enabled) = 0;
 };
 
 }  // namespace cavg::env

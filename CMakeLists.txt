@@ -56,11 +56,12 @@ cavg_layer(scenario cavg_common)                            # pure-data networks
 cavg_layer(sim cavg_scenario libsumo_imported)              # the only layer that includes libsumo
 cavg_layer(env cavg_sim)                                    # multi-agent env, graph, rewards
 cavg_layer(nn cavg_common)                                  # layers, Adam, checkpoints
-cavg_layer(rl cavg_nn cavg_env)                             # buffers, GAE, PPO, policies, trainer
+cavg_layer(run cavg_env)                                    # episodes, metrics, space-time, summaries
+cavg_layer(rl cavg_nn cavg_run)                             # buffers, GAE, PPO, policies, trainer
 
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(cavg ${cli_srcs})
-target_link_libraries(cavg PRIVATE cavg_rl cavg_env Threads::Threads)
+target_link_libraries(cavg PRIVATE cavg_rl cavg_run Threads::Threads)
 
 if(CAVG_BUILD_TESTS)
   enable_testing()
@@ -75,7 +76,7 @@ if(CAVG_BUILD_TESTS)
       file(GLOB tsrcs CONFIGURE_DEPENDS ${dir}/*.cpp)
       if(tsrcs)
         add_executable(test_${group} ${tsrcs})
-        target_link_libraries(test_${group} PRIVATE cavg_rl cavg_env GTest::gtest GTest::gtest_main)
+        target_link_libraries(test_${group} PRIVATE cavg_rl cavg_run GTest::gtest GTest::gtest_main)
         target_compile_definitions(test_${group} PRIVATE CAVG_BINARY="$<TARGET_FILE:cavg>")
         add_dependencies(test_${group} cavg)
         gtest_discover_tests(test_${group} TEST_PREFIX "${group}." DISCOVERY_TIMEOUT 60

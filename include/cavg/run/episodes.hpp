@@ -1,0 +1,100 @@
+// Running episodes with a fixed controller and turning them into the metrics of method.md
+// section 5; the space-time recorder of interface.md.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cavg/common/config.hpp"
+#include "cavg/common/files.hpp"
+#include "cavg/env/multi_agent_env.hpp"
+
+namespace cavg::run {
+
+/// Metrics of one episode over its controlled horizon (after warm-up).
+struct EpisodeMetrics {
+  std::uint64_t seed = 0;
+  int steps = 0;
+  double velocity_mean_mps = 0.0;    ///< time mean of the all-vehicle mean speed
+  double accel_abs_mean_mps2 = 0.0;  ///< time mean of the CAVs' mean |acceleration|
+  double return_sum = 0.0;           ///< undiscounted sum of the shared reward
+  int collisions = 0;
+  double outflow_vph = 0.0;          ///< vehicles leaving the network per hour
+  double min_time_headway_s = 0.0;   ///< minimum CAV time headway seen (0 = none measured)
+};
+
+/// Accumulates EpisodeMetrics step by step.
+class EpisodeAccumulator {
+ public:
+  void begin(std::uint64_t seed);
+  /// Adds the step that produced `out`.
+  void add(const env::EnvOutput& out);
+  /// Metrics so far; `step_s` converts steps into time for the outflow.
+  EpisodeMetrics finish(double step_s) const;
+
+ private:
+  EpisodeMetrics m_;
+  double speed_sum_ = 0, accel_sum_ = 0;
+  long arrived_ = 0;
+  bool have_headway_ = false;
+};
+
+/// Aggregate over episodes (mean and population std across episodes).
+struct Summary {
+  int episodes = 0;
+  double velocity_mean_mps = 0, velocity_std_mps = 0;
+  double accel_abs_mean_mps2 = 0, accel_abs_std_mps2 = 0;
+  double return_mean = 0, return_std = 0;
+  int collisions = 0;
+  double outflow_vph = 0;
+  double min_time_headway_s = 0;
+  std::vector<EpisodeMetrics> per_episode;
+};
+Summary summarize(const std::vector<EpisodeMetrics>& eps);
+
+/// spacetime.csv writer: the exact header of interface.md, one row per vehicle per recorded step.
+/// `time_s` is the time since control started (end of warm-up). The file appears under its final
+/// name only on commit().
+class SpacetimeWriter {
+ public:
+  static constexpr const char* kHeader =
+      "episode,time_s,vehicle_id,kind,edge,lane,position_m,x_m,y_m,speed_mps,accel_mps2";
+  /// `every` thins the output to every N-th step (N >= 1).
+  SpacetimeWriter(const std::string& path, int every);
+  void record(int episode, int step, double time_s, const env::MultiAgentEnv& env);
+  void commit() { out_.commit(); }
+
+ private:
+  AtomicOutput out_;
+  int every_;
+  std::string line_;
+};
+
+/// Chooses the actions (max_agents) for the current output; not called while CAV control is off.
+using PolicyFn = std::function<void(const env::EnvOutput&, Eigen::VectorXf& actions)>;
+
+struct EpisodePlan {
+  int episodes = 1;
+  std::vector<std::uint64_t> seeds;  ///< one per episode
+  double automation_on_s = 0.0;      ///< CAV control switches on at this time after warm-up
+  bool cav_control = true;           ///< false: CAVs drive as humans throughout (IDM baseline)
+  double step_s = 0.1;               ///< decision step (s)
+};
+
+/// Runs the plan's episodes on `env`, recording into `spacetime` when given.
+std::vector<EpisodeMetrics> run_episodes(env::MultiAgentEnv& env, const EpisodePlan& plan,
+                                         const PolicyFn& policy, SpacetimeWriter* spacetime);
+
+/// Episode seeds of a plan for evaluation: fresh seeds, distinct from training's.
+std::vector<std::uint64_t> eval_seeds(std::uint64_t run_seed, int episodes);
+
+/// summary.json text (interface.md keys).
+std::string summary_json(const Summary& s, const Config& cfg, const std::string& method,
+                         const std::string& sumo_version);
+
+/// sumo.txt text: version and the exact argument list, one per line.
+std::string sumo_record(const std::string& version, const std::vector<std::string>& args);
+
+}  // namespace cavg::run

@@ -1,0 +1,87 @@
+#include "cavg/common/files.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+
+#include "cavg/common/error.hpp"
+
+namespace cavg {
+
+namespace fs = std::filesystem;
+
+void make_dirs(const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw RuntimeError(dir + ": cannot create directory: " + ec.message());
+}
+
+bool path_exists(const std::string& path) {
+  std::error_code ec;
+  return fs::exists(path, ec);
+}
+
+bool is_directory(const std::string& path) {
+  std::error_code ec;
+  return fs::is_directory(path, ec);
+}
+
+std::string read_text_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write_file_atomic(const std::string& path, const std::string& content) {
+  AtomicOutput out(path);
+  out.stream() << content;
+  out.commit();
+}
+
+std::string path_join(const std::string& a, const std::string& b) {
+  if (a.empty()) return b;
+  if (a.back() == '/') return a + b;
+  return a + "/" + b;
+}
+
+std::string find_executable(const std::string& name) {
+  if (name.empty()) return "";
+  if (name.find('/') != std::string::npos) return access(name.c_str(), X_OK) == 0 ? name : "";
+  const char* path = std::getenv("PATH");
+  if (!path) return "";
+  std::stringstream ss(path);
+  for (std::string dir; std::getline(ss, dir, ':');) {
+    const std::string full = path_join(dir.empty() ? "." : dir, name);
+    if (access(full.c_str(), X_OK) == 0 && !is_directory(full)) return full;
+  }
+  return "";
+}
+
+AtomicOutput::AtomicOutput(const std::string& path)
+    : path_(path), tmp_(path + ".partial"), out_(tmp_, std::ios::binary | std::ios::trunc) {
+  if (!out_) throw RuntimeError(path + ": cannot open for writing");
+}
+
+AtomicOutput::~AtomicOutput() {
+  if (!committed_) {
+    out_.close();
+    std::remove(tmp_.c_str());
+  }
+}
+
+void AtomicOutput::commit() {
+  out_.flush();
+  if (!out_) throw RuntimeError(path_ + ": write failed");
+  out_.close();
+  std::error_code ec;
+  fs::rename(tmp_, path_, ec);
+  if (ec) throw RuntimeError(path_ + ": cannot rename into place: " + ec.message());
+  committed_ = true;
+}
+
+}  // namespace cavg

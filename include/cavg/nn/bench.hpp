@@ -1,0 +1,39 @@
+// Throughput benchmark of the CAVG actor-critic (used by `cavg bench`).
+#pragma once
+
+#include <cstdint>
+
+namespace cavg::nn {
+
+struct BenchSettings {
+  int batch = 4096;         // rows per minibatch
+  int obs_dim = 6;
+  int max_neighbors = 6;    // K = max_neighbors + 1 slots per row
+  int frame_agents = 16;    // agents per frame: neighbours are drawn within a frame
+  int heads = 8;            // attention heads of both trunks (0 = none)
+  double min_seconds = 1.0; // minimum timed duration of each of the two measurements
+  std::uint64_t seed = 1;
+};
+
+struct BenchResult {
+  int batch = 0;
+  int heads = 0;
+  int iterations = 0;             // timed forward+backward passes of the model
+  double seconds = 0.0;           // wall time of those passes
+  double samples_per_s = 0.0;     // batch * iterations / seconds
+  double model_flops_per_iter = 0.0;  // analytic GEMM FLOPs (2 m n k) of one pass, actor+critic
+  double model_gflops = 0.0;
+  int gemm_m = 0, gemm_n = 0, gemm_k = 0;  // reference GEMM shape: (m x k) * (k x n)
+  double gemm_gflops = 0.0;       // plain Eigen float GEMM, measured in the same call
+  double ratio = 0.0;             // model_gflops / gemm_gflops
+};
+
+/// Times zero_grad + forward + backward of the full actor-critic (actor: CavgTrunk + GaussianHead
+/// log-prob/entropy backward; critic: CavgTrunk + ValueHead) on a synthetic batch with random
+/// neighbour sets (varying counts, ~5 % absent rows), then a plain float GEMM of the network's
+/// largest product shape (batch x 2*64) * (2*64 x 64). Only GEMM FLOPs are counted for the model
+/// (gathers, softmax and element-wise work are not), so the ratio is conservative. Single thread
+/// unless Eigen was built with OpenMP.
+BenchResult bench_actor_critic(const BenchSettings& settings);
+
+}  // namespace cavg::nn

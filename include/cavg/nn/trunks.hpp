@@ -1,0 +1,80 @@
+// Composite trunks: the CAVG trunk of method.md section 2 and a plain MLP trunk.
+#pragma once
+
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "cavg/nn/layers.hpp"
+
+namespace cavg::nn {
+
+struct CavgTrunkSettings {
+  int obs_dim = 6;
+  int encoder_hidden = 64;  // encoder obs -> encoder_hidden -> encoder_out, ReLU after both
+  int encoder_out = 64;
+  int gcn_out = 64;
+  Activation gcn_activation = Activation::kRelu;
+  int heads = 8;            // attention heads; 0 = attention omitted
+  int attention_dim = 64;   // model width a of Q, K, V (divisible by heads)
+  int attention_out = 64;   // width of the attention output projection Wo
+};
+
+/// obs -> encoder MLP (ReLU) -> e; GraphConv(e) -> g; attention(g) -> s (when heads > 0);
+/// out = concat(e, g, s) (N x out_dim()). Absent rows (nbr_idx(i, 0) < 0): e is zeroed, so the
+/// whole output row is zero and neither the row nor its gradient reaches other rows.
+/// Parameter names start with "<prefix>.": enc0, enc1, gcn, att.
+class CavgTrunk {
+ public:
+  CavgTrunk(ParamStore& store, const std::string& prefix, const CavgTrunkSettings& settings,
+            std::mt19937_64& rng);
+  /// obs (N x obs_dim), nbr_idx (N x K), nbr_w (N x K) -> (N x out_dim()).
+  const Mat& forward(const Eigen::Ref<const Mat>& obs, const Eigen::Ref<const MatI>& nbr_idx,
+                     const Eigen::Ref<const Mat>& nbr_w);
+  /// d_out (N x out_dim()) -> adds all parameter gradients (no input gradient).
+  void backward(const Eigen::Ref<const Mat>& d_out);
+  int out_dim() const { return out_dim_; }
+  const CavgTrunkSettings& settings() const { return settings_; }
+  /// Description of the architecture for checkpoint fingerprints, e.g. "cavg_trunk(obs=6,...)".
+  std::string architecture() const;
+  /// GEMM FLOPs of one forward+backward per sample (2 m n k per product, m = 1).
+  double gemm_flops_per_sample() const;
+
+ private:
+  CavgTrunkSettings settings_;
+  int out_dim_;
+  Linear enc0_, enc1_;
+  GraphConv gcn_;
+  std::unique_ptr<MultiHeadAttention> att_;
+  Eigen::VectorXf present_;
+  Mat e0_, e1_, out_, d_e1_, d_e0_, d_g_;
+};
+
+struct MlpTrunkSettings {
+  int in_dim = 6;
+  int hidden = 64;
+  int layers = 2;  // number of hidden layers (>= 1): in -> hidden -> ... -> hidden
+  Activation activation = Activation::kRelu;
+};
+
+/// x -> act(L1 x) -> act(L2 .) ... (N x hidden). Parameter names "<prefix>.l<k>".
+class MlpTrunk {
+ public:
+  MlpTrunk(ParamStore& store, const std::string& prefix, const MlpTrunkSettings& settings,
+           std::mt19937_64& rng);
+  const Mat& forward(const Eigen::Ref<const Mat>& x);
+  /// d_out (N x hidden) -> adds parameter gradients; returns dx (N x in_dim) when need_dx,
+  /// else an empty matrix.
+  const Mat& backward(const Eigen::Ref<const Mat>& d_out, bool need_dx = false);
+  int out_dim() const { return settings_.hidden; }
+  std::string architecture() const;
+
+ private:
+  MlpTrunkSettings settings_;
+  std::vector<Linear> lin_;
+  std::vector<Mat> act_out_;
+  Mat d_;
+};
+
+}  // namespace cavg::nn

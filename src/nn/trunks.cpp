@@ -1,0 +1,149 @@
+// GCC 12.2 false positive (-Wmaybe-uninitialized on _mm512_undefined_ps inside Eigen's AVX-512
+// kernels, fixed in GCC 12.3). It must be silenced before Eigen is included.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
+#include "cavg/nn/trunks.hpp"
+
+#include <stdexcept>
+
+
+namespace cavg::nn {
+
+namespace {
+const char* act_name(Activation a) {
+  switch (a) {
+    case Activation::kIdentity:
+      return "identity";
+    case Activation::kRelu:
+      return "relu";
+    case Activation::kTanh:
+      return "tanh";
+  }
+  return "?";
+}
+}  // namespace
+
+CavgTrunk::CavgTrunk(ParamStore& store, const std::string& prefix,
+                     const CavgTrunkSettings& settings, std::mt19937_64& rng)
+    : settings_(settings),
+      out_dim_(settings.encoder_out + settings.gcn_out +
+               (settings.heads > 0 ? settings.attention_out : 0)),
+      enc0_(store, prefix + ".enc0", settings.obs_dim, settings.encoder_hidden, rng),
+      enc1_(store, prefix + ".enc1", settings.encoder_hidden, settings.encoder_out, rng),
+      gcn_(store, prefix + ".gcn", settings.encoder_out, settings.gcn_out,
+           settings.gcn_activation, rng) {
+  if (settings.heads < 0) throw std::invalid_argument("CavgTrunk: heads must be >= 0");
+  if (settings.heads > 0) {
+    att_ = std::make_unique<MultiHeadAttention>(store, prefix + ".att", settings.gcn_out,
+                                                settings.attention_dim, settings.heads,
+                                                settings.attention_out, rng);
+  }
+}
+
+const Mat& CavgTrunk::forward(const Eigen::Ref<const Mat>& obs,
+                              const Eigen::Ref<const MatI>& nbr_idx,
+                              const Eigen::Ref<const Mat>& nbr_w) {
+  const Eigen::Index n = obs.rows();
+  if (nbr_idx.rows() != n || nbr_w.rows() != n) {
+    throw std::invalid_argument("CavgTrunk::forward: obs and graph inputs have different rows");
+  }
+  present_.resize(n);
+  for (Eigen::Index i = 0; i < n; ++i) present_(i) = nbr_idx(i, 0) >= 0 ? 1.0f : 0.0f;
+  e0_.resize(n, settings_.encoder_hidden);
+  apply_activation(Activation::kRelu, enc0_.forward(obs), e0_);
+  e1_.resize(n, settings_.encoder_out);
+  apply_activation(Activation::kRelu, enc1_.forward(e0_), e1_);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (present_(i) == 0.0f) e1_.row(i).setZero();
+  }
+  const Mat& g = gcn_.forward(e1_, nbr_idx, nbr_w);
+  out_.resize(n, out_dim_);
+  out_.leftCols(settings_.encoder_out) = e1_;
+  out_.middleCols(settings_.encoder_out, settings_.gcn_out) = g;
+  if (att_) out_.rightCols(settings_.attention_out) = att_->forward(g, nbr_idx);
+  return out_;
+}
+
+void CavgTrunk::backward(const Eigen::Ref<const Mat>& d_out) {
+  const Eigen::Index n = out_.rows();
+  const int eo = settings_.encoder_out, go = settings_.gcn_out;
+  eigen_assert(d_out.rows() == n && d_out.cols() == out_dim_);
+  d_g_.resize(n, go);
+  d_g_ = d_out.middleCols(eo, go);
+  if (att_) d_g_ += att_->backward(d_out.rightCols(settings_.attention_out));
+  d_e1_.resize(n, eo);
+  d_e1_ = d_out.leftCols(eo);
+  d_e1_ += gcn_.backward(d_g_);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (present_(i) == 0.0f) d_e1_.row(i).setZero();
+  }
+  activation_backward(Activation::kRelu, e1_, d_e1_, d_e1_);
+  d_e0_.resize(n, settings_.encoder_hidden);
+  activation_backward(Activation::kRelu, e0_, enc1_.backward(d_e1_), d_e0_);
+  enc0_.backward(d_e0_, /*need_dx=*/false);
+}
+
+std::string CavgTrunk::architecture() const {
+  const CavgTrunkSettings& s = settings_;
+  return "cavg_trunk(obs=" + std::to_string(s.obs_dim) + ",enc=" +
+         std::to_string(s.encoder_hidden) + "-" + std::to_string(s.encoder_out) +
+         ",gcn=" + std::to_string(s.gcn_out) + ":" + act_name(s.gcn_activation) +
+         ",heads=" + std::to_string(s.heads) + ",att=" + std::to_string(s.attention_dim) + "-" +
+         std::to_string(s.attention_out) + ")";
+}
+
+double CavgTrunk::gemm_flops_per_sample() const {
+  const CavgTrunkSettings& s = settings_;
+  // forward 2 k n; backward dW 2 k n, dX 2 k n (not for the first layer).
+  double f = 2.0 * s.obs_dim * s.encoder_hidden * 2.0;                 // enc0 fwd + dW
+  f += 2.0 * s.encoder_hidden * s.encoder_out * 3.0;                   // enc1
+  f += 2.0 * (2.0 * s.encoder_out) * s.gcn_out * 3.0;                  // gcn
+  if (s.heads > 0) {
+    f += 2.0 * s.gcn_out * (3.0 * s.attention_dim) * 3.0;              // qkv
+    f += 2.0 * s.attention_dim * s.attention_out * 3.0;                // output projection
+  }
+  return f;
+}
+
+// ---------------------------------------------------------------------------------------------
+MlpTrunk::MlpTrunk(ParamStore& store, const std::string& prefix, const MlpTrunkSettings& settings,
+                   std::mt19937_64& rng)
+    : settings_(settings) {
+  if (settings.layers < 1) throw std::invalid_argument("MlpTrunk: layers must be >= 1");
+  lin_.reserve(settings.layers);
+  for (int l = 0; l < settings.layers; ++l) {
+    lin_.emplace_back(store, prefix + ".l" + std::to_string(l),
+                      l == 0 ? settings.in_dim : settings.hidden, settings.hidden, rng);
+  }
+  act_out_.resize(settings.layers);
+}
+
+const Mat& MlpTrunk::forward(const Eigen::Ref<const Mat>& x) {
+  for (std::size_t l = 0; l < lin_.size(); ++l) {
+    const Mat& pre = lin_[l].forward(l == 0 ? x : Eigen::Ref<const Mat>(act_out_[l - 1]));
+    act_out_[l].resize(pre.rows(), pre.cols());
+    apply_activation(settings_.activation, pre, act_out_[l]);
+  }
+  return act_out_.back();
+}
+
+const Mat& MlpTrunk::backward(const Eigen::Ref<const Mat>& d_out, bool need_dx) {
+  d_.resize(d_out.rows(), d_out.cols());
+  activation_backward(settings_.activation, act_out_.back(), d_out, d_);
+  for (std::size_t l = lin_.size(); l-- > 0;) {
+    const bool want = l > 0 || need_dx;
+    const Mat& dx = lin_[l].backward(d_, want);
+    if (l == 0) return dx;
+    d_.resize(dx.rows(), dx.cols());
+    activation_backward(settings_.activation, act_out_[l - 1], dx, d_);
+  }
+  return d_;  // unreachable: layers >= 1
+}
+
+std::string MlpTrunk::architecture() const {
+  return "mlp_trunk(in=" + std::to_string(settings_.in_dim) + ",hidden=" +
+         std::to_string(settings_.hidden) + ",layers=" + std::to_string(settings_.layers) +
+         ",act=" + act_name(settings_.activation) + ")";
+}
+
+}  // namespace cavg::nn

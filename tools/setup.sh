@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Installs the build and run dependencies from Debian 12's archive and builds build/cavg.
+# Usage: tools/setup.sh [--no-build]   (needs root or sudo for apt-get)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+packages=(
+  build-essential cmake ninja-build pkg-config
+  sumo sumo-tools                 # SUMO 1.15: sumo, netconvert, libsumo (libsumocpp.so + headers)
+  libeigen3-dev libyaml-cpp-dev libspdlog-dev libgtest-dev
+  python3 python3-matplotlib      # plots of `cavg report` (tools/plot_report.py)
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "installing: ${missing[*]}"
+  SUDO=""
+  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+if [ "${1:-}" != "--no-build" ]; then
+  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release ${CAVG_CMAKE_ARGS:-}
+  cmake --build build -j "$(nproc)"
+fi

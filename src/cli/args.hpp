@@ -1,0 +1,38 @@
+// Command-line parsing shared by the subcommands.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace cavg::cli {
+
+/// Flags of every subcommand; each subcommand declares which it accepts.
+struct Args {
+  std::string command;
+  std::string config, out, run, resume, sweep;
+  std::vector<std::string> sets;  ///< --set key=value, in order
+  bool help = false;
+  bool json = false;
+  int jobs = 0;                ///< --jobs N (0 = default)
+  int spacetime_every = -1;    ///< --spacetime-every N (-1 = from the config)
+  int episodes = -1;           ///< --episodes N (-1 = from the config)
+  std::string only;            ///< bench --only <part>
+};
+
+/// Parses argv[2..] for `command`; `allowed` lists the long flags it takes (without "--").
+/// UsageError on an unknown flag or a missing value.
+Args parse_args(int argc, char** argv, const std::string& command,
+                const std::vector<std::string>& allowed);
+
+/// Prints `usage` (and returns 0) when --help was given.
+bool print_help_if_asked(const Args& a, const char* usage);
+
+int cmd_netgen(int argc, char** argv);
+int cmd_simulate(int argc, char** argv);
+int cmd_train(int argc, char** argv);
+int cmd_eval(int argc, char** argv);
+int cmd_sweep(int argc, char** argv);
+int cmd_report(int argc, char** argv);
+int cmd_bench(int argc, char** argv);
+
+}  // namespace cavg::cli

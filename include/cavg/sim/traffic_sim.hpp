@@ -1,0 +1,72 @@
+// The traffic-simulator port: the small set of SUMO operations the env layer needs. Vehicles are
+// addressed by their SUMO id (the env keeps each id as one cached std::string, so no id is built per
+// call). Implemented in-process by LibsumoSession; tests may wrap it (decorators) to observe calls.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace cavg::sim {
+
+/// A vehicle to insert with add_vehicle(). Strings follow SUMO's depart* attribute syntax.
+struct VehicleInsert {
+  std::string id;
+  std::string route_id;
+  std::string type_id;
+  std::string depart_lane = "0";
+  std::string depart_pos = "0";
+  std::string depart_speed = "0";
+};
+
+class TrafficSim {
+ public:
+  virtual ~TrafficSim() = default;
+
+  /// Starts a simulation with `args` (args[0] is the program name, e.g. "sumo"); if one is already
+  /// running in this object it is replaced (SUMO reload). Throws SumoError on failure.
+  virtual void start(const std::vector<std::string>& args) = 0;
+  /// Ends the running simulation (no-op if none).
+  virtual void close() = 0;
+  virtual bool running() const = 0;
+  /// Advances one simulation step.
+  virtual void step() = 0;
+  /// Simulation time (s).
+  virtual double time_s() const = 0;
+  /// SUMO version string, e.g. "SUMO 1.15.0" (empty before the first start()).
+  virtual const std::string& version() const = 0;
+  /// The exact argument list of the last start().
+  virtual const std::vector<std::string>& args() const = 0;
+
+  // --- vehicles -----------------------------------------------------------------------------
+  virtual void add_vehicle(const VehicleInsert& v) = 0;
+  virtual double speed_mps(const std::string& id) = 0;
+  /// Front-bumper position on the current lane (m).
+  virtual double lane_position_m(const std::string& id) = 0;
+  /// Current lane id ("edge_index"; internal lanes start with ':'), written into `out`.
+  virtual void lane_id(const std::string& id, std::string& out) = 0;
+  virtual void position_xy(const std::string& id, double& x_m, double& y_m) = 0;
+  /// Leader within `range_m`: writes its id into `leader_id` and returns SUMO's leader distance
+  /// (front of ego minus minGap to back of leader, m); returns < 0 (and clears the id) if none.
+  virtual double leader(const std::string& id, double range_m, std::string& leader_id) = 0;
+  /// SUMO vehicle type of a vehicle (written into `out`).
+  virtual void type_id(const std::string& id, std::string& out) = 0;
+  /// minGap of a vehicle type (m).
+  virtual double type_min_gap_m(const std::string& type_id) = 0;
+  /// Next-step speed command (Vehicle::slowDown with `duration_s`).
+  virtual void slow_down(const std::string& id, double speed_mps, double duration_s) = 0;
+  /// Persistent speed command (Vehicle::setSpeed); speed < 0 hands control back to SUMO.
+  virtual void set_speed(const std::string& id, double speed_mps) = 0;
+  virtual void set_speed_mode(const std::string& id, int mode) = 0;
+  virtual void set_lane_change_mode(const std::string& id, int mode) = 0;
+  virtual void set_route_id(const std::string& id, const std::string& route_id) = 0;
+
+  // --- per-step events ----------------------------------------------------------------------
+  /// Number of vehicles involved in collisions during the last step.
+  virtual int colliding_number() = 0;
+  /// Ids of vehicles that entered / left the network during the last step (written into `out`).
+  virtual void departed_ids(std::vector<std::string>& out) = 0;
+  virtual void arrived_ids(std::vector<std::string>& out) = 0;
+  virtual int arrived_number() = 0;
+};
+
+}  // namespace cavg::sim

@@ -1,0 +1,626 @@
+#include "cavg/env/sumo_env.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <functional>
+
+#include "cavg/common/error.hpp"
+#include "cavg/sim/libsumo_session.hpp"
+
+namespace cavg::env {
+
+// ---------------------------------------------------------------------------------------------
+// IdIndex
+
+IdIndex::IdIndex(int capacity) {
+  size_t n = 16;
+  while (n < static_cast<size_t>(capacity) * 2) n <<= 1;
+  table_.assign(n, -1);
+  mask_ = n - 1;
+}
+
+void IdIndex::clear() { std::fill(table_.begin(), table_.end(), -1); }
+
+void IdIndex::insert(const std::vector<std::string>& ids, int rec) {
+  size_t h = std::hash<std::string_view>{}(ids[rec]) & mask_;
+  for (size_t probe = 0; probe <= mask_; ++probe, h = (h + 1) & mask_) {
+    if (table_[h] < 0 || table_[h] == rec) {
+      table_[h] = rec;
+      return;
+    }
+  }
+  throw RuntimeError("vehicle id index full");
+}
+
+int IdIndex::find(const std::vector<std::string>& ids, std::string_view id) const {
+  size_t h = std::hash<std::string_view>{}(id) & mask_;
+  for (size_t probe = 0; probe <= mask_; ++probe, h = (h + 1) & mask_) {
+    const int r = table_[h];
+    if (r < 0) return -1;
+    if (ids[r] == id) return r;
+  }
+  return -1;
+}
+
+void IdIndex::erase(const std::vector<std::string>& ids, std::string_view id) {
+  size_t h = std::hash<std::string_view>{}(id) & mask_;
+  size_t probe = 0;
+  for (; probe <= mask_; ++probe, h = (h + 1) & mask_) {
+    if (table_[h] < 0) return;
+    if (ids[table_[h]] == id) break;
+  }
+  if (probe > mask_) return;
+  // Backward-shift deletion keeps probe chains intact without tombstones.
+  size_t hole = h;
+  size_t j = h;
+  while (true) {
+    j = (j + 1) & mask_;
+    if (table_[j] < 0) break;
+    const size_t home = std::hash<std::string_view>{}(ids[table_[j]]) & mask_;
+    // Move table_[j] into the hole if its home is not cyclically in (hole, j].
+    const bool in_range = (hole <= j) ? (home > hole && home <= j) : (home > hole || home <= j);
+    if (!in_range) {
+      table_[hole] = table_[j];
+      hole = j;
+    }
+  }
+  table_[hole] = -1;
+}
+
+// ---------------------------------------------------------------------------------------------
+// construction
+
+namespace {
+
+double speed_limit_of(const Config& cfg) {
+  switch (cfg.scenario.name) {
+    case ScenarioName::kRing:
+      return cfg.scenario.ring.speed_limit_mps;
+    case ScenarioName::kFigureEight:
+      return cfg.scenario.figure_eight.speed_limit_mps;
+    case ScenarioName::kMerge:
+    default:
+      return cfg.scenario.merge.speed_limit_mps;
+  }
+}
+
+std::string fmt(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.6f", v);
+  return buf;
+}
+
+constexpr double kLeaderRangeM = 2000.0;
+constexpr double kMovingSpeedMps = 0.1;  ///< "moves" for the time-headway statistics
+
+}  // namespace
+
+SumoMultiAgentEnv::SumoMultiAgentEnv(const Config& cfg, const std::string& work_dir)
+    : graph_(cfg.traffic.max_agents) {
+  owned_sim_ = std::make_unique<sim::LibsumoSession>();
+  sim_ = owned_sim_.get();
+  init(cfg, work_dir);
+}
+
+SumoMultiAgentEnv::SumoMultiAgentEnv(const Config& cfg, const std::string& work_dir,
+                                     sim::TrafficSim& sim)
+    : graph_(cfg.traffic.max_agents) {
+  sim_ = &sim;
+  init(cfg, work_dir);
+}
+
+SumoMultiAgentEnv::~SumoMultiAgentEnv() {
+  if (owned_sim_) {
+    try {
+      owned_sim_->close();
+    } catch (...) {
+    }
+  }
+}
+
+const std::vector<std::string>& SumoMultiAgentEnv::sumo_args() const { return sim_->args(); }
+const std::string& SumoMultiAgentEnv::sumo_version() const { return sim_->version(); }
+
+void SumoMultiAgentEnv::init(const Config& cfg, const std::string& work_dir) {
+  cfg_ = cfg;
+  work_dir_ = work_dir;
+  if (cfg.traffic.max_agents < 1) throw ConfigError(cfg.source, "traffic.max_agents", "must be >= 1");
+  dims_.max_agents = cfg.traffic.max_agents;
+  dims_.obs_dim = cfg.env.cav_relative_features ? 10 : 6;
+  dims_.max_neighbors = cfg.graph.max_neighbors;
+  dims_.action_min = static_cast<float>(cfg.env.action_min_mps2);
+  dims_.action_max = static_cast<float>(cfg.env.action_max_mps2);
+  dims_.horizon = cfg.env.horizon;
+  dt_s_ = cfg.env.sim_step_s;
+  v_max_ = speed_limit_of(cfg);
+  idm_ = sim::IdmParams::from(cfg.human);
+  graph_params_ = GraphParams::from(cfg.graph, cfg.env.target_speed_mps);
+  reward_params_ = RewardParams::from(cfg);
+  speed_mode_ = cfg.scenario.name == ScenarioName::kMerge ? 9 : 1;
+  multi_lane_ = (cfg.scenario.name == ScenarioName::kRing && cfg.scenario.ring.lanes > 1) ||
+                (cfg.scenario.name == ScenarioName::kFigureEight &&
+                 cfg.scenario.figure_eight.lanes > 1) ||
+                (cfg.scenario.name == ScenarioName::kMerge &&
+                 (cfg.scenario.merge.highway_lanes > 1 || cfg.scenario.merge.merge_lanes > 1));
+  cav_control_ = cfg.method.name != MethodName::kIdm;
+
+  const int a = dims_.max_agents, k = dims_.neighbor_slots();
+  out_.obs = RowMatXf::Zero(a, dims_.obs_dim);
+  out_.central_obs = RowMatXf::Zero(1, dims_.central_obs_dim());
+  out_.alive = Eigen::VectorXf::Zero(a);
+  out_.nbr_idx = RowMatXi::Constant(a, k, -1);
+  out_.nbr_w = RowMatXf::Zero(a, k);
+  slot_x_ = Eigen::VectorXd::Zero(a);
+  slot_y_ = Eigen::VectorXd::Zero(a);
+  slot_v_ = Eigen::VectorXd::Zero(a);
+  slot_rec_.assign(a, -1);
+
+  capacity_ = cfg.scenario.name == ScenarioName::kMerge ? 1024 : std::max(cfg.traffic.vehicles, 1);
+  ids_.assign(capacity_, std::string());
+  lane_buf_.assign(capacity_, std::string());
+  for (auto& s : ids_) s.reserve(48);
+  for (auto& s : lane_buf_) s.reserve(48);
+  vehs_.assign(capacity_, Veh{});
+  free_.reserve(capacity_);
+  active_.reserve(capacity_);
+  index_ = IdIndex(capacity_);
+  departed_buf_.reserve(64);
+  arrived_buf_.reserve(64);
+  str_buf_.reserve(64);
+  type_buf_.reserve(64);
+  records_.assign(capacity_, VehicleRecord{});
+  for (auto& r : records_) {
+    r.id.reserve(48);
+    r.edge.reserve(48);
+  }
+
+  // The network of a fixed-length scenario is built once here; a ring length range is built per
+  // drawn length at reset (cached).
+  const bool range =
+      cfg.scenario.name == ScenarioName::kRing && cfg.scenario.ring.length_is_range();
+  prepare_network(range ? cfg.scenario.ring.length_max_m : cfg.scenario.ring.length_min_m);
+
+  double v_cap = v_max_;
+  for (const auto& t : spec_.vtypes) v_cap = std::max(v_cap, t.max_speed_mps);
+  const double a_abs_max = std::max(std::abs(cfg.env.action_min_mps2),
+                                    std::abs(cfg.env.action_max_mps2));
+  collision_penalty_ =
+      cfg.env.collision_penalty < 0.0
+          ? default_collision_penalty(reward_params_, cfg.env.horizon, v_cap, a_abs_max)
+          : -cfg.env.collision_penalty;
+}
+
+void SumoMultiAgentEnv::prepare_network(double ring_length_m) {
+  const bool ring = cfg_.scenario.name == ScenarioName::kRing;
+  const long key = ring ? std::lround(ring_length_m) : 0;
+  auto it = nets_.find(key);
+  if (it == nets_.end()) {
+    CachedNet net;
+    net.spec = ring ? scenario::build_ring(cfg_, static_cast<double>(key))
+                    : scenario::build_scenario(cfg_);
+    const std::string dir =
+        (std::filesystem::path(work_dir_) /
+         (ring ? net.spec.name + "_L" + std::to_string(key) : net.spec.name))
+            .string();
+    std::filesystem::create_directories(dir);
+    net.files = scenario::write_scenario(net.spec, dir, cfg_.sumo.netconvert);
+    net.layout = scenario::read_layout(net.files.net_xml, net.spec);
+    it = nets_.emplace(key, std::move(net)).first;
+  }
+  if (net_ == &it->second) return;
+  net_ = &it->second;
+  ring_length_m_ = ring ? static_cast<double>(key) : 0.0;
+  spec_ = net_->spec;
+  layout_ = net_->layout;
+
+  // Edge and lane tables of this network.
+  edges_.clear();
+  lanes_.clear();
+  lane_index_.clear();
+  loop_route_ids_.clear();
+  std::unordered_map<std::string, int> edge_of;
+  auto edge_idx = [&](const std::string& eid) {
+    auto e = edge_of.find(eid);
+    if (e != edge_of.end()) return e->second;
+    EdgeInfo info;
+    info.id = eid;
+    auto off = layout_.edge_offset_m.find(eid);
+    info.offset_m = off != layout_.edge_offset_m.end() ? off->second : 0.0;
+    edges_.push_back(info);
+    edge_of.emplace(eid, static_cast<int>(edges_.size()) - 1);
+    return static_cast<int>(edges_.size()) - 1;
+  };
+  for (const auto& [lane_id, len] : layout_.lane_length_m) {
+    (void)len;
+    const size_t us = lane_id.rfind('_');
+    const std::string eid = us == std::string::npos ? lane_id : lane_id.substr(0, us);
+    LaneInfo li;
+    li.edge = edge_idx(eid);
+    li.lane = us == std::string::npos ? 0 : std::atoi(lane_id.c_str() + us + 1);
+    li.internal = !lane_id.empty() && lane_id[0] == ':';
+    lanes_.push_back(li);
+    lane_index_.emplace(lane_id, static_cast<int>(lanes_.size()) - 1);
+  }
+  if (spec_.closed) {
+    std::unordered_map<std::string, const scenario::RouteSpec*> route_of;
+    for (const auto& r : spec_.routes) route_of.emplace(r.id, &r);
+    for (const auto& [eid, rid] : spec_.loop_route_of_edge) {
+      const int e = edge_idx(eid);
+      auto r = route_of.find(rid);
+      if (r == route_of.end() || r->second->edges.empty())
+        throw RuntimeError("scenario '" + spec_.name + "': loop route '" + rid + "' of edge '" +
+                           eid + "' is missing");
+      loop_route_ids_.push_back(rid);
+      edges_[e].loop_route = static_cast<int>(loop_route_ids_.size()) - 1;
+      edges_[e].loop_last_edge = edge_idx(r->second->edges.back());
+    }
+  }
+  type_length_m_.clear();
+  for (const auto& t : spec_.vtypes) type_length_m_[t.id] = t.length_m;
+  if (spec_.closed && static_cast<int>(spec_.vehicles.size()) > capacity_)
+    throw RuntimeError("scenario has more initial vehicles than traffic.vehicles");
+}
+
+// ---------------------------------------------------------------------------------------------
+// episode
+
+const EnvOutput& SumoMultiAgentEnv::reset(std::uint64_t seed) {
+  sumo_seed_ = static_cast<int>(sim::stream_seed(seed, sim::EpisodeStream::kSumo) % 2147483648ULL);
+  noise_rng_.seed(sim::stream_seed(seed, sim::EpisodeStream::kNoise));
+  normal_.reset();
+  if (cfg_.scenario.name == ScenarioName::kRing && cfg_.scenario.ring.length_is_range()) {
+    std::mt19937_64 len_rng(sim::stream_seed(seed, sim::EpisodeStream::kRingLength));
+    const long lo = std::lround(std::ceil(cfg_.scenario.ring.length_min_m));
+    const long hi = std::lround(std::floor(cfg_.scenario.ring.length_max_m));
+    std::uniform_int_distribution<long> dist(lo, std::max(lo, hi));
+    prepare_network(static_cast<double>(dist(len_rng)));
+  }
+
+  const std::vector<std::string> args = {"sumo",
+                                         "-c",
+                                         net_->files.sumocfg,
+                                         "--step-length",
+                                         fmt(dt_s_),
+                                         "--seed",
+                                         std::to_string(sumo_seed_),
+                                         "--time-to-teleport",
+                                         "-1",
+                                         "--collision.check-junctions",
+                                         "true",
+                                         "--collision.action",
+                                         "warn",
+                                         "--collision.mingap-factor",
+                                         "0",
+                                         "--no-step-log",
+                                         "true",
+                                         "--no-warnings",
+                                         "true"};
+  sim_->start(args);
+
+  // Empty vehicle table.
+  active_.clear();
+  free_.clear();
+  for (int r = capacity_ - 1; r >= 0; --r) free_.push_back(r);
+  index_.clear();
+  std::fill(slot_rec_.begin(), slot_rec_.end(), -1);
+  next_slot_ = 0;
+  controlling_ = false;
+  collided_ = false;
+  arrived_total_ = 0;
+  arrived_step_ = 0;
+  collisions_step_ = 0;
+  out_.step = 0;
+  out_.reward = 0.0f;
+  out_.done = false;
+  out_.collided = false;
+
+  if (spec_.closed) {
+    for (const auto& v : spec_.vehicles) {
+      sim::VehicleInsert ins;
+      ins.id = v.id;
+      ins.route_id = v.route_id;
+      ins.type_id = v.cav ? "cav" : "human";
+      ins.depart_lane = std::to_string(v.lane);
+      ins.depart_pos = fmt(v.pos_m);
+      ins.depart_speed = fmt(v.speed_mps);
+      sim_->add_vehicle(ins);
+    }
+  }
+  // Insertion step: vehicles added "now" enter at the end of it without moving.
+  sim_->step();
+  if (sim_->colliding_number() > 0) collided_ = true;
+  register_departed();
+  read_state();
+  if (spec_.closed && active_.size() != spec_.vehicles.size()) {
+    throw RuntimeError("scenario '" + spec_.name + "': only " + std::to_string(active_.size()) +
+                       " of " + std::to_string(spec_.vehicles.size()) +
+                       " initial vehicles could be inserted");
+  }
+  for (int k = 0; k < cfg_.env.warmup_steps && !collided_; ++k) sim_step(nullptr);
+  controlling_ = true;
+  assign_new_slots();
+  arrived_step_ = 0;
+  collisions_step_ = 0;
+  write_output();
+  out_.reward = 0.0f;
+  out_.done = collided_;
+  out_.collided = collided_;
+  return out_;
+}
+
+const EnvOutput& SumoMultiAgentEnv::step(const Eigen::Ref<const Eigen::VectorXf>& actions) {
+  if (out_.done) throw RuntimeError("SumoMultiAgentEnv::step called after the episode ended");
+  if (actions.size() != dims_.max_agents)
+    throw RuntimeError("SumoMultiAgentEnv::step: actions must have max_agents entries");
+  arrived_step_ = 0;
+  collisions_step_ = 0;
+  for (int k = 0; k < cfg_.env.sims_per_step && !collided_; ++k) sim_step(&actions);
+  ++out_.step;
+  write_output();
+  out_.done = collided_ || out_.step >= dims_.horizon;
+  out_.collided = collided_;
+  if (collided_) out_.reward += static_cast<float>(collision_penalty_);
+  return out_;
+}
+
+void SumoMultiAgentEnv::sim_step(const Eigen::Ref<const Eigen::VectorXf>* actions) {
+  const bool policy = actions != nullptr && controlling_ && cav_control_;
+  const double noise_std = sim::idm_noise_std(idm_, dt_s_);
+  for (const int r : active_) {
+    Veh& h = vehs_[r];
+    h.commanded = false;
+    if (lanes_[h.lane_ref].internal) {
+      // Inside a junction SUMO drives (as in Flow): release any speed hold.
+      if (h.speed_held) {
+        sim_->set_speed(ids_[r], -1.0);
+        h.speed_held = false;
+      }
+      continue;
+    }
+    double a;
+    if (policy && h.slot >= 0) {
+      a = std::clamp(static_cast<double>((*actions)[h.slot]), cfg_.env.action_min_mps2,
+                     cfg_.env.action_max_mps2);
+    } else {
+      const bool has_leader = h.leader >= 0;
+      a = sim::idm_accel(idm_, h.v, has_leader ? vehs_[h.leader].v : 0.0, h.gap, has_leader);
+      if (noise_std > 0.0) a += noise_std * normal_(noise_rng_);
+    }
+    sim_->set_speed(ids_[r], sim::next_speed(h.v, a, dt_s_));
+    h.speed_held = true;
+    h.a_cmd = a;
+    h.commanded = true;
+  }
+  sim_->step();
+  const int colliding = sim_->colliding_number();
+  if (colliding > 0) {
+    collided_ = true;
+    collisions_step_ += (colliding + 1) / 2;
+  }
+  if (!spec_.closed) {
+    remove_arrived();
+    register_departed();
+  }
+  read_state();
+  if (controlling_) assign_new_slots();
+}
+
+void SumoMultiAgentEnv::register_departed() {
+  sim_->departed_ids(departed_buf_);
+  for (const std::string& id : departed_buf_) {
+    if (free_.empty())
+      throw RuntimeError("vehicle table full (" + std::to_string(capacity_) + " vehicles)");
+    const int r = free_.back();
+    free_.pop_back();
+    ids_[r] = id;
+    vehs_[r] = Veh{};
+    Veh& h = vehs_[r];
+    sim_->type_id(id, type_buf_);
+    h.cav = type_buf_ == "cav";
+    h.min_gap_m = sim_->type_min_gap_m(type_buf_);
+    auto len = type_length_m_.find(type_buf_);
+    h.length_m = len != type_length_m_.end() ? len->second : 5.0;
+    sim_->set_speed_mode(id, speed_mode_);
+    if (h.cav && multi_lane_) sim_->set_lane_change_mode(id, 512);
+    index_.insert(ids_, r);
+    active_.push_back(r);
+  }
+}
+
+void SumoMultiAgentEnv::remove_arrived() {
+  if (sim_->arrived_number() == 0) return;
+  sim_->arrived_ids(arrived_buf_);
+  for (const std::string& id : arrived_buf_) {
+    const int r = index_.find(ids_, id);
+    if (r < 0) continue;
+    index_.erase(ids_, id);
+    Veh& h = vehs_[r];
+    if (h.slot >= 0) slot_rec_[h.slot] = -1;
+    h.slot = -1;
+    active_.erase(std::find(active_.begin(), active_.end(), r));
+    free_.push_back(r);
+    ++arrived_step_;
+    ++arrived_total_;
+  }
+}
+
+void SumoMultiAgentEnv::read_state() {
+  for (const int r : active_) {
+    Veh& h = vehs_[r];
+    const std::string& id = ids_[r];
+    h.v_prev = h.v;
+    h.v = sim_->speed_mps(id);
+    h.lane_pos = sim_->lane_position_m(id);
+    std::string& lane = lane_buf_[r];
+    sim_->lane_id(id, str_buf_);
+    if (h.lane_ref < 0 || str_buf_ != lane) {
+      lane.swap(str_buf_);
+      auto li = lane_index_.find(lane);
+      if (li == lane_index_.end())
+        throw SumoError("lane '" + lane + "' is not in the network layout", sim_->time_s(), id);
+      h.lane_ref = li->second;
+    }
+    sim_->position_xy(id, h.x, h.y);
+  }
+  for (const int r : active_) {
+    Veh& h = vehs_[r];
+    h.follower = -1;
+    h.follower_gap = 0.0;
+  }
+  for (const int r : active_) {
+    Veh& h = vehs_[r];
+    const double d = sim_->leader(ids_[r], kLeaderRangeM, str_buf_);
+    h.leader = d >= 0.0 ? index_.find(ids_, str_buf_) : -1;
+    h.gap = h.leader >= 0 ? d + h.min_gap_m : layout_.total_length_m;
+  }
+  for (const int r : active_) {
+    const Veh& h = vehs_[r];
+    if (h.leader < 0) continue;
+    Veh& l = vehs_[h.leader];
+    if (l.follower < 0 || h.gap < l.follower_gap) {
+      l.follower = r;
+      l.follower_gap = h.gap;
+    }
+  }
+  if (spec_.closed) {
+    // Continuous router: on the last edge of its route a vehicle gets the loop route of its edge.
+    for (const int r : active_) {
+      Veh& h = vehs_[r];
+      const LaneInfo& li = lanes_[h.lane_ref];
+      if (li.internal) continue;
+      if (h.route_last_edge >= 0 && li.edge != h.route_last_edge) continue;
+      const EdgeInfo& e = edges_[li.edge];
+      if (e.loop_route < 0) continue;
+      sim_->set_route_id(ids_[r], loop_route_ids_[e.loop_route]);
+      h.route_last_edge = e.loop_last_edge;
+    }
+  }
+}
+
+void SumoMultiAgentEnv::assign_new_slots() {
+  if (next_slot_ >= dims_.max_agents) return;
+  for (const int r : active_) {
+    Veh& h = vehs_[r];
+    if (!h.cav || h.slot >= 0 || h.slot_denied) continue;
+    if (next_slot_ >= dims_.max_agents) {
+      h.slot_denied = true;
+      continue;
+    }
+    h.slot = next_slot_++;
+    slot_rec_[h.slot] = r;
+  }
+}
+
+void SumoMultiAgentEnv::write_output() {
+  StepInfo& info = out_.info;
+  info = StepInfo{};
+  const double L = layout_.total_length_m > 0.0 ? layout_.total_length_m : 1.0;
+  double speed_sum = 0.0;
+  int cavs = 0;
+  int n = 0;
+  for (const int r : active_) {
+    const Veh& h = vehs_[r];
+    speed_sum += h.v;
+    cavs += h.cav ? 1 : 0;
+    VehicleRecord& rec = records_[n++];
+    rec.id = ids_[r];
+    rec.cav = h.cav;
+    const LaneInfo& li = lanes_[h.lane_ref];
+    const EdgeInfo& e = edges_[li.edge];
+    rec.edge = e.id;
+    rec.lane = li.lane;
+    rec.position_m = e.offset_m + h.lane_pos;
+    rec.x_m = h.x;
+    rec.y_m = h.y;
+    rec.speed_mps = h.v;
+    rec.accel_mps2 = h.is_new ? 0.0 : (h.v - h.v_prev) / (dt_s_ * cfg_.env.sims_per_step);
+  }
+  for (const int r : active_) vehs_[r].is_new = false;
+  info.vehicles = n;
+  info.cavs = cavs;
+  info.mean_speed_mps = n > 0 ? speed_sum / n : 0.0;
+  info.collisions = collisions_step_;
+  info.arrived = arrived_step_;
+  info.time_s = sim_->time_s();
+
+  // Agents.
+  const int d = dims_.obs_dim;
+  out_.obs.setZero();
+  out_.alive.setZero();
+  double a_sum = 0.0, h_sum = 0.0, h_min = 0.0;
+  int a_n = 0, h_n = 0;
+  for (int s = 0; s < dims_.max_agents; ++s) {
+    const int r = slot_rec_[s];
+    if (r < 0) continue;
+    const Veh& h = vehs_[r];
+    out_.alive[s] = 1.0f;
+    const LaneInfo& li = lanes_[h.lane_ref];
+    const double x = edges_[li.edge].offset_m + h.lane_pos;
+    const double v_lead = h.leader >= 0 ? vehs_[h.leader].v : v_max_;
+    const double v_follow = h.follower >= 0 ? vehs_[h.follower].v : 0.0;
+    const double gap_follow = h.follower >= 0 ? h.follower_gap : L;
+    auto o = out_.obs.row(s);
+    o[0] = static_cast<float>(x / L);
+    o[1] = static_cast<float>(h.v / v_max_);
+    o[2] = static_cast<float>((v_lead - h.v) / v_max_);
+    o[3] = static_cast<float>(h.gap / L);
+    o[4] = static_cast<float>((h.v - v_follow) / v_max_);
+    o[5] = static_cast<float>(gap_follow / L);
+    if (d == 10) {
+      // Nearest leading / following CAV along the leader chain.
+      double dist = h.gap;
+      int k = h.leader;
+      int guard = 0;
+      while (k >= 0 && k != r && !vehs_[k].cav && guard++ < capacity_) {
+        dist += vehs_[k].length_m + vehs_[k].gap;
+        k = vehs_[k].leader;
+      }
+      const bool lead_ok = k >= 0 && k != r && vehs_[k].cav;
+      o[6] = static_cast<float>(((lead_ok ? vehs_[k].v : v_max_) - h.v) / v_max_);
+      o[7] = static_cast<float>((lead_ok ? std::min(dist, L) : L) / L);
+      dist = h.follower_gap;
+      k = h.follower;
+      guard = 0;
+      while (k >= 0 && k != r && !vehs_[k].cav && guard++ < capacity_) {
+        dist += vehs_[k].length_m + vehs_[k].follower_gap;
+        k = vehs_[k].follower;
+      }
+      const bool follow_ok = k >= 0 && k != r && vehs_[k].cav;
+      o[8] = static_cast<float>((h.v - (follow_ok ? vehs_[k].v : 0.0)) / v_max_);
+      o[9] = static_cast<float>((follow_ok ? std::min(dist, L) : L) / L);
+    }
+    slot_x_[s] = h.x;
+    slot_y_[s] = h.y;
+    slot_v_[s] = h.v;
+    if (h.commanded) {
+      a_sum += std::abs(h.a_cmd);
+      ++a_n;
+    }
+    if (h.leader >= 0 && h.v > kMovingSpeedMps) {
+      const double th = h.gap / h.v;
+      h_min = h_n == 0 ? th : std::min(h_min, th);
+      h_sum += th;
+      ++h_n;
+    }
+  }
+  info.cav_accel_abs_mps2 = a_n > 0 ? a_sum / a_n : 0.0;
+  info.mean_time_headway_s = h_n > 0 ? h_sum / h_n : 0.0;
+  info.min_time_headway_s = h_min;
+
+  // Centralised observation: obs flattened row-major, then the mask.
+  const int a = dims_.max_agents;
+  out_.central_obs.leftCols(a * d) = Eigen::Map<const Eigen::RowVectorXf>(out_.obs.data(), a * d);
+  out_.central_obs.rightCols(a) = out_.alive.transpose();
+
+  graph_.build(graph_params_, out_.alive, slot_x_, slot_y_, slot_v_, out_.nbr_idx, out_.nbr_w);
+
+  const double r = reward_params_.merge
+                       ? merge_reward(reward_params_, info.mean_speed_mps,
+                                      info.mean_time_headway_s, h_n > 0)
+                       : closed_reward(reward_params_, info.mean_speed_mps,
+                                       info.cav_accel_abs_mps2);
+  out_.reward = static_cast<float>(r);
+}
+
+}  // namespace cavg::env

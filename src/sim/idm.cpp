@@ -1,0 +1,58 @@
+#include "cavg/sim/idm.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "cavg/common/seeds.hpp"
+
+namespace cavg::sim {
+
+IdmParams IdmParams::from(const HumanConfig& h) {
+  IdmParams p;
+  p.v0_mps = h.v0_mps;
+  p.time_headway_s = h.time_headway_s;
+  p.a_max_mps2 = h.a_max_mps2;
+  p.b_mps2 = h.b_mps2;
+  p.delta = h.delta;
+  p.s0_m = h.s0_m;
+  p.noise_std_mps2 = h.noise_std;
+  p.noise_scaling = h.noise_scaling;
+  return p;
+}
+
+double idm_accel(const IdmParams& p, double v_mps, double v_lead_mps, double gap_m,
+                 bool has_leader) {
+  const double free_term = 1.0 - std::pow(v_mps / p.v0_mps, p.delta);
+  if (!has_leader) return p.a_max_mps2 * free_term;
+  const double s = std::max(gap_m, 1e-3);
+  const double dyn = v_mps * p.time_headway_s +
+                     v_mps * (v_mps - v_lead_mps) / (2.0 * std::sqrt(p.a_max_mps2 * p.b_mps2));
+  const double s_star = p.s0_m + std::max(0.0, dyn);
+  const double ratio = s_star / s;
+  return p.a_max_mps2 * (free_term - ratio * ratio);
+}
+
+double idm_noise_std(const IdmParams& p, double dt_s) {
+  return p.noise_scaling == NoiseScaling::kSqrtDt ? std::sqrt(dt_s) * p.noise_std_mps2
+                                                  : p.noise_std_mps2;
+}
+
+double idm_equilibrium_speed(const IdmParams& p, double length_m, int n, double veh_length_m) {
+  const double s = length_m / n - veh_length_m;
+  if (s <= p.s0_m) return 0.0;
+  // f(v) = (s0 + v T) / sqrt(1 - (v/v0)^delta) - s is increasing on [0, v0).
+  double lo = 0.0, hi = p.v0_mps * (1.0 - 1e-12);
+  for (int it = 0; it < 200; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    const double f =
+        (p.s0_m + mid * p.time_headway_s) / std::sqrt(1.0 - std::pow(mid / p.v0_mps, p.delta)) - s;
+    (f > 0.0 ? hi : lo) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+std::uint64_t stream_seed(std::uint64_t episode_seed, EpisodeStream stream) {
+  return mix64(mix64(episode_seed) ^ static_cast<std::uint64_t>(stream));
+}
+
+}  // namespace cavg::sim

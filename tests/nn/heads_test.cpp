@@ -1,0 +1,126 @@
+// GCC 12.2 false positive in Eigen's AVX-512 kernels (see src/nn/*.cpp); before any Eigen include.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
+#include "cavg/nn/heads.hpp"
+
+#include "nn_test_util.hpp"
+
+namespace cavg::nn {
+namespace {
+
+using test::expect_input_grad;
+using test::expect_param_grads;
+using test::random_mat;
+
+TEST(GaussianHead, MeanLogProbAndEntropyHandComputed) {
+  std::mt19937_64 rng(1);
+  ParamStore store;
+  GaussianHeadSettings s;
+  s.action_dim = 1;
+  s.action_min = -3.0f;
+  s.action_max = 1.0f;  // scale 2, offset -1
+  s.init_log_std = std::log(0.5f);
+  GaussianHead head(store, "pi", 2, s, rng);
+  store.get("pi.mean.w").value.setZero();
+  store.get("pi.mean.b").value << 0.5f;
+  const Mat x = Mat::Zero(2, 2);
+  const Mat& mean = head.forward(x);
+  const float mu = 2.0f * std::tanh(0.5f) - 1.0f;
+  EXPECT_FLOAT_EQ(mean(0, 0), mu);
+  Mat a(2, 1);
+  a << mu, mu + 1.0f;
+  Mat lp(2, 1);
+  head.log_prob(a, lp);
+  // N(a | mu, 0.25): log p = -0.5 ((a - mu) / 0.5)^2 - log 0.5 - 0.5 log(2 pi).
+  EXPECT_NEAR(lp(0, 0), -std::log(0.5) - 0.5 * std::log(2.0 * M_PI), 1e-5);
+  EXPECT_NEAR(lp(1, 0), -2.0 - std::log(0.5) - 0.5 * std::log(2.0 * M_PI), 1e-5);
+  EXPECT_NEAR(head.entropy(), 0.5 * std::log(2.0 * M_PI * std::exp(1.0) * 0.25), 1e-5);
+}
+
+TEST(GaussianHead, MeanStaysInsideActionBounds) {
+  std::mt19937_64 rng(2);
+  ParamStore store;
+  GaussianHeadSettings s;
+  s.action_dim = 2;
+  s.action_min = -3.0f;
+  s.action_max = 2.0f;
+  s.mean_init_gain = 50.0f;  // saturate
+  GaussianHead head(store, "pi", 3, s, rng);
+  const Mat& mean = head.forward(random_mat(50, 3, 10.0f, rng));
+  EXPECT_GE(mean.minCoeff(), -3.0f);
+  EXPECT_LE(mean.maxCoeff(), 2.0f);
+  EXPECT_LT(mean.minCoeff(), -2.5f);
+  EXPECT_GT(mean.maxCoeff(), 1.5f);
+}
+
+TEST(GaussianHead, BackwardMatchesFiniteDifferences) {
+  std::mt19937_64 rng(3);
+  ParamStore store;
+  GaussianHeadSettings s;
+  s.action_dim = 2;
+  s.action_min = -2.0f;
+  s.action_max = 3.0f;
+  s.init_log_std = -0.3f;
+  s.mean_init_gain = 1.0f;
+  GaussianHead head(store, "pi", 4, s, rng);
+  store.get("pi.log_std").value << -0.3f, 0.2f;
+  fill_uniform(store.get("pi.mean.b").value, 0.5f, rng);
+  const int n = 7;
+  Mat x = random_mat(n, 4, 1.0f, rng);
+  const Mat actions = random_mat(n, 2, 2.0f, rng);
+  const Mat g = random_mat(n, 1, 1.0f, rng);  // dL/dlogp_i
+  const float c_ent = -0.7f;                   // L += c_ent * sum_i entropy_i
+  auto loss = [&]() {
+    head.forward(x);
+    Mat lp(n, 1);
+    head.log_prob(actions, lp);
+    return test::weighted_sum(lp, g) + c_ent * n * static_cast<double>(head.entropy());
+  };
+  expect_param_grads(store, loss, [&]() {
+    store.zero_grad();
+    head.forward(x);
+    head.backward(actions, g, c_ent * n);
+  });
+  head.forward(x);
+  const Mat dx = head.backward(actions, g, c_ent * n);
+  expect_input_grad(x, dx, loss);
+}
+
+TEST(GaussianHead, SampleIsDeterministicAndHasTheRightSpread) {
+  std::mt19937_64 rng(4);
+  ParamStore store;
+  GaussianHeadSettings s;
+  s.init_log_std = std::log(0.3f);
+  GaussianHead head(store, "pi", 1, s, rng);
+  head.forward(Mat::Zero(20000, 1));
+  Mat a1(20000, 1), a2(20000, 1);
+  std::mt19937_64 r1(9), r2(9);
+  head.sample(r1, a1);
+  head.sample(r2, a2);
+  EXPECT_TRUE(a1 == a2);
+  const double mean = a1.cast<double>().mean();
+  const double sd = std::sqrt((a1.cast<double>().array() - mean).square().mean());
+  EXPECT_NEAR(mean, head.mean()(0, 0), 0.01);
+  EXPECT_NEAR(sd, 0.3, 0.01);
+}
+
+TEST(ValueHead, GradientsMatchFiniteDifferences) {
+  std::mt19937_64 rng(5);
+  ParamStore store;
+  ValueHead vf(store, "vf", 5, rng);
+  Mat x = random_mat(6, 5, 1.0f, rng);
+  const Mat r = random_mat(6, 1, 1.0f, rng);
+  auto loss = [&]() { return test::weighted_sum(vf.forward(x), r); };
+  expect_param_grads(store, loss, [&]() {
+    store.zero_grad();
+    vf.forward(x);
+    vf.backward(r);
+  });
+  vf.forward(x);
+  const Mat dx = vf.backward(r);
+  expect_input_grad(x, dx, loss);
+  EXPECT_EQ(vf.forward(x).cols(), 1);
+}
+
+}  // namespace
+}  // namespace cavg::nn

@@ -22,7 +22,8 @@ IdmParams IdmParams::from(const HumanConfig& h) {
 
 double idm_accel(const IdmParams& p, double v_mps, double v_lead_mps, double gap_m,
                  bool has_leader) {
-  const double free_term = 1.0 - std::pow(v_mps / p.v0_mps, p.delta);
+  const double r = v_mps / p.v0_mps;
+  const double free_term = 1.0 - (p.delta == 4.0 ? (r * r) * (r * r) : std::pow(r, p.delta));
   if (!has_leader) return p.a_max_mps2 * free_term;
   const double s = std::max(gap_m, 1e-3);
   const double dyn = v_mps * p.time_headway_s +

@@ -1,0 +1,101 @@
+// The PPO update of method.md section 3: advantage normalisation, epochs of shuffled minibatches of
+// whole frames, clipped surrogate, value loss, entropy bonus, Adam, global gradient clipping.
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "cavg/common/config.hpp"
+#include "cavg/nn/adam.hpp"
+#include "cavg/rl/policy.hpp"
+#include "cavg/rl/rollout.hpp"
+
+namespace cavg::rl {
+
+struct PpoSettings {
+  int epochs = 4;
+  int minibatch_frames = 1;   ///< frames per minibatch (train.minibatch / rows per frame, >= 1)
+  double clip = 0.2;          ///< epsilon
+  double vf_coef = 0.5;
+  double ent_coef = 0.0;
+  double max_grad_norm = 0.5; ///< <= 0: no clipping
+  bool normalize_advantages = true;
+  double lr = 3e-4;
+  double gamma = 0.99;
+  double gae_lambda = 0.95;
+};
+
+/// From cfg.train; minibatch frames = max(1, round(train.minibatch / rows_per_frame)) with
+/// rows_per_frame = max_agents for multi-agent policies (the matrix rows a frame occupies) and 1
+/// for the centralised policy.
+PpoSettings ppo_settings_from_config(const Config& cfg, int rows_per_frame);
+
+/// Statistics of one update, averaged over every minibatch of every epoch (explained_variance is
+/// of the rollout's values against its returns, before the update; lr is the rate used).
+struct PpoStats {
+  double policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_frac = 0;
+  double explained_variance = 0, grad_norm = 0, lr = 0;
+  int minibatches = 0;
+  /// Column names in metrics.csv order and the matching values.
+  static std::vector<std::string> names();
+  std::vector<double> values() const;
+};
+
+/// The loss of one minibatch over masked samples (n = sum(mask) > 0):
+///   ratio = exp(log_prob - old_log_prob)
+///   policy_loss = -(1/n) sum mask * min(ratio * adv, clip(ratio, 1-eps, 1+eps) * adv)
+///   value_loss  = (1/n) sum mask * 0.5 * (value - returns)^2      (no value clipping)
+///   entropy     = (1/n) sum mask * entropy_unit
+///   loss = policy_loss + vf_coef * value_loss - ent_coef * entropy
+/// d_* receive the gradient of `loss` w.r.t. log_prob, value, entropy (zero where mask = 0; the
+/// surrogate's gradient is zero where the clipped term is the smaller, i.e. ratio > 1+eps with
+/// adv > 0 or ratio < 1-eps with adv < 0). approx_kl = (1/n) sum mask ((ratio-1) - log ratio);
+/// clip_frac = share of masked samples with |ratio - 1| > eps.
+struct PpoLoss {
+  double loss = 0, policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_frac = 0;
+};
+PpoLoss ppo_loss(const Eigen::Ref<const Eigen::VectorXf>& log_prob,
+                 const Eigen::Ref<const Eigen::VectorXf>& old_log_prob,
+                 const Eigen::Ref<const Eigen::VectorXf>& advantages,
+                 const Eigen::Ref<const Eigen::VectorXf>& value,
+                 const Eigen::Ref<const Eigen::VectorXf>& returns,
+                 const Eigen::Ref<const Eigen::VectorXf>& entropy,
+                 const Eigen::Ref<const Eigen::VectorXf>& mask, const PpoSettings& settings,
+                 Eigen::VectorXf& d_log_prob, Eigen::VectorXf& d_value, Eigen::VectorXf& d_entropy);
+
+/// 1 - Var(returns - values) / Var(returns) over masked entries (0 when Var(returns) = 0).
+double explained_variance(const Eigen::Ref<const RowMatXf>& values,
+                          const Eigen::Ref<const RowMatXf>& returns,
+                          const Eigen::Ref<const RowMatXf>& mask, int rows);
+
+/// Owns the optimiser and the minibatch RNG of one policy.
+class PpoLearner {
+ public:
+  /// `minibatch_seed` seeds the shuffling RNG (derive_seed(seed, kMinibatch, 0) in the trainer).
+  PpoLearner(ActorCritic& policy, const PpoSettings& settings, std::uint64_t minibatch_seed);
+  /// Computes advantages (GAE) in `buffer`, normalises them (mean/std over masked units of the
+  /// whole rollout, when enabled) and runs the epochs. Throws cavg::RuntimeError "update <k>:
+  /// non-finite <statistic>" when the loss or the gradient norm is NaN/Inf (before that minibatch's
+  /// optimiser step). `update_index` (1-based) only names the update in messages.
+  PpoStats update(RolloutBuffer& buffer, int update_index);
+
+  nn::Adam& adam() { return adam_; }
+  std::mt19937_64& rng() { return rng_; }
+  const PpoSettings& settings() const { return settings_; }
+
+ private:
+  ActorCritic& policy_;
+  PpoSettings settings_;
+  nn::Adam adam_;
+  std::mt19937_64 rng_;
+  FrameBatch batch_;
+  EvalOutput eval_;
+  std::vector<int> order_, ids_;
+  Eigen::VectorXf old_lp_, adv_, ret_, mask_, d_lp_, d_v_, d_ent_;
+};
+
+}  // namespace cavg::rl

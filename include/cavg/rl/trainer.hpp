@@ -1,0 +1,69 @@
+// The on-policy training loop (marl_cavg, mappo, ppo): rollouts of whole episodes, PPO updates,
+// metrics.csv, checkpoints and exact resume; loading a trained policy for evaluation.
+//
+// Run directory written by train() (interface.md):
+//   <out>/metrics.csv            one row per update, rewritten atomically after every update
+//   <out>/checkpoints/latest.ckpt  parameters, Adam state and a blob holding the counters (update,
+//                                episodes, env steps, cumulative wall time) and the RNG states;
+//                                written atomically every train.checkpoint_every updates, at the
+//                                end and on a stop request.
+// config.yaml, sumo.txt and eval/ belong to the CLI.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "cavg/common/config.hpp"
+#include "cavg/env/multi_agent_env.hpp"
+#include "cavg/run/episodes.hpp"
+
+namespace cavg::rl {
+
+/// First columns of metrics.csv (interface.md), then PpoStats::names(), then "log_std_mean" and
+/// the throughput "env_steps_per_s". wall_s and env_steps_per_s are the only columns that are not
+/// deterministic.
+std::string metrics_header();
+
+struct TrainOptions {
+  std::string out_dir;  ///< run directory (created if missing)
+  bool resume = false;  ///< continue the run in out_dir from checkpoints/latest.ckpt
+  /// Polled between updates; when it returns true, a checkpoint is written and train() returns.
+  std::function<bool()> stop_requested;
+  /// Called after every update: (update index 1-based, total updates, that update's return_mean).
+  std::function<void(int, int, double)> progress;
+};
+
+struct TrainResult {
+  int updates = 0;        ///< updates completed in the run (including those before a resume)
+  int total_updates = 0;  ///< ceil(train.episodes / train.episodes_per_update)
+  int episodes = 0;
+  std::int64_t env_steps = 0;
+  bool stopped = false;   ///< returned early on a stop request
+  double last_return_mean = 0.0;
+  std::string checkpoint;  ///< path of the checkpoint written last
+};
+
+/// Trains cfg.method.name on `env` (whose dims() must match the config's scenario). Episode e
+/// (0-based over the run) uses seed derive_seed(cfg.seed, kTrainEpisodes, e); update k collects
+/// episodes [k*P, min((k+1)*P, train.episodes)) with P = train.episodes_per_update.
+/// Errors: ConfigError naming method.name for methods it cannot train (idm; ddpg/maddpg are
+/// off-policy); InputError naming the file when resuming from a directory that is not a run
+/// (no metrics.csv with the expected header, no checkpoint), from a checkpoint of another
+/// architecture or a corrupt/truncated one, or when metrics.csv holds fewer rows than the
+/// checkpoint's update count; InputError when a fresh run would overwrite an existing run in
+/// out_dir; RuntimeError on non-finite losses/gradients (nothing is written for that update).
+/// Nothing in out_dir is modified before the resume inputs are validated.
+TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions& options);
+
+/// Loads <run_dir>/checkpoints/latest.ckpt into the policy of cfg.method.name for `dims` and
+/// returns a deterministic (mean-action, clipped to the bounds) policy for run::run_episodes.
+/// InputError naming the file when it is missing, corrupt or of another architecture.
+run::PolicyFn load_policy(const std::string& run_dir, const Config& cfg,
+                          const env::EnvDims& dims);
+
+/// Path of the checkpoint train() writes in `run_dir`.
+std::string checkpoint_path(const std::string& run_dir);
+
+}  // namespace cavg::rl

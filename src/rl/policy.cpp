@@ -1,0 +1,412 @@
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12 false positive inside Eigen
+
+#include "cavg/rl/policy.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "cavg/common/error.hpp"
+#include "cavg/nn/heads.hpp"
+#include "cavg/nn/trunks.hpp"
+
+namespace cavg::rl {
+
+namespace {
+
+constexpr float kHalfLog2Pi = 0.91893853320467274f;  // 0.5 * log(2 pi)
+
+using Eigen::VectorXf;
+using nn::Mat;
+using nn::MatI;
+
+nn::GaussianHeadSettings head_settings(const Config& cfg, const env::EnvDims& dims, int action_dim) {
+  nn::GaussianHeadSettings s;
+  s.action_dim = action_dim;
+  s.action_min = dims.action_min;
+  s.action_max = dims.action_max;
+  s.init_log_std = static_cast<float>(cfg.model.init_log_std);
+  return s;
+}
+
+std::string dims_string(const char* method, const env::EnvDims& d) {
+  std::ostringstream os;
+  os << method << "(agents=" << d.max_agents << ",obs=" << d.obs_dim << ",K=" << d.neighbor_slots()
+     << ",a=[" << d.action_min << "," << d.action_max << "])";
+  return os.str();
+}
+
+/// Policies with one unit per agent slot (marl_cavg, mappo): shared head and per-row bookkeeping.
+class MultiAgentBase : public ActorCritic {
+ public:
+  explicit MultiAgentBase(const env::EnvDims& dims) : dims_(dims) {}
+  const env::EnvDims& dims() const override { return dims_; }
+  int units_per_frame() const override { return dims_.max_agents; }
+  void unit_mask(const Eigen::Ref<const VectorXf>& alive,
+                 Eigen::Ref<VectorXf> mask) const override {
+    mask = alive;
+  }
+  nn::ParamStore& params() override { return store_; }
+  float log_std_mean() const override { return pi_->log_std().mean(); }
+
+  void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result) override {
+    const int n = dims_.max_agents;
+    load_frame(out);
+    const Mat& h = actor_forward();
+    const Mat& mean = pi_->forward(h);
+    act_.resize(n, 1);
+    if (rng != nullptr) {
+      pi_->sample(*rng, act_);
+    } else {
+      act_ = mean;
+    }
+    lp_.resize(n, 1);
+    pi_->log_prob(act_, lp_);
+    const Mat& v = critic_forward();
+    result.actions = act_.col(0);
+    result.log_prob.resize(n);
+    result.value.resize(n);
+    for (int i = 0; i < n; ++i) {
+      const bool alive = out.alive(i) > 0.5f;
+      result.log_prob(i) = alive ? lp_(i, 0) : 0.0f;
+      result.value(i) = alive ? v(i, 0) : 0.0f;
+    }
+  }
+
+  void values(const env::EnvOutput& out, VectorXf& value) override {
+    load_frame(out);
+    const Mat& v = critic_forward();
+    value.resize(dims_.max_agents);
+    for (int i = 0; i < dims_.max_agents; ++i) value(i) = out.alive(i) > 0.5f ? v(i, 0) : 0.0f;
+  }
+
+  void evaluate(const FrameBatch& b, EvalOutput& result) override {
+    const Eigen::Index n = b.obs.rows();
+    load_batch(b);
+    const Mat& h = actor_forward();
+    pi_->forward(h);
+    lp_.resize(n, 1);
+    pi_->log_prob(b.actions, lp_);
+    result.log_prob = lp_.col(0);
+    result.entropy.setConstant(n, pi_->entropy());
+    const Mat& v = critic_forward();
+    result.value = v.col(0);
+  }
+
+  void backward(const FrameBatch& b, const Eigen::Ref<const VectorXf>& d_log_prob,
+                const Eigen::Ref<const VectorXf>& d_value,
+                const Eigen::Ref<const VectorXf>& d_entropy) override {
+    d_lp_ = d_log_prob;
+    const Mat& dx = pi_->backward(b.actions, d_lp_, d_entropy.sum(), true);
+    actor_backward(dx);
+    d_v_ = d_value;
+    const Mat& dc = vhead_->backward(d_v_, true);
+    critic_backward(dc);
+  }
+
+ protected:
+  /// Fills the per-row inputs from one env frame.
+  virtual void load_frame(const env::EnvOutput& out) = 0;
+  virtual void load_batch(const FrameBatch& b) = 0;
+  virtual const Mat& actor_forward() = 0;
+  virtual void actor_backward(const Mat& dx) = 0;
+  /// Critic trunk + value head forward on the loaded inputs.
+  virtual const Mat& critic_forward() = 0;
+  virtual void critic_backward(const Mat& dx) = 0;
+
+  env::EnvDims dims_;
+  nn::ParamStore store_;
+  std::unique_ptr<nn::GaussianHead> pi_;
+  std::unique_ptr<nn::ValueHead> vhead_;
+  Mat act_, lp_, d_lp_, d_v_;
+};
+
+class CavgPolicy final : public MultiAgentBase {
+ public:
+  CavgPolicy(const Config& cfg, const env::EnvDims& dims, std::uint64_t seed)
+      : MultiAgentBase(dims) {
+    std::mt19937_64 rng(seed);
+    nn::CavgTrunkSettings ts;
+    ts.obs_dim = dims.obs_dim;
+    ts.encoder_hidden = ts.encoder_out = ts.gcn_out = cfg.model.hidden;
+    ts.heads = cfg.model.heads;
+    ts.attention_dim = cfg.model.heads > 0 ? cfg.model.heads * cfg.model.head_dim : cfg.model.hidden;
+    ts.attention_out = cfg.model.hidden;
+    actor_ = std::make_unique<nn::CavgTrunk>(store_, "actor", ts, rng);
+    pi_ = std::make_unique<nn::GaussianHead>(store_, "actor.pi", actor_->out_dim(),
+                                             head_settings(cfg, dims, 1), rng);
+    critic_ = std::make_unique<nn::CavgTrunk>(store_, "critic", ts, rng);
+    vhead_ = std::make_unique<nn::ValueHead>(store_, "critic.v", critic_->out_dim(), rng);
+  }
+  std::string architecture() const override {
+    return dims_string("marl_cavg", dims_) + "|actor:" + actor_->architecture() +
+           "|critic:" + critic_->architecture();
+  }
+
+ protected:
+  void load_frame(const env::EnvOutput& out) override {
+    const int n = dims_.max_agents, k = dims_.neighbor_slots();
+    obs_.resize(n, dims_.obs_dim);
+    obs_ = out.obs;
+    idx_.resize(n, k);
+    w_.resize(n, k);
+    slots_to_rows(out.alive, out.nbr_idx, out.nbr_w, 0, idx_, w_);
+    src_obs_ = &obs_;
+    src_idx_ = &idx_;
+    src_w_ = &w_;
+  }
+  void load_batch(const FrameBatch& b) override {
+    src_obs_ = &b.obs;
+    src_idx_ = &b.nbr_idx;
+    src_w_ = &b.nbr_w;
+  }
+  const Mat& actor_forward() override { return actor_->forward(*src_obs_, *src_idx_, *src_w_); }
+  void actor_backward(const Mat& dx) override { actor_->backward(dx); }
+  const Mat& critic_forward() override {
+    return vhead_->forward(critic_->forward(*src_obs_, *src_idx_, *src_w_));
+  }
+  void critic_backward(const Mat& dx) override { critic_->backward(dx); }
+
+ private:
+  std::unique_ptr<nn::CavgTrunk> actor_, critic_;
+  Mat obs_, w_;
+  MatI idx_;
+  const Mat* src_obs_ = nullptr;
+  const MatI* src_idx_ = nullptr;
+  const Mat* src_w_ = nullptr;
+};
+
+class MappoPolicy final : public MultiAgentBase {
+ public:
+  MappoPolicy(const Config& cfg, const env::EnvDims& dims, std::uint64_t seed)
+      : MultiAgentBase(dims) {
+    std::mt19937_64 rng(seed);
+    nn::MlpTrunkSettings as;
+    as.in_dim = dims.obs_dim;
+    as.hidden = cfg.model.hidden;
+    as.layers = 2;
+    actor_ = std::make_unique<nn::MlpTrunk>(store_, "actor", as, rng);
+    pi_ = std::make_unique<nn::GaussianHead>(store_, "actor.pi", actor_->out_dim(),
+                                             head_settings(cfg, dims, 1), rng);
+    nn::MlpTrunkSettings cs = as;
+    cs.in_dim = dims.obs_dim + dims.central_obs_dim();
+    critic_ = std::make_unique<nn::MlpTrunk>(store_, "critic", cs, rng);
+    vhead_ = std::make_unique<nn::ValueHead>(store_, "critic.v", critic_->out_dim(), rng);
+  }
+  std::string architecture() const override {
+    return dims_string("mappo", dims_) + "|actor:" + actor_->architecture() +
+           "|critic:" + critic_->architecture();
+  }
+
+ protected:
+  void load_frame(const env::EnvOutput& out) override {
+    const int n = dims_.max_agents, od = dims_.obs_dim, cd = dims_.central_obs_dim();
+    obs_.resize(n, od);
+    obs_ = out.obs;
+    cin_.resize(n, od + cd);
+    cin_.leftCols(od) = obs_;
+    for (int i = 0; i < n; ++i) cin_.block(i, od, 1, cd) = out.central_obs.row(0);
+    src_obs_ = &obs_;
+  }
+  void load_batch(const FrameBatch& b) override {
+    const int n = static_cast<int>(b.obs.rows()), od = dims_.obs_dim,
+              cd = dims_.central_obs_dim(), a = dims_.max_agents;
+    cin_.resize(n, od + cd);
+    cin_.leftCols(od) = b.obs;
+    for (int i = 0; i < n; ++i) cin_.block(i, od, 1, cd) = b.central_obs.row(i / a);
+    src_obs_ = &b.obs;
+  }
+  const Mat& actor_forward() override { return actor_->forward(*src_obs_); }
+  void actor_backward(const Mat& dx) override { actor_->backward(dx, false); }
+  const Mat& critic_forward() override { return vhead_->forward(critic_->forward(cin_)); }
+  void critic_backward(const Mat& dx) override { critic_->backward(dx, false); }
+
+ private:
+  std::unique_ptr<nn::MlpTrunk> actor_, critic_;
+  Mat obs_, cin_;
+  const Mat* src_obs_ = nullptr;
+};
+
+/// Centralised single-agent PPO: one unit per frame, action_dim = max_agents.
+class CentralPolicy final : public ActorCritic {
+ public:
+  CentralPolicy(const Config& cfg, const env::EnvDims& dims, std::uint64_t seed) : dims_(dims) {
+    std::mt19937_64 rng(seed);
+    nn::MlpTrunkSettings s;
+    s.in_dim = dims.central_obs_dim();
+    s.hidden = cfg.model.hidden;
+    s.layers = 2;
+    actor_ = std::make_unique<nn::MlpTrunk>(store_, "actor", s, rng);
+    pi_ = std::make_unique<nn::GaussianHead>(store_, "actor.pi", actor_->out_dim(),
+                                             head_settings(cfg, dims, dims.max_agents), rng);
+    critic_ = std::make_unique<nn::MlpTrunk>(store_, "critic", s, rng);
+    vhead_ = std::make_unique<nn::ValueHead>(store_, "critic.v", critic_->out_dim(), rng);
+  }
+  const env::EnvDims& dims() const override { return dims_; }
+  int units_per_frame() const override { return 1; }
+  void unit_mask(const Eigen::Ref<const VectorXf>& alive,
+                 Eigen::Ref<VectorXf> mask) const override {
+    mask(0) = alive.maxCoeff() > 0.5f ? 1.0f : 0.0f;
+  }
+  nn::ParamStore& params() override { return store_; }
+  float log_std_mean() const override { return pi_->log_std().mean(); }
+  std::string architecture() const override {
+    return dims_string("ppo_central", dims_) + "|actor:" + actor_->architecture() +
+           "|critic:" + critic_->architecture();
+  }
+
+  void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result) override {
+    const int a = dims_.max_agents;
+    x_.resize(1, dims_.central_obs_dim());
+    x_ = out.central_obs;
+    const Mat& mean = pi_->forward(actor_->forward(x_));
+    act_.resize(1, a);
+    if (rng != nullptr) {
+      pi_->sample(*rng, act_);
+    } else {
+      act_ = mean;
+    }
+    alive_.resize(1, a);
+    alive_ = out.alive.transpose();
+    result.actions = act_.row(0).transpose();
+    result.log_prob.resize(1);
+    result.log_prob(0) = masked_log_prob(0);
+    const Mat& v = vhead_->forward(critic_->forward(x_));
+    result.value.resize(1);
+    result.value(0) = v(0, 0);
+  }
+
+  void values(const env::EnvOutput& out, VectorXf& value) override {
+    x_.resize(1, dims_.central_obs_dim());
+    x_ = out.central_obs;
+    const Mat& v = vhead_->forward(critic_->forward(x_));
+    value.resize(1);
+    value(0) = v(0, 0);
+  }
+
+  void evaluate(const FrameBatch& b, EvalOutput& result) override {
+    const int f = b.frames, a = dims_.max_agents;
+    pi_->forward(actor_->forward(b.central_obs));
+    act_.resize(f, a);
+    alive_.resize(f, a);
+    for (int i = 0; i < f; ++i) {
+      for (int s = 0; s < a; ++s) {
+        act_(i, s) = b.actions(i * a + s, 0);
+        alive_(i, s) = b.alive(i * a + s, 0);
+      }
+    }
+    result.log_prob.resize(f);
+    result.entropy.resize(f);
+    const nn::RowVec ls = pi_->log_std();
+    for (int i = 0; i < f; ++i) {
+      result.log_prob(i) = masked_log_prob(i);
+      float h = 0.0f;
+      for (int s = 0; s < a; ++s) h += alive_(i, s) * (0.5f + kHalfLog2Pi + ls(s));
+      result.entropy(i) = h;
+    }
+    const Mat& v = vhead_->forward(critic_->forward(b.central_obs));
+    result.value = v.col(0);
+  }
+
+  void backward(const FrameBatch& b, const Eigen::Ref<const VectorXf>& d_log_prob,
+                const Eigen::Ref<const VectorXf>& d_value,
+                const Eigen::Ref<const VectorXf>& d_entropy) override {
+    const int f = b.frames, a = dims_.max_agents;
+    const Mat& mean = pi_->mean();
+    const nn::RowVec ls = pi_->log_std();
+    d_mean_.resize(f, a);
+    nn::RowVec d_ls = nn::RowVec::Zero(a);
+    for (int s = 0; s < a; ++s) {
+      const float inv_var = std::exp(-2.0f * ls(s));
+      for (int i = 0; i < f; ++i) {
+        const float m = alive_(i, s);
+        const float diff = act_(i, s) - mean(i, s);
+        d_mean_(i, s) = m * d_log_prob(i) * diff * inv_var;
+        d_ls(s) += m * (d_log_prob(i) * (diff * diff * inv_var - 1.0f) + d_entropy(i));
+      }
+    }
+    pi_->add_log_std_grad(d_ls);
+    const Mat& dx = pi_->backward_mean(d_mean_, true);
+    actor_->backward(dx, false);
+    d_v_ = d_value;
+    const Mat& dc = vhead_->backward(d_v_, true);
+    critic_->backward(dc, false);
+  }
+
+ private:
+  /// Sum over alive slots of log N(act | mean, std^2) for row i of the last forward.
+  float masked_log_prob(int i) const {
+    const Mat& mean = pi_->mean();
+    const nn::RowVec ls = pi_->log_std();
+    float lp = 0.0f;
+    for (int s = 0; s < dims_.max_agents; ++s) {
+      if (alive_(i, s) < 0.5f) continue;
+      const float z = (act_(i, s) - mean(i, s)) * std::exp(-ls(s));
+      lp += -0.5f * z * z - ls(s) - kHalfLog2Pi;
+    }
+    return lp;
+  }
+
+  env::EnvDims dims_;
+  nn::ParamStore store_;
+  std::unique_ptr<nn::MlpTrunk> actor_, critic_;
+  std::unique_ptr<nn::GaussianHead> pi_;
+  std::unique_ptr<nn::ValueHead> vhead_;
+  Mat x_, act_, alive_, d_mean_, d_v_;
+};
+
+}  // namespace
+
+void FrameBatch::resize(const env::EnvDims& dims, int n_frames) {
+  frames = n_frames;
+  max_agents = dims.max_agents;
+  const int rows = n_frames * dims.max_agents;
+  obs.resize(rows, dims.obs_dim);
+  nbr_idx.resize(rows, dims.neighbor_slots());
+  nbr_w.resize(rows, dims.neighbor_slots());
+  central_obs.resize(n_frames, dims.central_obs_dim());
+  alive.resize(rows, 1);
+  actions.resize(rows, 1);
+}
+
+void slots_to_rows(const Eigen::Ref<const Eigen::VectorXf>& alive,
+                   const Eigen::Ref<const env::RowMatXi>& nbr_slots,
+                   const Eigen::Ref<const env::RowMatXf>& nbr_w, int row_offset,
+                   Eigen::Ref<nn::MatI> idx_out, Eigen::Ref<nn::Mat> w_out) {
+  const Eigen::Index n = nbr_slots.rows(), k = nbr_slots.cols();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const bool row_alive = alive(i) > 0.5f && nbr_slots(i, 0) >= 0;
+    for (Eigen::Index c = 0; c < k; ++c) {
+      const int slot = nbr_slots(i, c);
+      const bool ok = row_alive && slot >= 0 && slot < n && alive(slot) > 0.5f;
+      idx_out(i, c) = ok ? row_offset + slot : -1;
+      w_out(i, c) = ok ? nbr_w(i, c) : 0.0f;
+    }
+  }
+}
+
+bool is_on_policy_method(MethodName name) {
+  return name == MethodName::kMarlCavg || name == MethodName::kMappo || name == MethodName::kPpo;
+}
+
+std::unique_ptr<ActorCritic> make_policy(const Config& cfg, const env::EnvDims& dims,
+                                         std::uint64_t init_seed) {
+  switch (cfg.method.name) {
+    case MethodName::kMarlCavg:
+      return std::make_unique<CavgPolicy>(cfg, dims, init_seed);
+    case MethodName::kMappo:
+      return std::make_unique<MappoPolicy>(cfg, dims, init_seed);
+    case MethodName::kPpo:
+      return std::make_unique<CentralPolicy>(cfg, dims, init_seed);
+    case MethodName::kIdm:
+      throw ConfigError(cfg.source, "method.name",
+                        "'idm' is a fixed controller and cannot be trained (use `cavg simulate`)");
+    default:
+      break;
+  }
+  throw ConfigError(cfg.source, "method.name",
+                    std::string("'") + to_string(cfg.method.name) +
+                        "' is not an on-policy method; the PPO trainer handles marl_cavg, mappo "
+                        "and ppo");
+}
+
+}  // namespace cavg::rl

@@ -1,0 +1,211 @@
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12 false positive inside Eigen
+
+#include "cavg/rl/ppo.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "cavg/common/error.hpp"
+
+namespace cavg::rl {
+
+PpoSettings ppo_settings_from_config(const Config& cfg, int rows_per_frame) {
+  PpoSettings s;
+  const TrainConfig& t = cfg.train;
+  s.epochs = t.epochs;
+  s.minibatch_frames = std::max(
+      1, static_cast<int>(std::lround(static_cast<double>(t.minibatch) / std::max(1, rows_per_frame))));
+  s.clip = t.clip;
+  s.vf_coef = t.vf_coef;
+  s.ent_coef = t.ent_coef;
+  s.max_grad_norm = t.max_grad_norm;
+  s.normalize_advantages = t.normalize_advantages;
+  s.lr = t.lr;
+  s.gamma = t.gamma;
+  s.gae_lambda = t.gae_lambda;
+  return s;
+}
+
+std::vector<std::string> PpoStats::names() {
+  return {"policy_loss", "value_loss", "entropy",   "approx_kl",
+          "clip_frac",   "explained_variance", "grad_norm", "lr"};
+}
+
+std::vector<double> PpoStats::values() const {
+  return {policy_loss, value_loss, entropy, approx_kl, clip_frac, explained_variance, grad_norm, lr};
+}
+
+PpoLoss ppo_loss(const Eigen::Ref<const Eigen::VectorXf>& log_prob,
+                 const Eigen::Ref<const Eigen::VectorXf>& old_log_prob,
+                 const Eigen::Ref<const Eigen::VectorXf>& advantages,
+                 const Eigen::Ref<const Eigen::VectorXf>& value,
+                 const Eigen::Ref<const Eigen::VectorXf>& returns,
+                 const Eigen::Ref<const Eigen::VectorXf>& entropy,
+                 const Eigen::Ref<const Eigen::VectorXf>& mask, const PpoSettings& s,
+                 Eigen::VectorXf& d_log_prob, Eigen::VectorXf& d_value,
+                 Eigen::VectorXf& d_entropy) {
+  const Eigen::Index n = log_prob.size();
+  d_log_prob.setZero(n);
+  d_value.setZero(n);
+  d_entropy.setZero(n);
+  PpoLoss out;
+  double count = 0.0;
+  for (Eigen::Index i = 0; i < n; ++i) count += mask(i) > 0.5f ? 1.0 : 0.0;
+  if (count == 0.0) return out;
+  const double inv_n = 1.0 / count, lo = 1.0 - s.clip, hi = 1.0 + s.clip;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (mask(i) < 0.5f) continue;
+    const double log_ratio = static_cast<double>(log_prob(i)) - old_log_prob(i);
+    const double ratio = std::exp(log_ratio);
+    const double adv = advantages(i);
+    const double clipped = std::clamp(ratio, lo, hi);
+    const double unclipped_term = ratio * adv, clipped_term = clipped * adv;
+    if (unclipped_term <= clipped_term) {
+      out.policy_loss -= unclipped_term * inv_n;
+      // d(-ratio * adv / n)/d log_prob = -ratio * adv / n
+      d_log_prob(i) = static_cast<float>(-ratio * adv * inv_n);
+    } else {
+      out.policy_loss -= clipped_term * inv_n;  // constant in log_prob: zero gradient
+    }
+    const double err = static_cast<double>(value(i)) - returns(i);
+    out.value_loss += 0.5 * err * err * inv_n;
+    d_value(i) = static_cast<float>(s.vf_coef * err * inv_n);
+    out.entropy += entropy(i) * inv_n;
+    d_entropy(i) = static_cast<float>(-s.ent_coef * inv_n);
+    out.approx_kl += ((ratio - 1.0) - log_ratio) * inv_n;
+    if (std::abs(ratio - 1.0) > s.clip) out.clip_frac += inv_n;
+  }
+  out.loss = out.policy_loss + s.vf_coef * out.value_loss - s.ent_coef * out.entropy;
+  return out;
+}
+
+double explained_variance(const Eigen::Ref<const RowMatXf>& values,
+                          const Eigen::Ref<const RowMatXf>& returns,
+                          const Eigen::Ref<const RowMatXf>& mask, int rows) {
+  double n = 0, sr = 0, srr = 0, sd = 0, sdd = 0;
+  for (int t = 0; t < rows; ++t) {
+    for (Eigen::Index u = 0; u < values.cols(); ++u) {
+      if (mask(t, u) < 0.5f) continue;
+      const double r = returns(t, u), d = r - values(t, u);
+      n += 1;
+      sr += r;
+      srr += r * r;
+      sd += d;
+      sdd += d * d;
+    }
+  }
+  if (n < 2) return 0.0;
+  const double var_r = srr / n - (sr / n) * (sr / n);
+  const double var_d = sdd / n - (sd / n) * (sd / n);
+  if (!(var_r > 1e-12)) return 0.0;
+  return 1.0 - var_d / var_r;
+}
+
+PpoLearner::PpoLearner(ActorCritic& policy, const PpoSettings& settings,
+                       std::uint64_t minibatch_seed)
+    : policy_(policy),
+      settings_(settings),
+      adam_(policy.params(), nn::AdamSettings{static_cast<float>(settings.lr)}),
+      rng_(minibatch_seed) {}
+
+namespace {
+
+void check_finite(double v, int update, const char* what) {
+  if (!std::isfinite(v)) {
+    throw RuntimeError("update " + std::to_string(update) + ": non-finite " + what + " (" +
+                       std::to_string(v) + ")");
+  }
+}
+
+}  // namespace
+
+PpoStats PpoLearner::update(RolloutBuffer& buffer, int update_index) {
+  PpoStats stats;
+  stats.lr = settings_.lr;
+  const int frames = buffer.frames();
+  if (frames == 0) return stats;
+  buffer.compute_advantages(settings_.gamma, settings_.gae_lambda);
+  stats.explained_variance =
+      explained_variance(buffer.value(), buffer.returns(), buffer.mask(), frames);
+
+  RowMatXf& adv = buffer.advantages();
+  const RowMatXf& mask = buffer.mask();
+  if (settings_.normalize_advantages) {
+    double n = 0, s = 0, ss = 0;
+    for (int t = 0; t < frames; ++t) {
+      for (Eigen::Index u = 0; u < adv.cols(); ++u) {
+        if (mask(t, u) < 0.5f) continue;
+        n += 1;
+        s += adv(t, u);
+        ss += static_cast<double>(adv(t, u)) * adv(t, u);
+      }
+    }
+    if (n > 0) {
+      const double mean = s / n;
+      const double stddev = std::sqrt(std::max(0.0, ss / n - mean * mean));
+      for (int t = 0; t < frames; ++t) {
+        for (Eigen::Index u = 0; u < adv.cols(); ++u) {
+          adv(t, u) = mask(t, u) > 0.5f
+                          ? static_cast<float>((adv(t, u) - mean) / (stddev + 1e-8))
+                          : 0.0f;
+        }
+      }
+    }
+  }
+
+  order_.resize(frames);
+  const int mb = std::min(settings_.minibatch_frames, frames);
+  for (int epoch = 0; epoch < settings_.epochs; ++epoch) {
+    std::iota(order_.begin(), order_.end(), 0);
+    // Fisher-Yates with a portable index draw.
+    for (int i = frames - 1; i > 0; --i) {
+      const int j = static_cast<int>(rng_() % static_cast<std::uint64_t>(i + 1));
+      std::swap(order_[i], order_[j]);
+    }
+    for (int start = 0; start < frames; start += mb) {
+      const int end = std::min(frames, start + mb);
+      ids_.assign(order_.begin() + start, order_.begin() + end);
+      buffer.gather(ids_, batch_);
+      buffer.gather_units(buffer.log_prob(), ids_, old_lp_);
+      buffer.gather_units(buffer.advantages(), ids_, adv_);
+      buffer.gather_units(buffer.returns(), ids_, ret_);
+      buffer.gather_units(buffer.mask(), ids_, mask_);
+      if (mask_.sum() < 0.5f) continue;  // no agent present in these frames
+
+      policy_.evaluate(batch_, eval_);
+      const PpoLoss loss = ppo_loss(eval_.log_prob, old_lp_, adv_, eval_.value, ret_,
+                                    eval_.entropy, mask_, settings_, d_lp_, d_v_, d_ent_);
+      check_finite(loss.policy_loss, update_index, "policy_loss");
+      check_finite(loss.value_loss, update_index, "value_loss");
+      check_finite(loss.entropy, update_index, "entropy");
+      nn::ParamStore& params = policy_.params();
+      params.zero_grad();
+      policy_.backward(batch_, d_lp_, d_v_, d_ent_);
+      const double gnorm = settings_.max_grad_norm > 0 ? params.clip_grad_norm(settings_.max_grad_norm)
+                                                       : params.grad_norm();
+      check_finite(gnorm, update_index, "grad_norm");
+      adam_.step();
+
+      stats.policy_loss += loss.policy_loss;
+      stats.value_loss += loss.value_loss;
+      stats.entropy += loss.entropy;
+      stats.approx_kl += loss.approx_kl;
+      stats.clip_frac += loss.clip_frac;
+      stats.grad_norm += gnorm;
+      ++stats.minibatches;
+    }
+  }
+  if (stats.minibatches > 0) {
+    const double k = 1.0 / stats.minibatches;
+    stats.policy_loss *= k;
+    stats.value_loss *= k;
+    stats.entropy *= k;
+    stats.approx_kl *= k;
+    stats.clip_frac *= k;
+    stats.grad_norm *= k;
+  }
+  return stats;
+}
+
+}  // namespace cavg::rl

@@ -1,0 +1,94 @@
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12 false positive inside Eigen
+
+#include "runner.hpp"
+
+#include <chrono>
+
+#include "cavg/common/seeds.hpp"
+
+namespace cavg::rl {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+}  // namespace
+
+OnPolicyRunner::OnPolicyRunner(const Config& cfg, env::MultiAgentEnv& env)
+    : cfg_(cfg), env_(env), act_rng_(derive_seed(cfg.seed, SeedStream::kPolicy, 0)) {
+  const env::EnvDims& dims = env.dims();
+  policy_ = make_policy(cfg, dims, derive_seed(cfg.seed, SeedStream::kInit, 0));
+  const int rows_per_frame = policy_->units_per_frame() == 1 ? 1 : dims.max_agents;
+  learner_ = std::make_unique<PpoLearner>(*policy_, ppo_settings_from_config(cfg, rows_per_frame),
+                                          derive_seed(cfg.seed, SeedStream::kMinibatch, 0));
+  const int capacity = std::max(1, cfg.train.episodes_per_update) * std::max(1, dims.horizon);
+  buffer_ = std::make_unique<RolloutBuffer>(dims, policy_->units_per_frame(), capacity);
+  const int units = policy_->units_per_frame();
+  umask_.setZero(units);
+  next_mask_.setZero(units);
+  nv_.setZero(units);
+  applied_.setZero(dims.max_agents);
+}
+
+std::vector<run::EpisodeMetrics> OnPolicyRunner::collect(int first_episode, int count,
+                                                         int max_steps) {
+  const env::EnvDims& dims = env_.dims();
+  const double step_s = cfg_.env.sim_step_s * cfg_.env.sims_per_step;
+  buffer_->clear();
+  std::vector<run::EpisodeMetrics> metrics;
+  run::EpisodeAccumulator acc;
+  for (int e = first_episode; e < first_episode + count; ++e) {
+    const std::uint64_t seed = derive_seed(cfg_.seed, SeedStream::kTrainEpisodes, e);
+    Clock::time_point t0 = Clock::now();
+    cur_ = env_.reset(seed);
+    sim_s += seconds_since(t0);
+    acc.begin(seed);
+    int ep_steps = 0;
+    for (;;) {
+      t0 = Clock::now();
+      policy_->act(cur_, &act_rng_, act_);
+      inference_s += seconds_since(t0);
+      policy_->unit_mask(cur_.alive, umask_);
+      samples += static_cast<std::int64_t>(umask_.sum());
+      const int frame = buffer_->add(cur_, act_, umask_);
+      // The sample is clipped to the bounds before it is applied; the buffer keeps it unclipped.
+      applied_ = act_.actions.cwiseMax(dims.action_min).cwiseMin(dims.action_max);
+      t0 = Clock::now();
+      const env::EnvOutput& nx = env_.step(applied_);
+      sim_s += seconds_since(t0);
+      acc.add(nx);
+      ++ep_steps;
+      ++steps;
+      const bool end = nx.done || ep_steps >= dims.horizon || (max_steps > 0 && ep_steps >= max_steps);
+      const bool terminal = nx.done && nx.collided;
+      policy_->unit_mask(nx.alive, next_mask_);
+      if (terminal) {
+        nv_.setZero();
+      } else {
+        // V(s_(t+1)) with the graph of s_t held fixed: agents present at both steps only.
+        t0 = Clock::now();
+        next_in_ = nx;
+        next_in_.alive = cur_.alive.cwiseProduct(nx.alive);
+        next_in_.nbr_idx = cur_.nbr_idx;
+        next_in_.nbr_w = cur_.nbr_w;
+        policy_->values(next_in_, nv_);
+        inference_s += seconds_since(t0);
+      }
+      buffer_->set_outcome(frame, nx.reward, end, nv_, next_mask_);
+      if (end) break;
+      cur_ = nx;
+    }
+    metrics.push_back(acc.finish(step_s));
+  }
+  return metrics;
+}
+
+PpoStats OnPolicyRunner::update(int update_index) {
+  const Clock::time_point t0 = Clock::now();
+  PpoStats s = learner_->update(*buffer_, update_index);
+  update_s += seconds_since(t0);
+  return s;
+}
+
+}  // namespace cavg::rl

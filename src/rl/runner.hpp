@@ -1,0 +1,53 @@
+// Internal to the rl layer: rollout collection + PPO update of one on-policy run, shared by the
+// trainer and the throughput benchmark. Owns the policy, the learner, the buffer and the action RNG.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "cavg/common/config.hpp"
+#include "cavg/env/multi_agent_env.hpp"
+#include "cavg/rl/policy.hpp"
+#include "cavg/rl/ppo.hpp"
+#include "cavg/rl/rollout.hpp"
+#include "cavg/run/episodes.hpp"
+
+namespace cavg::rl {
+
+class OnPolicyRunner {
+ public:
+  /// Builds the policy (ConfigError for untrainable methods), the learner and the buffer for
+  /// train.episodes_per_update episodes of env.dims().horizon steps. Seeds: parameters from
+  /// derive_seed(seed, kInit, 0), actions from kPolicy, minibatches from kMinibatch.
+  OnPolicyRunner(const Config& cfg, env::MultiAgentEnv& env);
+
+  /// Clears the buffer and collects episodes [first_episode, first_episode + count) (seeds
+  /// derive_seed(seed, kTrainEpisodes, e)). max_steps > 0 truncates episodes there.
+  std::vector<run::EpisodeMetrics> collect(int first_episode, int count, int max_steps = 0);
+  /// One PPO update on the collected rollout.
+  PpoStats update(int update_index);
+
+  ActorCritic& policy() { return *policy_; }
+  PpoLearner& learner() { return *learner_; }
+  std::mt19937_64& act_rng() { return act_rng_; }
+  const RolloutBuffer& buffer() const { return *buffer_; }
+
+  // Cumulative timing (s) and counts since construction.
+  double sim_s = 0, inference_s = 0, update_s = 0;
+  std::int64_t steps = 0, samples = 0;
+
+ private:
+  const Config& cfg_;
+  env::MultiAgentEnv& env_;
+  std::unique_ptr<ActorCritic> policy_;
+  std::unique_ptr<PpoLearner> learner_;
+  std::unique_ptr<RolloutBuffer> buffer_;
+  std::mt19937_64 act_rng_;
+  env::EnvOutput cur_, next_in_;
+  ActOutput act_;
+  Eigen::VectorXf applied_, umask_, next_mask_, nv_;
+};
+
+}  // namespace cavg::rl

@@ -1,0 +1,256 @@
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12 false positive inside Eigen
+
+#include "cavg/rl/trainer.hpp"
+
+#include <charconv>
+#include <chrono>
+#include <memory>
+#include <sstream>
+
+#include "cavg/common/error.hpp"
+#include "cavg/common/files.hpp"
+#include "cavg/nn/checkpoint.hpp"
+#include "runner.hpp"
+
+namespace cavg::rl {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr const char* kBlobMagic = "cavg-rl-ppo-state 1";
+
+std::string fmt(double v) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof(buf), v);
+  return std::string(buf, res.ptr);
+}
+
+/// Counters and RNG states stored in the checkpoint blob.
+struct RunState {
+  int update = 0;
+  int episodes = 0;
+  std::int64_t env_steps = 0;
+  double wall_s = 0.0;
+  std::string act_rng, mb_rng;
+};
+
+std::string encode_state(const RunState& s) {
+  std::ostringstream os;
+  os << kBlobMagic << "\n"
+     << "update " << s.update << "\nepisodes " << s.episodes << "\nenv_steps " << s.env_steps
+     << "\nwall_s " << fmt(s.wall_s) << "\nact_rng " << s.act_rng << "\nmb_rng " << s.mb_rng
+     << "\n";
+  return os.str();
+}
+
+RunState decode_state(const std::string& blob, const std::string& file) {
+  std::istringstream is(blob);
+  std::string line;
+  RunState s;
+  auto fail = [&](const std::string& why) {
+    return InputError(file + ": not a PPO training checkpoint (" + why + ")");
+  };
+  if (!std::getline(is, line) || line != kBlobMagic) throw fail("bad state header");
+  auto field = [&](const char* key) {
+    if (!std::getline(is, line)) throw fail(std::string("missing ") + key);
+    const std::string prefix = std::string(key) + " ";
+    if (line.compare(0, prefix.size(), prefix) != 0) throw fail(std::string("missing ") + key);
+    return line.substr(prefix.size());
+  };
+  try {
+    s.update = std::stoi(field("update"));
+    s.episodes = std::stoi(field("episodes"));
+    s.env_steps = std::stoll(field("env_steps"));
+    s.wall_s = std::stod(field("wall_s"));
+  } catch (const std::logic_error&) {
+    throw fail("bad counter");
+  }
+  s.act_rng = field("act_rng");
+  s.mb_rng = field("mb_rng");
+  if (s.update < 0 || s.episodes < 0 || s.env_steps < 0) throw fail("negative counter");
+  return s;
+}
+
+std::string rng_state(const std::mt19937_64& rng) {
+  std::ostringstream os;
+  os << rng;
+  return os.str();
+}
+
+void set_rng_state(std::mt19937_64& rng, const std::string& state, const std::string& file) {
+  std::istringstream is(state);
+  std::mt19937_64 tmp;
+  is >> tmp;
+  if (is.fail()) throw InputError(file + ": not a PPO training checkpoint (bad RNG state)");
+  rng = tmp;
+}
+
+/// Splits text into lines (without the '\n'); a trailing partial line is kept.
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::string::size_type pos = 0;
+  while (pos < text.size()) {
+    const std::string::size_type nl = text.find('\n', pos);
+    if (nl == std::string::npos) {
+      lines.push_back(text.substr(pos));
+      break;
+    }
+    lines.push_back(text.substr(pos, nl - pos));
+    pos = nl + 1;
+  }
+  return lines;
+}
+
+}  // namespace
+
+std::string metrics_header() {
+  std::string h = "update,episodes,env_steps,wall_s,return_mean,velocity_mean_mps,"
+                  "accel_abs_mean_mps2,collisions";
+  for (const std::string& n : PpoStats::names()) h += "," + n;
+  h += ",log_std_mean,env_steps_per_s";
+  return h;
+}
+
+std::string checkpoint_path(const std::string& run_dir) {
+  return path_join(path_join(run_dir, "checkpoints"), "latest.ckpt");
+}
+
+TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions& options) {
+  if (!is_on_policy_method(cfg.method.name)) {
+    make_policy(cfg, env.dims(), 0);  // throws the ConfigError naming method.name
+  }
+  if (cfg.train.episodes_per_update < 1 || cfg.train.episodes < 1) {
+    throw ConfigError(cfg.source, "train.episodes_per_update",
+                      "train.episodes and train.episodes_per_update must be >= 1");
+  }
+  const std::string& out = options.out_dir;
+  const std::string metrics_file = path_join(out, "metrics.csv");
+  const std::string ckpt_file = checkpoint_path(out);
+  const std::string header = metrics_header();
+
+  OnPolicyRunner runner(cfg, env);
+  ActorCritic& policy = runner.policy();
+  const std::string arch = policy.architecture();
+
+  RunState state;
+  std::string metrics_text = header + "\n";
+  if (options.resume) {
+    if (!is_directory(out)) {
+      throw InputError("--resume " + out + ": not a run directory (it does not exist)");
+    }
+    if (!path_exists(metrics_file)) {
+      throw InputError(metrics_file + ": missing; --resume needs a training run directory");
+    }
+    const std::vector<std::string> lines = split_lines(read_text_file(metrics_file));
+    if (lines.empty() || lines[0] != header) {
+      throw InputError(metrics_file + ": not the metrics of a " +
+                       std::string(to_string(cfg.method.name)) + " training run (header differs)");
+    }
+    if (!path_exists(ckpt_file)) {
+      throw InputError(ckpt_file + ": missing; --resume needs a checkpoint");
+    }
+    const std::string blob = nn::load_checkpoint(ckpt_file, policy.params(),
+                                                 &runner.learner().adam(), arch);
+    state = decode_state(blob, ckpt_file);
+    // Complete data rows (a row is complete when its line ended with '\n': every line but a
+    // possibly partial last one; the file is written atomically, so all are complete).
+    if (static_cast<int>(lines.size()) - 1 < state.update) {
+      throw InputError(metrics_file + ": holds " + std::to_string(lines.size() - 1) +
+                       " rows but the checkpoint " + ckpt_file + " is at update " +
+                       std::to_string(state.update));
+    }
+    set_rng_state(runner.act_rng(), state.act_rng, ckpt_file);
+    set_rng_state(runner.learner().rng(), state.mb_rng, ckpt_file);
+    for (int i = 1; i <= state.update; ++i) metrics_text += lines[i] + "\n";
+  } else {
+    if (path_exists(metrics_file) || path_exists(ckpt_file)) {
+      throw InputError(out + ": already holds a training run (metrics.csv or checkpoint); use "
+                       "--resume or another --out");
+    }
+  }
+  make_dirs(path_join(out, "checkpoints"));
+  if (options.resume) write_file_atomic(metrics_file, metrics_text);  // rows after the checkpoint dropped
+
+  const int per_update = cfg.train.episodes_per_update;
+  TrainResult result;
+  result.total_updates = (cfg.train.episodes + per_update - 1) / per_update;
+  result.updates = state.update;
+  result.episodes = state.episodes;
+  result.env_steps = state.env_steps;
+
+  const Clock::time_point session_start = Clock::now();
+  const double wall_base = state.wall_s;
+  auto wall_now = [&]() {
+    return wall_base + std::chrono::duration<double>(Clock::now() - session_start).count();
+  };
+  auto save = [&]() {
+    RunState s;
+    s.update = result.updates;
+    s.episodes = result.episodes;
+    s.env_steps = result.env_steps;
+    s.wall_s = wall_now();
+    s.act_rng = rng_state(runner.act_rng());
+    s.mb_rng = rng_state(runner.learner().rng());
+    nn::save_checkpoint(ckpt_file, policy.params(), &runner.learner().adam(), arch,
+                        encode_state(s));
+    result.checkpoint = ckpt_file;
+  };
+  if (!options.resume) {
+    write_file_atomic(metrics_file, metrics_text);
+  }
+
+  while (result.updates < result.total_updates) {
+    if (options.stop_requested && options.stop_requested()) {
+      save();
+      result.stopped = true;
+      return result;
+    }
+    const int k = result.updates + 1;
+    const int first = result.updates * per_update;
+    const int count = std::min(per_update, cfg.train.episodes - first);
+    const Clock::time_point t0 = Clock::now();
+    const std::int64_t steps_before = runner.steps;
+    const std::vector<run::EpisodeMetrics> eps = runner.collect(first, count);
+    const PpoStats stats = runner.update(k);
+    const double update_wall = std::chrono::duration<double>(Clock::now() - t0).count();
+    const std::int64_t new_steps = runner.steps - steps_before;
+
+    result.updates = k;
+    result.episodes += count;
+    result.env_steps += new_steps;
+    const run::Summary sum = run::summarize(eps);
+    result.last_return_mean = sum.return_mean;
+
+    std::string row = std::to_string(k) + "," + std::to_string(result.episodes) + "," +
+                      std::to_string(result.env_steps) + "," + fmt(wall_now()) + "," +
+                      fmt(sum.return_mean) + "," + fmt(sum.velocity_mean_mps) + "," +
+                      fmt(sum.accel_abs_mean_mps2) + "," + std::to_string(sum.collisions);
+    for (double v : stats.values()) row += "," + fmt(v);
+    row += "," + fmt(policy.log_std_mean());
+    row += "," + fmt(update_wall > 0 ? new_steps / update_wall : 0.0);
+    metrics_text += row + "\n";
+    // metrics.csv first, then the checkpoint: a crash in between leaves extra rows, which a
+    // resume drops (never a checkpoint ahead of the metrics).
+    write_file_atomic(metrics_file, metrics_text);
+    if (k % std::max(1, cfg.train.checkpoint_every) == 0 || k == result.total_updates) save();
+    if (options.progress) options.progress(k, result.total_updates, sum.return_mean);
+  }
+  if (result.checkpoint.empty()) result.checkpoint = ckpt_file;  // resumed an already finished run
+  return result;
+}
+
+run::PolicyFn load_policy(const std::string& run_dir, const Config& cfg,
+                          const env::EnvDims& dims) {
+  std::shared_ptr<ActorCritic> policy = make_policy(cfg, dims, 0);
+  const std::string file = checkpoint_path(run_dir);
+  if (!path_exists(file)) throw InputError(file + ": missing; not a trained run directory");
+  nn::load_checkpoint(file, policy->params(), nullptr, policy->architecture());
+  auto scratch = std::make_shared<ActOutput>();
+  const float lo = dims.action_min, hi = dims.action_max;
+  return [policy, scratch, lo, hi](const env::EnvOutput& out, Eigen::VectorXf& actions) {
+    policy->act(out, nullptr, *scratch);
+    actions = scratch->actions.cwiseMax(lo).cwiseMin(hi);
+  };
+}
+
+}  // namespace cavg::rl

@@ -1,0 +1,550 @@
+// Suite expansion and the parallel, restartable sweep runner.
+//
+// Suite file format (YAML; every key but `scenarios`, `methods` and `seeds` is optional):
+//
+//   name: paper-tables                 # free text, shown in reports
+//   scenarios:                         # label -> base config, paths relative to this file
+//     ring: ../ring-v0.yaml            #   short form
+//     merge:                           #   long form, with overrides for this scenario only
+//       config: ../merge-v0.yaml
+//       set: {traffic.penetration: 0.25}
+//   methods: [idm, ppo, ddpg, mappo, maddpg, marl_cavg]
+//   seeds: 10                          # a count (seeds 1..N) or an explicit list [1, 7, 9]
+//   set:                               # --set overrides of every run
+//     train.episodes: 100
+//   sweep:                             # one swept key: one run per value
+//     key: traffic.penetration
+//     values: [0.2, 0.4, 0.6]
+//   eval:                              # extra evaluations after each run, into RUN/eval_<v>/
+//     key: env.target_speed_mps
+//     values: [11.11, 16.67]
+//     set: {eval.episodes: 5}          # overrides of every extra evaluation
+//
+// Override values are YAML scalars (or flow lists such as [220, 270]) passed verbatim as
+// `--set key=value`. Run directories are named scenario__method[__<last key part>-<value>]__s<seed>.
+#include "cavg/run/sweep.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <set>
+#include <thread>
+
+#include "cavg/common/config.hpp"
+#include "cavg/common/error.hpp"
+#include "cavg/common/files.hpp"
+
+namespace fs = std::filesystem;
+
+namespace cavg::run {
+
+const char* const kIndexHeader =
+    "run,scenario,method,sweep_key,sweep_value,seed,status,wall_s,summary,eval_key,eval_values,"
+    "note";
+
+namespace {
+
+// A YAML value as the text of a --set override: scalars verbatim, sequences in flow style.
+std::string value_text(const YAML::Node& n, const std::string& source, const std::string& key) {
+  if (n.IsScalar()) return n.Scalar();
+  if (n.IsSequence()) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      if (!n[i].IsScalar())
+        throw ConfigError(source, key, "list values must hold scalars");
+      s += (i ? "," : "") + n[i].Scalar();
+    }
+    return s + "]";
+  }
+  throw ConfigError(source, key, "expected a scalar or a list of scalars");
+}
+
+std::vector<std::string> sets_of(const YAML::Node& n, const std::string& source,
+                                 const std::string& key) {
+  std::vector<std::string> out;
+  if (!n) return out;
+  if (!n.IsMap()) throw ConfigError(source, key, "expected a mapping of dotted.key: value");
+  for (const auto& kv : n) {
+    const std::string k = kv.first.as<std::string>();
+    if (k.empty() || k.find('=') != std::string::npos)
+      throw ConfigError(source, key, "bad override key '" + k + "'");
+    out.push_back(k + "=" + value_text(kv.second, source, key + "." + k));
+  }
+  return out;
+}
+
+std::vector<std::string> value_list(const YAML::Node& n, const std::string& source,
+                                    const std::string& key) {
+  if (!n || !n.IsSequence() || n.size() == 0)
+    throw ConfigError(source, key, "expected a non-empty list");
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < n.size(); ++i) out.push_back(value_text(n[i], source, key));
+  return out;
+}
+
+void check_keys(const YAML::Node& n, const std::string& source, const std::string& where,
+                const std::set<std::string>& allowed) {
+  for (const auto& kv : n) {
+    const std::string k = kv.first.as<std::string>();
+    if (!allowed.count(k))
+      throw ConfigError(source, where.empty() ? k : where + "." + k, "unknown key");
+  }
+}
+
+std::string last_part(const std::string& dotted) {
+  const auto p = dotted.rfind('.');
+  return p == std::string::npos ? dotted : dotted.substr(p + 1);
+}
+
+bool is_valid_method(const std::string& m) {
+  for (MethodName v : {MethodName::kIdm, MethodName::kPpo, MethodName::kDdpg, MethodName::kMappo,
+                       MethodName::kMaddpg, MethodName::kMarlCavg})
+    if (m == to_string(v)) return true;
+  return false;
+}
+
+double now_s() {
+  using namespace std::chrono;
+  return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+
+// Every expected output of `run` exists.
+bool all_outputs_exist(const std::vector<RunStep>& steps) {
+  for (const auto& s : steps)
+    if (!path_exists(s.output)) return false;
+  return true;
+}
+
+std::string own_executable() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) throw RuntimeError("cannot resolve /proc/self/exe: " + ec.message());
+  return p.string();
+}
+
+// A running run: its lock, remaining steps, current child.
+struct Job {
+  std::size_t run = 0;
+  int lock_fd = -1;
+  std::vector<RunStep> steps;  // remaining, front first
+  std::size_t next = 0;
+  pid_t pid = -1;
+  double start_s = 0;
+  std::string log_path;
+};
+
+// Starts `step` as a child: stdout and stderr appended to `log_path`, stdin from /dev/null, the
+// run's lock descriptor inherited (every other descriptor of ours is close-on-exec).
+pid_t spawn(const std::string& exe, const RunStep& step, const std::string& log_path,
+            int lock_fd) {
+  {
+    std::FILE* f = std::fopen(log_path.c_str(), "a");
+    if (!f) throw RuntimeError("cannot open " + log_path + ": " + std::strerror(errno));
+    std::fprintf(f, "$ %s", exe.c_str());
+    for (const auto& a : step.argv) std::fprintf(f, " %s", a.c_str());
+    std::fprintf(f, "\n");
+    std::fclose(f);
+  }
+  std::vector<char*> argv;
+  std::string exe_copy = exe;
+  argv.push_back(exe_copy.data());
+  std::vector<std::string> args = step.argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::fflush(nullptr);
+  const pid_t pid = fork();
+  if (pid < 0) throw RuntimeError(std::string("fork failed: ") + std::strerror(errno));
+  if (pid == 0) {
+    // Child: only async-signal-safe calls until exec.
+    const int log_fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    const int null_fd = open("/dev/null", O_RDONLY);
+    if (log_fd < 0 || null_fd < 0) _exit(126);
+    dup2(null_fd, 0);
+    dup2(log_fd, 1);
+    dup2(log_fd, 2);
+    fcntl(lock_fd, F_SETFD, 0);  // keep the run's lock across exec
+    execv(exe_copy.c_str(), argv.data());
+    const char msg[] = "cavg sweep: exec failed\n";
+    ssize_t ignored = write(2, msg, sizeof msg - 1);
+    (void)ignored;
+    _exit(127);
+  }
+  return pid;
+}
+
+}  // namespace
+
+std::string sanitize_name(const std::string& value) {
+  std::string s = value;
+  for (char& c : s) {
+    const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
+                    c == '.' || c == '_' || c == '+' || c == '-';
+    if (!ok) c = '_';
+  }
+  return s.empty() ? "_" : s;
+}
+
+Suite parse_suite(const std::string& yaml_text, const std::string& source,
+                  const std::string& base_dir) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(source, "", std::string("YAML syntax: ") + e.what());
+  }
+  if (!root.IsMap()) throw ConfigError(source, "", "a suite file must be a YAML mapping");
+  check_keys(root, source, "", {"name", "scenarios", "methods", "seeds", "set", "sweep", "eval"});
+  Suite s;
+  s.source = source;
+  try {
+    s.name = root["name"] ? root["name"].as<std::string>() : fs::path(source).stem().string();
+
+    const YAML::Node sc = root["scenarios"];
+    if (!sc || !sc.IsMap() || sc.size() == 0)
+      throw ConfigError(source, "scenarios", "expected a non-empty mapping label -> config");
+    for (const auto& kv : sc) {
+      SuiteScenario e;
+      e.label = kv.first.as<std::string>();
+      if (sanitize_name(e.label) != e.label || e.label.find("__") != std::string::npos)
+        throw ConfigError(source, "scenarios." + e.label,
+                          "labels may use only [A-Za-z0-9._+-], without '__'");
+      std::string rel;
+      if (kv.second.IsScalar()) {
+        rel = kv.second.Scalar();
+      } else if (kv.second.IsMap()) {
+        check_keys(kv.second, source, "scenarios." + e.label, {"config", "set"});
+        if (!kv.second["config"])
+          throw ConfigError(source, "scenarios." + e.label + ".config", "missing");
+        rel = kv.second["config"].as<std::string>();
+        e.sets = sets_of(kv.second["set"], source, "scenarios." + e.label + ".set");
+      } else {
+        throw ConfigError(source, "scenarios." + e.label, "expected a path or {config, set}");
+      }
+      fs::path p(rel);
+      if (p.is_relative()) p = fs::path(base_dir) / p;
+      e.config_path = fs::absolute(p).lexically_normal().string();
+      s.scenarios.push_back(e);
+    }
+
+    const YAML::Node m = root["methods"];
+    for (const auto& v : value_list(m, source, "methods")) {
+      if (!is_valid_method(v))
+        throw ConfigError(source, "methods", "unknown method '" + v +
+                                                 "' (idm, ppo, ddpg, mappo, maddpg, marl_cavg)");
+      s.methods.push_back(v);
+    }
+
+    const YAML::Node sd = root["seeds"];
+    if (!sd) throw ConfigError(source, "seeds", "missing (a count or a list)");
+    if (sd.IsScalar()) {
+      const long long n = sd.as<long long>();
+      if (n < 1 || n > 100000) throw ConfigError(source, "seeds", "count must be in [1, 100000]");
+      for (long long i = 1; i <= n; ++i) s.seeds.push_back(static_cast<std::uint64_t>(i));
+    } else if (sd.IsSequence() && sd.size() > 0) {
+      for (std::size_t i = 0; i < sd.size(); ++i) s.seeds.push_back(sd[i].as<std::uint64_t>());
+    } else {
+      throw ConfigError(source, "seeds", "expected a count or a non-empty list");
+    }
+    if (std::set<std::uint64_t>(s.seeds.begin(), s.seeds.end()).size() != s.seeds.size())
+      throw ConfigError(source, "seeds", "seeds repeat");
+
+    s.sets = sets_of(root["set"], source, "set");
+
+    if (const YAML::Node sw = root["sweep"]) {
+      if (!sw.IsMap()) throw ConfigError(source, "sweep", "expected {key, values}");
+      check_keys(sw, source, "sweep", {"key", "values"});
+      if (!sw["key"]) throw ConfigError(source, "sweep.key", "missing");
+      s.sweep_key = sw["key"].as<std::string>();
+      s.sweep_values = value_list(sw["values"], source, "sweep.values");
+    }
+    if (const YAML::Node ev = root["eval"]) {
+      if (!ev.IsMap()) throw ConfigError(source, "eval", "expected {key, values, set}");
+      check_keys(ev, source, "eval", {"key", "values", "set"});
+      if (!ev["key"]) throw ConfigError(source, "eval.key", "missing");
+      s.eval_key = ev["key"].as<std::string>();
+      s.eval_values = value_list(ev["values"], source, "eval.values");
+      s.eval_sets = sets_of(ev["set"], source, "eval.set");
+      std::set<std::string> dirs;
+      for (const auto& v : s.eval_values)
+        if (!dirs.insert(sanitize_name(v)).second)
+          throw ConfigError(source, "eval.values", "two values share the directory eval_" +
+                                                       sanitize_name(v));
+    }
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(source, "", std::string("bad value: ") + e.what());
+  }
+  return s;
+}
+
+Suite load_suite(const std::string& path) {
+  if (!path_exists(path)) throw InputError("suite file not found: " + path);
+  const std::string dir = fs::absolute(fs::path(path)).parent_path().string();
+  return parse_suite(read_text_file(path), path, dir);
+}
+
+std::vector<RunSpec> expand_suite(const Suite& suite, bool validate) {
+  std::vector<RunSpec> runs;
+  std::set<std::string> names;
+  const std::vector<std::string> no_sweep = {""};
+  const auto& values = suite.sweep_key.empty() ? no_sweep : suite.sweep_values;
+  for (const auto& sc : suite.scenarios) {
+    if (!path_exists(sc.config_path))
+      throw InputError(suite.source + ": scenario '" + sc.label + "': config not found: " +
+                       sc.config_path);
+    for (const auto& method : suite.methods) {
+      for (const auto& value : values) {
+        for (const std::uint64_t seed : suite.seeds) {
+          RunSpec r;
+          r.scenario = sc.label;
+          r.method = method;
+          r.sweep_value = value;
+          r.seed = seed;
+          r.config_path = sc.config_path;
+          r.name = sc.label + "__" + method;
+          if (!suite.sweep_key.empty())
+            r.name += "__" + sanitize_name(last_part(suite.sweep_key)) + "-" + sanitize_name(value);
+          r.name += "__s" + std::to_string(seed);
+          r.sets = suite.sets;
+          r.sets.insert(r.sets.end(), sc.sets.begin(), sc.sets.end());
+          r.sets.push_back("method.name=" + method);
+          if (!suite.sweep_key.empty()) r.sets.push_back(suite.sweep_key + "=" + value);
+          r.sets.push_back("seed=" + std::to_string(seed));
+          r.eval_values = suite.eval_values;
+          if (!names.insert(r.name).second)
+            throw ConfigError(suite.source, suite.sweep_key.empty() ? "scenarios" : "sweep.values",
+                              "two runs share the directory name '" + r.name + "'");
+          if (validate) {
+            load_config(r.config_path, r.sets);
+            for (const auto& v : r.eval_values) {
+              std::vector<std::string> ev = r.sets;
+              ev.insert(ev.end(), suite.eval_sets.begin(), suite.eval_sets.end());
+              ev.push_back(suite.eval_key + "=" + v);
+              load_config(r.config_path, ev);
+            }
+          }
+          runs.push_back(std::move(r));
+        }
+      }
+    }
+  }
+  return runs;
+}
+
+std::string summary_relpath(const RunSpec& run) {
+  return run.method == "idm" ? "summary.json" : "eval/summary.json";
+}
+
+std::vector<RunStep> run_steps(const Suite& suite, const RunSpec& run,
+                               const std::string& out_dir) {
+  const std::string dir = path_join(out_dir, run.name);
+  std::vector<RunStep> steps;
+  auto add_sets = [](std::vector<std::string>& argv, const std::vector<std::string>& sets) {
+    for (const auto& s : sets) {
+      argv.push_back("--set");
+      argv.push_back(s);
+    }
+  };
+  const bool idm = run.method == "idm";
+  RunStep main;
+  main.argv = {idm ? "simulate" : "train", "--config", run.config_path, "--out", dir};
+  add_sets(main.argv, run.sets);
+  main.output = path_join(dir, summary_relpath(run));
+  main.remove_before = dir;
+  steps.push_back(main);
+  for (const auto& v : run.eval_values) {
+    const std::string edir = path_join(dir, "eval_" + sanitize_name(v));
+    RunStep e;
+    if (idm) {
+      e.argv = {"simulate", "--config", run.config_path, "--out", edir};
+      add_sets(e.argv, run.sets);
+    } else {
+      e.argv = {"eval", "--run", dir, "--out", edir};
+    }
+    add_sets(e.argv, suite.eval_sets);
+    add_sets(e.argv, {suite.eval_key + "=" + v});
+    e.output = path_join(edir, "summary.json");
+    e.remove_before = edir;
+    steps.push_back(e);
+  }
+  return steps;
+}
+
+const char* to_string(RunStatus s) {
+  switch (s) {
+    case RunStatus::kPending: return "pending";
+    case RunStatus::kComplete: return "complete";
+    case RunStatus::kFailed: return "failed";
+  }
+  return "?";
+}
+
+std::string index_csv(const Suite& suite, const std::vector<RunSpec>& runs,
+                      const std::vector<RunOutcome>& outcomes) {
+  std::string s = std::string(kIndexHeader) + "\n";
+  std::string evals;
+  for (std::size_t i = 0; i < suite.eval_values.size(); ++i)
+    evals += (i ? ";" : "") + sanitize_name(suite.eval_values[i]);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const RunSpec& r = runs[i];
+    const RunOutcome& o = outcomes[i];
+    char wall[32];
+    std::snprintf(wall, sizeof wall, "%.3f", o.wall_s);
+    std::string note = o.skipped ? "already complete" : o.note;
+    for (char& c : note)
+      if (c == ',' || c == '\n' || c == '"') c = ' ';
+    s += r.name + "," + r.scenario + "," + r.method + "," + suite.sweep_key + "," +
+         sanitize_name(r.sweep_value) + "," + std::to_string(r.seed) + "," + to_string(o.status) +
+         "," + (o.skipped ? "" : wall) + "," + r.name + "/" + summary_relpath(r) + "," +
+         suite.eval_key + "," + evals + "," + note + "\n";
+  }
+  return s;
+}
+
+SweepResult run_sweep(const Suite& suite, const std::vector<RunSpec>& runs,
+                      const std::string& out_dir_in, const SweepOptions& opt) {
+  const std::string out_dir = fs::absolute(fs::path(out_dir_in)).lexically_normal().string();
+  const std::string lock_dir = path_join(out_dir, ".locks");
+  make_dirs(lock_dir);
+  const std::string exe = opt.executable.empty() ? own_executable() : opt.executable;
+  int jobs = opt.jobs > 0 ? opt.jobs : static_cast<int>(std::thread::hardware_concurrency());
+  if (jobs < 1) jobs = 1;
+  auto log = [&](const std::string& line) {
+    if (opt.log) opt.log(line);
+    else std::fprintf(stderr, "%s\n", line.c_str());
+  };
+
+  SweepResult res;
+  res.runs = runs;
+  res.outcomes.assign(runs.size(), RunOutcome{});
+  const std::string index_path = path_join(out_dir, "index.csv");
+  auto write_index = [&] { write_file_atomic(index_path, index_csv(suite, runs, res.outcomes)); };
+
+  // Fast pass: runs already complete need no lock (complete runs are never modified).
+  std::vector<std::size_t> pending;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    if (all_outputs_exist(run_steps(suite, runs[i], out_dir))) {
+      res.outcomes[i].status = RunStatus::kComplete;
+      res.outcomes[i].skipped = true;
+    } else {
+      pending.push_back(i);
+    }
+  }
+  write_index();
+  log("sweep " + suite.name + ": " + std::to_string(runs.size()) + " runs, " +
+      std::to_string(runs.size() - pending.size()) + " already complete, " +
+      std::to_string(jobs) + " jobs");
+
+  std::vector<Job> running;
+  const auto poll = std::chrono::duration<double>(opt.poll_s);
+
+  // Launches the job's next step whose output is missing; false when none is left.
+  auto launch_next = [&](Job& j) -> bool {
+    while (j.next < j.steps.size() && path_exists(j.steps[j.next].output)) ++j.next;
+    if (j.next >= j.steps.size()) return false;
+    const RunStep& st = j.steps[j.next];
+    if (!st.remove_before.empty()) {
+      std::error_code ec;
+      fs::remove_all(st.remove_before, ec);
+      if (ec) throw RuntimeError("cannot remove " + st.remove_before + ": " + ec.message());
+    }
+    make_dirs(path_join(out_dir, runs[j.run].name));
+    j.pid = spawn(exe, st, j.log_path, j.lock_fd);
+    return true;
+  };
+  auto finish = [&](Job& j, RunStatus status, const std::string& note) {
+    RunOutcome& o = res.outcomes[j.run];
+    o.status = status;
+    o.note = note;
+    o.wall_s = now_s() - j.start_s;
+    close(j.lock_fd);
+    j.lock_fd = -1;
+    write_index();
+    log(std::string(status == RunStatus::kComplete ? "done   " : "FAILED ") + runs[j.run].name +
+        (note.empty() ? "" : " (" + note + ")"));
+  };
+
+  while (!pending.empty() || !running.empty()) {
+    // Start runs while slots are free; a run locked by another process is left for later.
+    bool started_any = false;
+    for (auto it = pending.begin();
+         it != pending.end() && static_cast<int>(running.size()) < jobs;) {
+      const std::size_t i = *it;
+      const std::string lock_path = path_join(lock_dir, runs[i].name + ".lock");
+      const int fd = open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+      if (fd < 0) throw RuntimeError("cannot open " + lock_path + ": " + std::strerror(errno));
+      if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        close(fd);  // another process runs it; look again later
+        ++it;
+        continue;
+      }
+      it = pending.erase(it);
+      Job j;
+      j.run = i;
+      j.lock_fd = fd;
+      j.steps = run_steps(suite, runs[i], out_dir);
+      j.start_s = now_s();
+      j.log_path = path_join(path_join(out_dir, runs[i].name), "log.txt");
+      if (all_outputs_exist(j.steps)) {  // finished by another process meanwhile
+        res.outcomes[i].status = RunStatus::kComplete;
+        res.outcomes[i].skipped = true;
+        close(fd);
+        write_index();
+        continue;
+      }
+      log("start  " + runs[i].name);
+      launch_next(j);
+      running.push_back(std::move(j));
+      started_any = true;
+    }
+
+    // Reap finished children.
+    bool reaped_any = false;
+    for (auto it = running.begin(); it != running.end();) {
+      int st = 0;
+      const pid_t r = waitpid(it->pid, &st, WNOHANG);
+      if (r == 0) {
+        ++it;
+        continue;
+      }
+      reaped_any = true;
+      std::string note;
+      if (r < 0) note = std::string("waitpid: ") + std::strerror(errno);
+      else if (WIFSIGNALED(st)) note = "killed by signal " + std::to_string(WTERMSIG(st));
+      else if (WEXITSTATUS(st) != 0) note = "exit " + std::to_string(WEXITSTATUS(st));
+      else if (!path_exists(it->steps[it->next].output))
+        note = "exited 0 without writing " + it->steps[it->next].output;
+      if (!note.empty()) {
+        finish(*it, RunStatus::kFailed, note + "; see " + it->log_path);
+        it = running.erase(it);
+        continue;
+      }
+      ++it->next;
+      if (launch_next(*it)) {
+        ++it;
+      } else {
+        finish(*it, RunStatus::kComplete, "");
+        it = running.erase(it);
+      }
+    }
+    if (!started_any && !reaped_any) std::this_thread::sleep_for(poll);
+  }
+
+  for (const auto& o : res.outcomes) {
+    res.complete += o.status == RunStatus::kComplete;
+    res.failed += o.status == RunStatus::kFailed;
+    res.skipped += o.skipped;
+  }
+  write_index();
+  return res;
+}
+
+}  // namespace cavg::run

@@ -1,0 +1,50 @@
+// cavg simulate: the IDM baseline, headless. Every vehicle, CAVs included, drives Flow's IDM with
+// noise; no learning.
+#include <spdlog/spdlog.h>
+
+#include "cavg/common/error.hpp"
+#include "cavg/common/files.hpp"
+#include "cli/args.hpp"
+#include "cli/common.hpp"
+
+namespace cavg::cli {
+
+namespace {
+const char* kSimulateUsage =
+    "usage: cavg simulate --config F --out DIR [--set key=value ...] [--episodes N]\n"
+    "                     [--spacetime-every N]\n"
+    "Runs eval.episodes episodes (fresh seeds derived from `seed`) with every vehicle driven by\n"
+    "the human IDM and writes summary.json, spacetime.csv, config.yaml and sumo.txt into DIR.\n"
+    "--spacetime-every 0 skips the space-time CSV.\n";
+}
+
+int cmd_simulate(int argc, char** argv) {
+  const Args a = parse_args(argc, argv, "simulate",
+                            {"config", "out", "set", "episodes", "spacetime-every"});
+  if (print_help_if_asked(a, kSimulateUsage)) return 0;
+  if (a.config.empty()) throw UsageError("cavg simulate: --config F is required");
+  if (a.out.empty()) throw UsageError("cavg simulate: --out DIR is required");
+  Config cfg = load_config(a.config, a.sets);
+  if (a.episodes > 0) cfg.eval.episodes = a.episodes;
+  if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
+
+  auto env = make_env(cfg, a.out);
+  run::EpisodePlan plan;
+  plan.episodes = cfg.eval.episodes;
+  plan.seeds = run::eval_seeds(cfg.seed, plan.episodes);
+  plan.cav_control = false;
+  plan.step_s = cfg.env.sim_step_s * cfg.env.sims_per_step;
+  std::unique_ptr<run::SpacetimeWriter> st;
+  if (cfg.eval.spacetime_every > 0)
+    st = std::make_unique<run::SpacetimeWriter>(path_join(a.out, "spacetime.csv"),
+                                                cfg.eval.spacetime_every);
+  spdlog::info("simulate: {} episodes of {} steps on {} (IDM)", plan.episodes, cfg.env.horizon,
+               to_string(cfg.scenario.name));
+  const auto eps = run::run_episodes(*env, plan, nullptr, st.get());
+  const run::Summary s = write_eval_outputs(a.out, cfg, "idm", eps, *env, st.get());
+  write_file_atomic(path_join(a.out, "config.yaml"), to_yaml(cfg));
+  print_summary("idm", s, a.out);
+  return 0;
+}
+
+}  // namespace cavg::cli

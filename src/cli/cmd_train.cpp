@@ -1,0 +1,205 @@
+// cavg train / cavg eval: batch training into a run directory, and headless evaluation of a run.
+#include <signal.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "cavg/common/error.hpp"
+#include "cavg/common/files.hpp"
+#include "cavg/rl/trainer.hpp"
+#include "cli/args.hpp"
+#include "cli/common.hpp"
+
+namespace cavg::cli {
+
+namespace {
+
+const char* kTrainUsage =
+    "usage: cavg train --config F --out DIR [--set key=value ...] [--spacetime-every N]\n"
+    "       cavg train --resume DIR [--set key=value ...]\n"
+    "Trains method.name (marl_cavg, mappo, ppo) for train.episodes episodes, then evaluates the\n"
+    "final policy deterministically over eval.episodes fresh seeds into DIR/eval/.\n"
+    "Writes config.yaml, metrics.csv (one row per update), checkpoints/latest.ckpt (every\n"
+    "train.checkpoint_every updates and at the end), sumo.txt. SIGINT/SIGTERM stop after a\n"
+    "checkpoint; --resume DIR continues exactly where the checkpoint left off.\n";
+
+const char* kEvalUsage =
+    "usage: cavg eval --run DIR --out DIR2 [--config F] [--set key=value ...] [--episodes N]\n"
+    "                 [--spacetime-every N]\n"
+    "Evaluates the trained policy of run DIR with the mean action over eval.episodes fresh seeds\n"
+    "and writes summary.json and spacetime.csv into DIR2. --config F evaluates on another\n"
+    "scenario (its method and model keys are taken from the run); --set overrides either, e.g.\n"
+    "--set env.target_speed_mps=5.56 or --set eval.automation_on_s=20.\n";
+
+std::atomic<bool> g_stop{false};
+
+void on_signal(int) { g_stop.store(true); }
+
+void install_signal_handlers() {
+  struct sigaction sa{};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+std::string format_duration(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  char buf[32];
+  const long t = std::lround(s);
+  if (t >= 3600)
+    std::snprintf(buf, sizeof(buf), "%ldh%02ldm", t / 3600, (t / 60) % 60);
+  else
+    std::snprintf(buf, sizeof(buf), "%ldm%02lds", t / 60, t % 60);
+  return buf;
+}
+
+// Progress of the updates: a bar on a terminal, a log line per update otherwise.
+class Progress {
+ public:
+  Progress() : tty_(isatty(STDERR_FILENO)), start_(std::chrono::steady_clock::now()) {}
+  void update(int done, int total, double ret) {
+    const double el =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const int since = done - first_;
+    const double eta = since > 0 ? el / since * (total - done) : NAN;
+    if (tty_) {
+      const int width = 30, fill = total > 0 ? width * done / total : 0;
+      std::fprintf(stderr, "\r[%s%s] %d/%d updates  ETA %s  return %.2f   ",
+                   std::string(fill, '#').c_str(), std::string(width - fill, '.').c_str(), done,
+                   total, format_duration(eta).c_str(), ret);
+      if (done == total) std::fputc('\n', stderr);
+      std::fflush(stderr);
+    } else {
+      spdlog::info("update {}/{}  return {:.3f}  elapsed {}  ETA {}", done, total, ret,
+                   format_duration(el), format_duration(eta));
+    }
+  }
+  void begin_at(int done) { first_ = done; }
+  void end() {
+    if (tty_) std::fputc('\n', stderr);
+  }
+
+ private:
+  bool tty_;
+  int first_ = 0;
+  std::chrono::steady_clock::time_point start_;
+};
+
+run::EpisodePlan eval_plan(const Config& cfg) {
+  run::EpisodePlan plan;
+  plan.episodes = cfg.eval.episodes;
+  plan.seeds = run::eval_seeds(cfg.seed, plan.episodes);
+  plan.automation_on_s = cfg.eval.automation_on_s;
+  plan.cav_control = cfg.method.name != MethodName::kIdm;
+  plan.step_s = cfg.env.sim_step_s * cfg.env.sims_per_step;
+  return plan;
+}
+
+// Evaluates run `run_dir` (or the IDM baseline) under `cfg` into `out_dir`.
+run::Summary evaluate(const std::string& run_dir, const Config& cfg, env::SumoMultiAgentEnv& env,
+                      const std::string& out_dir) {
+  const run::EpisodePlan plan = eval_plan(cfg);
+  run::PolicyFn policy;
+  if (plan.cav_control) policy = rl::load_policy(run_dir, cfg, env.dims());
+  make_dirs(out_dir);
+  std::unique_ptr<run::SpacetimeWriter> st;
+  if (cfg.eval.spacetime_every > 0)
+    st = std::make_unique<run::SpacetimeWriter>(path_join(out_dir, "spacetime.csv"),
+                                                cfg.eval.spacetime_every);
+  const auto eps = run::run_episodes(env, plan, policy, st.get());
+  return write_eval_outputs(out_dir, cfg, to_string(cfg.method.name), eps, env, st.get());
+}
+
+}  // namespace
+
+int cmd_train(int argc, char** argv) {
+  const Args a =
+      parse_args(argc, argv, "train", {"config", "out", "set", "resume", "spacetime-every"});
+  if (print_help_if_asked(a, kTrainUsage)) return 0;
+  const bool resume = !a.resume.empty();
+  if (resume && (!a.config.empty() || !a.out.empty()))
+    throw UsageError("cavg train: --resume DIR takes neither --config nor --out");
+  if (!resume && a.config.empty()) throw UsageError("cavg train: --config F is required");
+  if (!resume && a.out.empty()) throw UsageError("cavg train: --out DIR is required");
+  const std::string out = resume ? a.resume : a.out;
+  const std::string cfg_path = resume ? path_join(out, "config.yaml") : a.config;
+  if (resume && !path_exists(cfg_path))
+    throw InputError(out + ": not a run directory (no config.yaml)");
+  if (!resume && (path_exists(path_join(out, "config.yaml")) ||
+                  path_exists(path_join(out, "metrics.csv"))))
+    throw InputError(out + ": already holds a run; use --resume " + out + " or another --out");
+  Config cfg = load_config(cfg_path, a.sets);
+  if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
+  if (cfg.method.name == MethodName::kIdm)
+    throw ConfigError(cfg.source, "method.name", "idm does not train; use cavg simulate");
+
+  auto env = make_env(cfg, out);
+  install_signal_handlers();
+  Progress progress;
+  rl::TrainOptions opt;
+  opt.out_dir = out;
+  opt.resume = resume;
+  opt.stop_requested = [] { return g_stop.load(); };
+  bool first = true;
+  opt.progress = [&](int done, int total, double ret) {
+    if (first) progress.begin_at(done - 1);
+    first = false;
+    progress.update(done, total, ret);
+  };
+  spdlog::info("train: {} on {}, {} episodes, run directory {}", to_string(cfg.method.name),
+               to_string(cfg.scenario.name), cfg.train.episodes, out);
+  // The resolved config is written before the first update so that a stopped run can resume.
+  if (!resume) write_file_atomic(path_join(out, "config.yaml"), to_yaml(cfg));
+  const rl::TrainResult r = rl::train(cfg, *env, opt);
+  write_file_atomic(path_join(out, "sumo.txt"),
+                    run::sumo_record(env->sumo_version(), env->sumo_args()));
+  if (r.stopped) {
+    progress.end();
+    std::printf("stopped after update %d/%d; checkpoint %s\nresume with: cavg train --resume %s\n",
+                r.updates, r.total_updates, r.checkpoint.c_str(), out.c_str());
+    return 130;
+  }
+  const std::string eval_dir = path_join(out, "eval");
+  const run::Summary s = evaluate(out, cfg, *env, eval_dir);
+  std::printf("trained %d updates (%d episodes, %lld env steps); metrics: %s\n", r.updates,
+              r.episodes, static_cast<long long>(r.env_steps),
+              path_join(out, "metrics.csv").c_str());
+  print_summary("eval", s, eval_dir);
+  return 0;
+}
+
+int cmd_eval(int argc, char** argv) {
+  const Args a = parse_args(argc, argv, "eval",
+                            {"run", "out", "config", "set", "episodes", "spacetime-every"});
+  if (print_help_if_asked(a, kEvalUsage)) return 0;
+  if (a.run.empty()) throw UsageError("cavg eval: --run DIR is required");
+  if (a.out.empty()) throw UsageError("cavg eval: --out DIR2 is required");
+  const std::string run_cfg_path = path_join(a.run, "config.yaml");
+  if (!path_exists(run_cfg_path))
+    throw InputError(a.run + ": not a run directory (no config.yaml)");
+  Config cfg;
+  if (a.config.empty()) {
+    cfg = load_config(run_cfg_path, a.sets);
+  } else {
+    const Config run_cfg = load_config(run_cfg_path);
+    cfg = load_config(a.config, a.sets);
+    cfg.method = run_cfg.method;  // the policy is the run's
+    cfg.model = run_cfg.model;
+  }
+  if (a.episodes > 0) cfg.eval.episodes = a.episodes;
+  if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
+  if (cfg.method.name != MethodName::kIdm && !path_exists(rl::checkpoint_path(a.run)))
+    throw InputError(rl::checkpoint_path(a.run) + ": missing; is " + a.run + " a trained run?");
+  auto env = make_env(cfg, a.out);
+  const run::Summary s = evaluate(a.run, cfg, *env, a.out);
+  write_file_atomic(path_join(a.out, "config.yaml"), to_yaml(cfg));
+  print_summary("eval", s, a.out);
+  return 0;
+}
+
+}  // namespace cavg::cli

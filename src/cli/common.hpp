@@ -1,0 +1,27 @@
+// Pieces shared by the subcommands that run SUMO.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "cavg/common/config.hpp"
+#include "cavg/env/sumo_env.hpp"
+#include "cavg/run/episodes.hpp"
+
+namespace cavg::cli {
+
+/// Checks what a SUMO run needs before anything is written (netconvert present -> else
+/// InputError naming it), creates `out_dir` and builds the env; generated networks go to
+/// cfg.sumo.network_dir or <out_dir>/network.
+std::unique_ptr<env::SumoMultiAgentEnv> make_env(const Config& cfg, const std::string& out_dir);
+
+/// Writes the files of an evaluation into `dir`: spacetime.csv (already recorded by `st`, which is
+/// committed here), summary.json and sumo.txt. Returns the summary.
+run::Summary write_eval_outputs(const std::string& dir, const Config& cfg, const std::string& method,
+                                const std::vector<run::EpisodeMetrics>& eps,
+                                const env::SumoMultiAgentEnv& env, run::SpacetimeWriter* st);
+
+/// Prints a one-line summary of an evaluation.
+void print_summary(const std::string& what, const run::Summary& s, const std::string& dir);
+
+}  // namespace cavg::cli

@@ -4,8 +4,10 @@
 
 #include "cavg/nn/bench.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <random>
+#include <utility>
 
 #include "cavg/nn/heads.hpp"
 #include "cavg/nn/trunks.hpp"
@@ -91,33 +93,58 @@ BenchResult bench_actor_critic(const BenchSettings& s) {
   r.model_flops_per_iter =
       static_cast<double>(n) *
       (actor.gemm_flops_per_sample() + critic.gemm_flops_per_sample() + head_flops);
-  pass();  // warm-up: sizes every workspace
-  Clock::time_point t0 = Clock::now();
-  do {
-    pass();
-    ++r.iterations;
-  } while (seconds_since(t0) < s.min_seconds);
-  r.seconds = seconds_since(t0);
-  r.samples_per_s = static_cast<double>(n) * r.iterations / r.seconds;
-  r.model_gflops = r.model_flops_per_iter * r.iterations / r.seconds * 1e-9;
-
   r.gemm_m = n;
   r.gemm_k = 2 * ts.encoder_out;
   r.gemm_n = ts.gcn_out;
   Mat a(r.gemm_m, r.gemm_k), b(r.gemm_k, r.gemm_n), c(r.gemm_m, r.gemm_n);
   fill_uniform(a, 1.0f, rng);
   fill_uniform(b, 1.0f, rng);
-  c.noalias() = a * b;  // warm-up
-  int gemm_iters = 0;
-  t0 = Clock::now();
-  do {
-    c.noalias() = a * b;
+  // The reference product is run two ways: one call over the whole batch (Eigen then
+  // heap-allocates its packing buffers per call) and row panels of 128 (buffers on the stack, as
+  // the layers do). The faster one is the reference, so allocator overhead cannot flatter the ratio.
+  auto gemm = [&](bool panels) {
+    if (panels) {
+      for (int r0 = 0; r0 < r.gemm_m; r0 += 128) {
+        const int m = std::min(128, r.gemm_m - r0);
+        c.middleRows(r0, m).noalias() = a.middleRows(r0, m) * b;
+      }
+    } else {
+      c.noalias() = a * b;
+    }
     b(0, 0) += 1e-7f * c(0, 0);  // keep the product live
-    ++gemm_iters;
-  } while (seconds_since(t0) < s.min_seconds);
-  const double gemm_s = seconds_since(t0);
-  r.gemm_gflops =
-      2.0 * r.gemm_m * r.gemm_n * r.gemm_k * static_cast<double>(gemm_iters) / gemm_s * 1e-9;
+  };
+  // Runs `fn` for at least `secs` and returns (iterations, seconds).
+  auto timed = [](double secs, const auto& fn) {
+    int iters = 0;
+    const Clock::time_point t0 = Clock::now();
+    do {
+      fn();
+      ++iters;
+    } while (seconds_since(t0) < secs);
+    return std::pair<int, double>(iters, seconds_since(t0));
+  };
+
+  pass();  // warm-up: sizes every workspace
+  gemm(false);
+  gemm(true);
+  // The machine may be shared: measure in alternating rounds and keep each side's best round, so
+  // that a load change between the two measurements does not skew the ratio.
+  constexpr int kRounds = 3;
+  const double gemm_flops = 2.0 * r.gemm_m * r.gemm_n * r.gemm_k;
+  double best_model = 0.0;
+  for (int round = 0; round < kRounds; ++round) {
+    const auto [iters, secs] = timed(s.min_seconds / kRounds, pass);
+    r.iterations += iters;
+    r.seconds += secs;
+    best_model = std::max(best_model, r.model_flops_per_iter * iters / secs * 1e-9);
+    const auto [wi, ws] = timed(0.5 * s.min_seconds / kRounds, [&]() { gemm(false); });
+    r.gemm_gflops_whole = std::max(r.gemm_gflops_whole, gemm_flops * wi / ws * 1e-9);
+    const auto [pi_, ps] = timed(0.5 * s.min_seconds / kRounds, [&]() { gemm(true); });
+    r.gemm_gflops_panels = std::max(r.gemm_gflops_panels, gemm_flops * pi_ / ps * 1e-9);
+  }
+  r.model_gflops = best_model;
+  r.samples_per_s = best_model * 1e9 / r.model_flops_per_iter * n;
+  r.gemm_gflops = std::max(r.gemm_gflops_whole, r.gemm_gflops_panels);
   r.ratio = r.model_gflops / r.gemm_gflops;
   return r;
 }

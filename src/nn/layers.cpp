@@ -13,13 +13,44 @@ namespace cavg::nn {
 
 namespace {
 
+// Big products are computed in panels of kPanelRows rows (of the batch dimension). Eigen packs
+// each operand panel into a buffer that then fits its stack-allocation limit (128 KB for depths
+// and widths up to 192 floats); one product over the whole batch would heap-allocate those
+// buffers on every call, and at minibatch 4096 the allocator's release and re-mapping of them
+// cost more than a quarter of the pass in page faults.
+constexpr Eigen::Index kPanelRows = 128;
+
+// dst = lhs * rhs (accumulate = false) or dst += lhs * rhs, lhs and dst (N x .) split by rows.
+template <typename Dst, typename Lhs, typename Rhs>
+void gemm_rows(Dst& dst, const Lhs& lhs, const Rhs& rhs, bool accumulate) {
+  const Eigen::Index n = lhs.rows();
+  for (Eigen::Index r0 = 0; r0 < n; r0 += kPanelRows) {
+    const Eigen::Index m = std::min(kPanelRows, n - r0);
+    if (accumulate) {
+      dst.middleRows(r0, m).noalias() += lhs.middleRows(r0, m) * rhs;
+    } else {
+      dst.middleRows(r0, m).noalias() = lhs.middleRows(r0, m) * rhs;
+    }
+  }
+}
+
+// grad += a^T b, with a (N x p) and b (N x q) split along the batch dimension N.
+template <typename A, typename B>
+void gemm_at_b_acc(Mat& grad, const A& a, const B& b) {
+  const Eigen::Index n = a.rows();
+  for (Eigen::Index r0 = 0; r0 < n; r0 += kPanelRows) {
+    const Eigen::Index m = std::min(kPanelRows, n - r0);
+    grad.noalias() += a.middleRows(r0, m).transpose() * b.middleRows(r0, m);
+  }
+}
+
 void init_weight(Param& p, int fan_in, float gain, std::mt19937_64& rng) {
   fill_uniform(p.value, gain / std::sqrt(static_cast<float>(fan_in)), rng);
 }
 
 // Marks valid slots: present row i, index in range, naming a present row. Fills `idx` (invalid
 // slots -> -1) and `present` (1/0 per row). Throws std::invalid_argument on an out-of-range index.
-void resolve_slots(const Eigen::Ref<const MatI>& nbr_idx, MatI& idx, Eigen::VectorXf& present,
+void resolve_slots(const Eigen::Ref<const MatI>& nbr_idx, RowMatI& idx, Eigen::VectorXf& present,
                    const char* who) {
   const Eigen::Index n = nbr_idx.rows(), kk = nbr_idx.cols();
   if (kk < 1) throw std::invalid_argument(std::string(who) + ": nbr_idx needs >= 1 column");
@@ -92,18 +123,18 @@ const Mat& Linear::forward(const Eigen::Ref<const Mat>& x) {
   eigen_assert(x.cols() == in_dim_);
   x_ = x;
   y_.resize(x.rows(), out_dim_);
-  y_.noalias() = x_ * w_->value;
+  gemm_rows(y_, x_, w_->value, false);
   y_.rowwise() += b_->value.row(0);
   return y_;
 }
 
 const Mat& Linear::backward(const Eigen::Ref<const Mat>& dy, bool need_dx) {
   eigen_assert(dy.rows() == x_.rows() && dy.cols() == out_dim_);
-  w_->grad.noalias() += x_.transpose() * dy;
+  gemm_at_b_acc(w_->grad, x_, dy);
   b_->grad += dy.colwise().sum();
   if (need_dx) {
     dx_.resize(dy.rows(), in_dim_);
-    dx_.noalias() = dy * w_->value.transpose();
+    gemm_rows(dx_, dy, w_->value.transpose(), false);
   } else {
     dx_.resize(0, in_dim_);
   }
@@ -166,7 +197,7 @@ const Mat& GraphConv::forward(const Eigen::Ref<const Mat>& h, const Eigen::Ref<c
     for (Eigen::Index t = 0; t < d; ++t) zi[d + t] = zi[t] * inv;
   }
   out_.resize(n, out_dim_);
-  out_.noalias() = z_ * w_->value;
+  gemm_rows(out_, z_, w_->value, false);
   out_.rowwise() += b_->value.row(0);
   apply_activation(act_, out_, out_);
   zero_absent_rows(out_, present_);
@@ -179,14 +210,14 @@ const Mat& GraphConv::backward(const Eigen::Ref<const Mat>& dy, bool need_dh) {
   dpre_.resize(n, out_dim_);
   activation_backward(act_, out_, dy, dpre_);
   zero_absent_rows(dpre_, present_);
-  w_->grad.noalias() += z_.transpose() * dpre_;
+  gemm_at_b_acc(w_->grad, z_, dpre_);
   b_->grad += dpre_.colwise().sum();
   if (!need_dh) {
     dh_.resize(0, d);
     return dh_;
   }
   dz_.resize(n, 2 * d);
-  dz_.noalias() = dpre_ * w_->value.transpose();
+  gemm_rows(dz_, dpre_, w_->value.transpose(), false);
   dhr_.setZero(n, d);
   for (Eigen::Index i = 0; i < n; ++i) {
     if (present_(i) == 0.0f) continue;
@@ -226,122 +257,109 @@ MultiHeadAttention::MultiHeadAttention(ParamStore& store, const std::string& nam
   init_weight(*wo_, model_dim, 1.0f, rng);
 }
 
-const Mat& MultiHeadAttention::forward(const Eigen::Ref<const Mat>& h,
-                                       const Eigen::Ref<const MatI>& nbr_idx) {
-  const Eigen::Index n = h.rows(), kk = nbr_idx.cols();
-  const Eigen::Index a = model_dim_, nh = heads_, hd = head_dim_, row = 3 * a;
-  if (h.cols() != in_dim_ || nbr_idx.rows() != n) {
-    throw std::invalid_argument("MultiHeadAttention::forward: shape mismatch");
-  }
-  resolve_slots(nbr_idx, idx_, present_, "MultiHeadAttention::forward");
-  h_ = h;
-  qkv_.resize(n, row);
-  qkv_.noalias() = h_ * wqkv_->value;
-  phi_.setZero(n, kk * nh);
-  o_.setZero(n, a);
-  tmp_a_.resize(a);
+namespace {
+
+// Row loops of the attention, templated on the head width so that the per-head inner loops have
+// a compile-time trip count and vectorise (HD = 0: run-time width hd_dyn).
+template <int HD>
+void attention_rows_forward(Eigen::Index hd_dyn, Eigen::Index nh, const RowMatI& idx,
+                            const Eigen::VectorXf& present, const RowMat& qkv, RowMat& phi_m,
+                            RowMat& o_m) {
+  const Eigen::Index hd = HD > 0 ? HD : hd_dyn;
+  const Eigen::Index a = nh * hd, row = 3 * a, kk = idx.cols(), n = idx.rows();
   const float scale = 1.0f / std::sqrt(static_cast<float>(hd));
-  float* tmp = tmp_a_.data();
   for (Eigen::Index i = 0; i < n; ++i) {
-    if (present_(i) == 0.0f) continue;
-    const float* qi = qkv_.data() + i * row;
-    float* phi = phi_.data() + i * kk * nh;
+    if (present(i) == 0.0f) continue;
+    const int* slots = idx.data() + i * kk;
+    const float* qi = qkv.data() + i * row;
+    float* phi = phi_m.data() + i * kk * nh;
     for (Eigen::Index k = 0; k < kk; ++k) {
-      const int j = idx_(i, k);
+      const int j = slots[k];
       if (j < 0) continue;
-      const float* kj = qkv_.data() + j * row + a;
-      for (Eigen::Index t = 0; t < a; ++t) tmp[t] = qi[t] * kj[t];
+      const float* kj = qkv.data() + j * row + a;
       for (Eigen::Index hh = 0; hh < nh; ++hh) {
         float s = 0.0f;
-        for (Eigen::Index t = 0; t < hd; ++t) s += tmp[hh * hd + t];
+        for (Eigen::Index t = 0; t < hd; ++t) s += qi[hh * hd + t] * kj[hh * hd + t];
         phi[k * nh + hh] = s * scale;
       }
     }
     for (Eigen::Index hh = 0; hh < nh; ++hh) {
       float mx = -std::numeric_limits<float>::infinity();
       for (Eigen::Index k = 0; k < kk; ++k) {
-        if (idx_(i, k) >= 0) mx = std::max(mx, phi[k * nh + hh]);
+        if (slots[k] >= 0) mx = std::max(mx, phi[k * nh + hh]);
       }
       float sum = 0.0f;
       for (Eigen::Index k = 0; k < kk; ++k) {
-        if (idx_(i, k) < 0) continue;
+        if (slots[k] < 0) continue;
         const float e = std::exp(phi[k * nh + hh] - mx);
         phi[k * nh + hh] = e;
         sum += e;
       }
       const float inv = 1.0f / sum;
       for (Eigen::Index k = 0; k < kk; ++k) {
-        if (idx_(i, k) >= 0) phi[k * nh + hh] *= inv;
+        if (slots[k] >= 0) phi[k * nh + hh] *= inv;
       }
     }
-    float* oi = o_.data() + i * a;
+    float* oi = o_m.data() + i * a;
     for (Eigen::Index k = 0; k < kk; ++k) {
-      const int j = idx_(i, k);
+      const int j = slots[k];
       if (j < 0) continue;
-      const float* vj = qkv_.data() + j * row + 2 * a;
+      const float* vj = qkv.data() + j * row + 2 * a;
       for (Eigen::Index hh = 0; hh < nh; ++hh) {
         const float p = phi[k * nh + hh];
         for (Eigen::Index t = 0; t < hd; ++t) oi[hh * hd + t] += p * vj[hh * hd + t];
       }
     }
   }
-  out_.resize(n, out_dim_);
-  out_.noalias() = o_ * wo_->value;
-  out_.rowwise() += bo_->value.row(0);
-  zero_absent_rows(out_, present_);
-  return out_;
 }
 
-const Mat& MultiHeadAttention::backward(const Eigen::Ref<const Mat>& dy, bool need_dh) {
-  const Eigen::Index n = out_.rows(), kk = idx_.cols();
-  const Eigen::Index a = model_dim_, nh = heads_, hd = head_dim_, row = 3 * a;
-  eigen_assert(dy.rows() == n && dy.cols() == out_dim_);
-  dy_ = dy;
-  zero_absent_rows(dy_, present_);
-  wo_->grad.noalias() += o_.transpose() * dy_;
-  bo_->grad += dy_.colwise().sum();
-  do_.resize(n, a);
-  do_.noalias() = dy_ * wo_->value.transpose();
-  dqkv_.setZero(n, row);
-  tmp_a_.resize(a);
-  tmp_b_.resize(kk * nh);
-  float* tmp = tmp_a_.data();
-  float* ds = tmp_b_.data();  // d(loss)/d(phi), then d(loss)/d(score) * scale
+// Backward of attention_rows_forward: from dO (N x a) to dQKV (N x 3a, zeroed by the caller).
+// `ds` is scratch of kk * nh floats.
+template <int HD>
+void attention_rows_backward(Eigen::Index hd_dyn, Eigen::Index nh, const RowMatI& idx,
+                             const Eigen::VectorXf& present, const RowMat& qkv,
+                             const RowMat& phi_m, const RowMat& do_m, RowMat& dqkv, float* ds) {
+  const Eigen::Index hd = HD > 0 ? HD : hd_dyn;
+  const Eigen::Index a = nh * hd, row = 3 * a, kk = idx.cols(), n = idx.rows();
   const float scale = 1.0f / std::sqrt(static_cast<float>(hd));
   for (Eigen::Index i = 0; i < n; ++i) {
-    if (present_(i) == 0.0f) continue;
-    const float* qi = qkv_.data() + i * row;
-    const float* doi = do_.data() + i * a;
-    const float* phi = phi_.data() + i * kk * nh;
-    float* dqi = dqkv_.data() + i * row;
+    if (present(i) == 0.0f) continue;
+    const int* slots = idx.data() + i * kk;
+    const float* qi = qkv.data() + i * row;
+    const float* doi = do_m.data() + i * a;
+    const float* phi = phi_m.data() + i * kk * nh;
+    float* dqi = dqkv.data() + i * row;
+    // d(loss)/d(phi) and the V gradient.
     for (Eigen::Index k = 0; k < kk; ++k) {
-      const int j = idx_(i, k);
+      const int j = slots[k];
       if (j < 0) continue;
-      const float* vj = qkv_.data() + j * row + 2 * a;
-      float* dvj = dqkv_.data() + j * row + 2 * a;
-      for (Eigen::Index t = 0; t < a; ++t) tmp[t] = doi[t] * vj[t];
+      const float* vj = qkv.data() + j * row + 2 * a;
+      float* dvj = dqkv.data() + j * row + 2 * a;
       for (Eigen::Index hh = 0; hh < nh; ++hh) {
         float s = 0.0f;
-        for (Eigen::Index t = 0; t < hd; ++t) s += tmp[hh * hd + t];
-        ds[k * nh + hh] = s;
         const float p = phi[k * nh + hh];
-        for (Eigen::Index t = 0; t < hd; ++t) dvj[hh * hd + t] += p * doi[hh * hd + t];
+        for (Eigen::Index t = 0; t < hd; ++t) {
+          s += doi[hh * hd + t] * vj[hh * hd + t];
+          dvj[hh * hd + t] += p * doi[hh * hd + t];
+        }
+        ds[k * nh + hh] = s;
       }
     }
+    // Softmax backward: d(score) = phi (d(phi) - sum phi d(phi)), times the 1/sqrt(d) scale.
     for (Eigen::Index hh = 0; hh < nh; ++hh) {
       float c = 0.0f;
       for (Eigen::Index k = 0; k < kk; ++k) {
-        if (idx_(i, k) >= 0) c += phi[k * nh + hh] * ds[k * nh + hh];
+        if (slots[k] >= 0) c += phi[k * nh + hh] * ds[k * nh + hh];
       }
       for (Eigen::Index k = 0; k < kk; ++k) {
-        if (idx_(i, k) >= 0) ds[k * nh + hh] = scale * phi[k * nh + hh] * (ds[k * nh + hh] - c);
+        if (slots[k] >= 0) ds[k * nh + hh] = scale * phi[k * nh + hh] * (ds[k * nh + hh] - c);
       }
     }
     for (Eigen::Index k = 0; k < kk; ++k) {
-      const int j = idx_(i, k);
+      const int j = slots[k];
       if (j < 0) continue;
-      const float* kj = qkv_.data() + j * row + a;
-      float* dkj = dqkv_.data() + j * row + a;
+      const float* kj = qkv.data() + j * row + a;
+      float* dkj = dqkv.data() + j * row + a;
       for (Eigen::Index hh = 0; hh < nh; ++hh) {
         const float g = ds[k * nh + hh];
         for (Eigen::Index t = 0; t < hd; ++t) {
@@ -351,10 +369,61 @@ const Mat& MultiHeadAttention::backward(const Eigen::Ref<const Mat>& dy, bool ne
       }
     }
   }
-  wqkv_->grad.noalias() += h_.transpose() * dqkv_;
+}
+
+}  // namespace
+
+const Mat& MultiHeadAttention::forward(const Eigen::Ref<const Mat>& h,
+                                       const Eigen::Ref<const MatI>& nbr_idx) {
+  const Eigen::Index n = h.rows(), kk = nbr_idx.cols();
+  const Eigen::Index a = model_dim_, nh = heads_, hd = head_dim_;
+  if (h.cols() != in_dim_ || nbr_idx.rows() != n) {
+    throw std::invalid_argument("MultiHeadAttention::forward: shape mismatch");
+  }
+  resolve_slots(nbr_idx, idx_, present_, "MultiHeadAttention::forward");
+  h_ = h;
+  qkv_.resize(n, 3 * a);
+  gemm_rows(qkv_, h_, wqkv_->value, false);
+  phi_.setZero(n, kk * nh);
+  o_.setZero(n, a);
+  switch (hd) {
+    case 4: attention_rows_forward<4>(hd, nh, idx_, present_, qkv_, phi_, o_); break;
+    case 8: attention_rows_forward<8>(hd, nh, idx_, present_, qkv_, phi_, o_); break;
+    case 16: attention_rows_forward<16>(hd, nh, idx_, present_, qkv_, phi_, o_); break;
+    case 32: attention_rows_forward<32>(hd, nh, idx_, present_, qkv_, phi_, o_); break;
+    default: attention_rows_forward<0>(hd, nh, idx_, present_, qkv_, phi_, o_); break;
+  }
+  out_.resize(n, out_dim_);
+  gemm_rows(out_, o_, wo_->value, false);
+  out_.rowwise() += bo_->value.row(0);
+  zero_absent_rows(out_, present_);
+  return out_;
+}
+
+const Mat& MultiHeadAttention::backward(const Eigen::Ref<const Mat>& dy, bool need_dh) {
+  const Eigen::Index n = out_.rows(), kk = idx_.cols();
+  const Eigen::Index a = model_dim_, nh = heads_, hd = head_dim_;
+  eigen_assert(dy.rows() == n && dy.cols() == out_dim_);
+  dy_ = dy;
+  zero_absent_rows(dy_, present_);
+  gemm_at_b_acc(wo_->grad, o_, dy_);
+  bo_->grad += dy_.colwise().sum();
+  do_.resize(n, a);
+  gemm_rows(do_, dy_, wo_->value.transpose(), false);
+  dqkv_.setZero(n, 3 * a);
+  ds_.resize(kk * nh);
+  float* ds = ds_.data();
+  switch (hd) {
+    case 4: attention_rows_backward<4>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds); break;
+    case 8: attention_rows_backward<8>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds); break;
+    case 16: attention_rows_backward<16>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds); break;
+    case 32: attention_rows_backward<32>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds); break;
+    default: attention_rows_backward<0>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds); break;
+  }
+  gemm_at_b_acc(wqkv_->grad, h_, dqkv_);
   if (need_dh) {
     dh_.resize(n, in_dim_);
-    dh_.noalias() = dqkv_ * wqkv_->value.transpose();
+    gemm_rows(dh_, dqkv_, wqkv_->value.transpose(), false);
   } else {
     dh_.resize(0, in_dim_);
   }

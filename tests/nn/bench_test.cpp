@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
+
 #include "cavg/nn/trunks.hpp"
 
 namespace cavg::nn {
@@ -19,8 +22,10 @@ TEST(Bench, ReportsConsistentFigures) {
   EXPECT_GT(r.iterations, 0);
   EXPECT_GT(r.samples_per_s, 0.0);
   EXPECT_GT(r.gemm_gflops, 0.0);
-  EXPECT_NEAR(r.model_gflops, r.model_flops_per_iter * r.iterations / r.seconds * 1e-9,
-              1e-9 * r.model_gflops);
+  // Best round at least the average over all rounds.
+  EXPECT_GE(r.model_gflops * (1 + 1e-9), r.model_flops_per_iter * r.iterations / r.seconds * 1e-9);
+  EXPECT_NEAR(r.samples_per_s, r.model_gflops * 1e9 / r.model_flops_per_iter * 256, 1e-6 * r.samples_per_s);
+  EXPECT_DOUBLE_EQ(r.gemm_gflops, std::max(r.gemm_gflops_whole, r.gemm_gflops_panels));
   // Default trunk (obs 6, 64-64, gcn 64, 8 heads, att 64-64): per sample and pass,
   // enc0 2*6*64*2 + enc1 2*64*64*3 + gcn 2*128*64*3 + qkv 2*64*192*3 + o 2*64*64*3 = 173568;
   // two trunks plus heads (2*192*1*3 each) = 2 * (173568 + 1152) = 349440.
@@ -32,7 +37,7 @@ TEST(Bench, ReportsConsistentFigures) {
 TEST(Bench, ActorCriticReachesThirtyPercentOfGemmAt4096) {
   BenchSettings s;
   s.batch = 4096;
-  s.min_seconds = 0.5;
+  s.min_seconds = 1.0;
   const BenchResult r = bench_actor_critic(s);
   std::printf("samples/s %.0f model %.2f GFLOP/s gemm %.2f GFLOP/s ratio %.3f\n", r.samples_per_s,
               r.model_gflops, r.gemm_gflops, r.ratio);

@@ -11,20 +11,22 @@ struct BenchSettings {
   int max_neighbors = 6;    // K = max_neighbors + 1 slots per row
   int frame_agents = 16;    // agents per frame: neighbours are drawn within a frame
   int heads = 8;            // attention heads of both trunks (0 = none)
-  double min_seconds = 1.0; // minimum timed duration of each of the two measurements
+  double min_seconds = 1.0; // minimum timed duration of the model measurement (GEMM: same)
   std::uint64_t seed = 1;
 };
 
 struct BenchResult {
   int batch = 0;
   int heads = 0;
-  int iterations = 0;             // timed forward+backward passes of the model
+  int iterations = 0;             // timed forward+backward passes of the model (all rounds)
   double seconds = 0.0;           // wall time of those passes
-  double samples_per_s = 0.0;     // batch * iterations / seconds
+  double samples_per_s = 0.0;     // of the best round (see bench_actor_critic)
   double model_flops_per_iter = 0.0;  // analytic GEMM FLOPs (2 m n k) of one pass, actor+critic
-  double model_gflops = 0.0;
+  double model_gflops = 0.0;      // of the best round
   int gemm_m = 0, gemm_n = 0, gemm_k = 0;  // reference GEMM shape: (m x k) * (k x n)
-  double gemm_gflops = 0.0;       // plain Eigen float GEMM, measured in the same call
+  double gemm_gflops = 0.0;       // plain Eigen float GEMM, measured in the same call: the max of
+  double gemm_gflops_whole = 0.0; //   one product over the whole batch and
+  double gemm_gflops_panels = 0.0;//   the same product in row panels of 128
   double ratio = 0.0;             // model_gflops / gemm_gflops
 };
 
@@ -33,7 +35,9 @@ struct BenchResult {
 /// neighbour sets (varying counts, ~5 % absent rows), then a plain float GEMM of the network's
 /// largest product shape (batch x 2*64) * (2*64 x 64). Only GEMM FLOPs are counted for the model
 /// (gathers, softmax and element-wise work are not), so the ratio is conservative. Single thread
-/// unless Eigen was built with OpenMP.
+/// unless Eigen was built with OpenMP. Model and GEMM are timed in 3 alternating rounds and each
+/// side's best round is reported (robust to load changes on a shared machine); min_seconds is the
+/// model's total timed duration, the GEMM gets as much again.
 BenchResult bench_actor_critic(const BenchSettings& settings);
 
 }  // namespace cavg::nn

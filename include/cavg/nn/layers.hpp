@@ -83,7 +83,7 @@ class GraphConv {
   Activation act_;
   Param* w_;
   Param* b_;
-  MatI idx_;        // (N x K) copy of nbr_idx with invalid slots set to -1
+  RowMatI idx_;     // (N x K) copy of nbr_idx with invalid slots set to -1
   Mat w_slot_;      // (N x K) weights of valid slots, 0 elsewhere
   Eigen::VectorXf inv_deg_;  // (N) 1 / D_i, 0 when D_i = 0
   Eigen::VectorXf present_;  // (N) 1 for present rows, 0 for absent
@@ -119,12 +119,12 @@ class MultiHeadAttention {
   Param* wqkv_;
   Param* wo_;
   Param* bo_;
-  MatI idx_;        // (N x K) valid-slot indices, -1 elsewhere
+  RowMatI idx_;     // (N x K) valid-slot indices, -1 elsewhere
   Eigen::VectorXf present_;
   Mat h_;
   RowMat qkv_, phi_, o_, do_, dqkv_;
   Mat out_, dy_, dh_;
-  Eigen::VectorXf tmp_a_, tmp_b_;  // (a) per-slot scratch
+  Eigen::VectorXf ds_;  // (K * heads) per-row scratch
 };
 
 }  // namespace cavg::nn

@@ -18,6 +18,7 @@ using MatI = Eigen::MatrixXi;
 using RowVec = Eigen::RowVectorXf;
 /// Row-major float matrix, used internally where rows are gathered or scattered by index.
 using RowMat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using RowMatI = Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 /// Element-wise activation functions.
 enum class Activation { kIdentity, kRelu, kTanh };

@@ -67,15 +67,14 @@ std::string fmt(double v, const char* f = "%.3f") {
 }
 
 // "mean ± std", "mean" (no std), or "-" (no value).
-std::string cell(const Stat& s) {
-  if (s.n == 0 || !std::isfinite(s.mean)) return "-";
-  if (!std::isfinite(s.std)) return fmt(s.mean);
-  return fmt(s.mean) + " ± " + fmt(s.std);
-}
-std::string cell(double mean, double sd) {
+std::string cell(double mean, double sd, const char* f = "%.3f") {
   if (!std::isfinite(mean)) return "-";
-  if (!std::isfinite(sd)) return fmt(mean);
-  return fmt(mean) + " ± " + fmt(sd);
+  if (!std::isfinite(sd)) return fmt(mean, f);
+  return fmt(mean, f) + " ± " + fmt(sd, f);
+}
+std::string cell(const Stat& s, const char* f = "%.3f") {
+  if (s.n == 0) return "-";
+  return cell(s.mean, s.std, f);
 }
 
 template <class T, class F>
@@ -137,8 +136,8 @@ struct CsvOut {
            const std::string& eval, const std::string& metric, const Stat& s,
            double paper_mean = kNaN, double paper_std = kNaN) {
     text += table + "," + scen + "," + method + "," + skey + "," + sval + "," + ekey + "," + eval +
-            "," + metric + "," + fmt(s.mean, "%.9g") + "," + fmt(s.std, "%.9g") + "," +
-            std::to_string(s.n) + "," + fmt(paper_mean, "%.9g") + "," + fmt(paper_std, "%.9g") +
+            "," + metric + "," + fmt(s.mean, "%.12g") + "," + fmt(s.std, "%.12g") + "," +
+            std::to_string(s.n) + "," + fmt(paper_mean, "%.12g") + "," + fmt(paper_std, "%.12g") +
             "\n";
   }
 };
@@ -316,7 +315,7 @@ Tables build_tables(const SweepData& sweep) {
         "over episodes. n = number of seeds.\n\n";
   md += "Acc: mean |acceleration| of the CAVs in m/s^2. The paper prints its acc column in "
         "\"0.1 m^2/s\", read here as 0.1 m/s^2: its numbers are multiplied by 0.1 before being "
-        "set beside ours (e.g. the paper's ring IDM 3.318 appears as 0.332). Paper returns "
+        "set beside ours (e.g. the paper's ring IDM 3.318 appears as 0.3318). Paper returns "
         "depend on its reward scale: compare their ordering only.\n\n";
 
   auto runs_where = [&](auto pred) {
@@ -359,8 +358,8 @@ Tables build_tables(const SweepData& sweep) {
           std::to_string(st["return"].n),
           cell(st["velocity_mps"]),
           p ? cell(p->velocity, p->velocity_std) : "-",
-          cell(st["acc_mps2"]),
-          p ? cell(p->acc * kPaperAccToMps2, p->acc_std * kPaperAccToMps2) : "-",
+          cell(st["acc_mps2"], "%.4f"),  // the paper's 3 decimals of 0.1 m/s^2
+          p ? cell(p->acc * kPaperAccToMps2, p->acc_std * kPaperAccToMps2, "%.4f") : "-",
           cell(st["return"]),
           p ? cell(p->ret, p->ret_std) : "-",
           cell(st["collisions_per_episode"])};

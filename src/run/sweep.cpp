@@ -322,20 +322,22 @@ std::vector<RunSpec> expand_suite(const Suite& suite, bool validate) {
           if (!names.insert(r.name).second)
             throw ConfigError(suite.source, suite.sweep_key.empty() ? "scenarios" : "sweep.values",
                               "two runs share the directory name '" + r.name + "'");
-          if (validate) {
-            load_config(r.config_path, r.sets);
-            for (const auto& v : r.eval_values) {
-              std::vector<std::string> ev = r.sets;
-              ev.insert(ev.end(), suite.eval_sets.begin(), suite.eval_sets.end());
-              ev.push_back(suite.eval_key + "=" + v);
-              load_config(r.config_path, ev);
-            }
-          }
           runs.push_back(std::move(r));
         }
       }
     }
   }
+  // Validate after the name check, so that a name clash is reported as such.
+  if (validate)
+    for (const RunSpec& r : runs) {
+      load_config(r.config_path, r.sets);
+      for (const auto& v : r.eval_values) {
+        std::vector<std::string> ev = r.sets;
+        ev.insert(ev.end(), suite.eval_sets.begin(), suite.eval_sets.end());
+        ev.push_back(suite.eval_key + "=" + v);
+        load_config(r.config_path, ev);
+      }
+    }
   return runs;
 }
 

@@ -1,0 +1,409 @@
+// Sweep expansion, skipping, failure handling and kill -9 robustness, with a fake worker script
+// standing in for the cavg binary (it mimics the CLI: `train|simulate|eval ... --out DIR`).
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <fcntl.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "cavg/common/error.hpp"
+#include "cavg/common/files.hpp"
+#include "cavg/common/json.hpp"
+#include "cavg/run/sweep.hpp"
+
+namespace fs = std::filesystem;
+using namespace cavg;
+
+namespace {
+
+std::string tmpdir(const std::string& name) {
+  const auto d = fs::temp_directory_path() / ("cavg_test_sweep_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d.string();
+}
+
+void write(const std::string& path, const std::string& text) {
+  fs::create_directories(fs::path(path).parent_path());
+  std::ofstream(path) << text;
+}
+
+std::vector<std::string> read_lines(const std::string& path) {
+  std::vector<std::string> out;
+  std::ifstream in(path);
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+// A fake `cavg`: records its argv, optionally fails once for a run, sleeps, writes the expected
+// summary.json atomically (temp + rename), then appends its pid to a per-run counter file kept
+// outside the sweep directory. Environment: FAKE_COUNTERS (dir), FAKE_SLEEP (s), FAKE_FAIL (a
+// substring of --out that fails once: writes junk, then kills itself with SIGKILL).
+const char* kFakeWorker = R"SH(#!/bin/bash
+cmd=$1
+all="$*"
+out=""
+prev=""
+for a in "$@"; do
+  if [ "$prev" = "--out" ]; then out=$a; fi
+  prev=$a
+done
+[ -n "$out" ] || { echo "fake: no --out" >&2; exit 2; }
+case $cmd in
+  train) key=$(basename "$out"); f=$out/eval/summary.json ;;
+  simulate|eval)
+    if [[ $(basename "$out") == eval_* ]]; then key=$(basename "$(dirname "$out")")+$(basename "$out")
+    else key=$(basename "$out"); fi
+    f=$out/summary.json ;;
+  *) echo "fake: bad command $cmd" >&2; exit 2 ;;
+esac
+mkdir -p "$(dirname "$f")"
+echo "$all" > "$out/argv.txt"
+if [ -n "$FAKE_FAIL" ] && [[ "$out" == *"$FAKE_FAIL"* ]] && [ ! -e "$FAKE_COUNTERS/failed_once" ]; then
+  touch "$FAKE_COUNTERS/failed_once"
+  echo junk > "$out/junk.txt"
+  echo '{"partial": ' > "$f.partial"
+  kill -9 $$
+fi
+sleep "${FAKE_SLEEP:-0.05}"
+echo '{"scenario": "ring", "method": "fake", "seed": 1, "return_mean": 1.5}' > "$f.partial"
+mv "$f.partial" "$f"
+echo $$ >> "$FAKE_COUNTERS/$key"
+echo "fake $cmd done: $out"
+)SH";
+
+struct Fixture {
+  std::string root, out, counters, script, suite_path;
+};
+
+// A suite of `n_seeds` seeds x 2 methods (idm, marl_cavg) on one ring config, with the fake worker.
+Fixture make_fixture(const std::string& name, int n_seeds, const std::string& extra = "") {
+  Fixture f;
+  f.root = tmpdir(name);
+  f.out = f.root + "/sweep";
+  f.counters = f.root + "/counters";
+  fs::create_directories(f.counters);
+  f.script = f.root + "/fake_cavg.sh";
+  write(f.script, kFakeWorker);
+  fs::permissions(f.script, fs::perms::owner_all);
+  write(f.root + "/configs/ring.yaml", "seed: 1\nscenario:\n  name: ring\n");
+  f.suite_path = f.root + "/suites/s.yaml";
+  write(f.suite_path, "name: t\nscenarios:\n  ring: ../configs/ring.yaml\n"
+                      "methods: [idm, marl_cavg]\nseeds: " +
+                          std::to_string(n_seeds) + "\nset:\n  train.episodes: 2\n" + extra);
+  setenv("FAKE_COUNTERS", f.counters.c_str(), 1);
+  unsetenv("FAKE_FAIL");
+  return f;
+}
+
+run::SweepOptions options(const Fixture& f, int jobs) {
+  run::SweepOptions o;
+  o.executable = f.script;
+  o.jobs = jobs;
+  o.poll_s = 0.005;
+  o.log = [](const std::string&) {};
+  return o;
+}
+
+// Counter lines per key.
+std::map<std::string, int> counts(const Fixture& f) {
+  std::map<std::string, int> c;
+  for (const auto& e : fs::directory_iterator(f.counters)) {
+    const std::string k = e.path().filename().string();
+    if (k == "failed_once") continue;
+    c[k] = static_cast<int>(read_lines(e.path().string()).size());
+  }
+  return c;
+}
+
+// Waits until no process holds any run lock (orphans of a killed sweep have finished).
+void wait_for_locks(const std::string& out) {
+  const std::string dir = out + "/.locks";
+  if (!fs::exists(dir)) return;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const int fd = open(e.path().c_str(), O_RDWR);
+    ASSERT_GE(fd, 0);
+    flock(fd, LOCK_EX);
+    close(fd);
+  }
+}
+
+// index.csv rows as maps column -> value.
+std::vector<std::map<std::string, std::string>> read_index(const std::string& out) {
+  const auto lines = read_lines(out + "/index.csv");
+  EXPECT_FALSE(lines.empty());
+  std::vector<std::map<std::string, std::string>> rows;
+  if (lines.empty()) return rows;
+  EXPECT_EQ(lines[0], run::kIndexHeader);
+  auto split = [](const std::string& s) {
+    std::vector<std::string> v;
+    std::stringstream ss(s);
+    for (std::string x; std::getline(ss, x, ',');) v.push_back(x);
+    if (!s.empty() && s.back() == ',') v.push_back("");
+    return v;
+  };
+  const auto head = split(lines[0]);
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const auto f = split(lines[i]);
+    EXPECT_EQ(f.size(), head.size()) << lines[i];
+    std::map<std::string, std::string> row;
+    for (std::size_t c = 0; c < head.size() && c < f.size(); ++c) row[head[c]] = f[c];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+// Every run of `runs` is complete: summary parses, no partial files anywhere.
+void expect_all_complete(const Fixture& f, const std::vector<run::RunSpec>& runs) {
+  for (const auto& r : runs) {
+    const std::string p = f.out + "/" + r.name + "/" + run::summary_relpath(r);
+    ASSERT_TRUE(fs::exists(p)) << p;
+    std::map<std::string, double> nums;
+    std::map<std::string, std::string> strs;
+    EXPECT_NO_THROW(read_json_scalars(read_text_file(p), p, nums, strs)) << p;
+    EXPECT_DOUBLE_EQ(nums["return_mean"], 1.5);
+  }
+  for (const auto& e : fs::recursive_directory_iterator(f.out))
+    EXPECT_EQ(e.path().string().find(".partial"), std::string::npos) << e.path();
+  const auto rows = read_index(f.out);
+  ASSERT_EQ(rows.size(), runs.size());
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].at("run"), runs[i].name);
+    EXPECT_EQ(rows[i].at("status"), "complete") << runs[i].name;
+    names.insert(rows[i].at("run"));
+  }
+  EXPECT_EQ(names.size(), runs.size());
+}
+
+}  // namespace
+
+TEST(Suite, ExpandsScenariosMethodsSweptValuesSeedsWithOverridesInOrder) {
+  const std::string root = tmpdir("expand");
+  write(root + "/configs/ring.yaml", "seed: 1\nscenario:\n  name: ring\n");
+  write(root + "/configs/eight.yaml", "seed: 1\nscenario:\n  name: figure_eight\n");
+  write(root + "/suite.yaml",
+        "name: heads\n"
+        "scenarios:\n"
+        "  ring: configs/ring.yaml\n"
+        "  eight:\n"
+        "    config: configs/eight.yaml\n"
+        "    set: {traffic.penetration: 0.5}\n"
+        "methods: [idm, marl_cavg]\n"
+        "seeds: [3, 7]\n"
+        "set:\n  train.episodes: 5\n  scenario.ring.length_m: [220, 270]\n"
+        "sweep: {key: model.heads, values: [0, 4]}\n");
+  const run::Suite s = run::load_suite(root + "/suite.yaml");
+  EXPECT_EQ(s.name, "heads");
+  ASSERT_EQ(s.scenarios.size(), 2u);
+  EXPECT_EQ(s.scenarios[1].config_path, fs::path(root + "/configs/eight.yaml").string());
+  const auto runs = run::expand_suite(s, /*validate=*/true);
+  ASSERT_EQ(runs.size(), 2u * 2u * 2u * 2u);
+  EXPECT_EQ(runs[0].name, "ring__idm__heads-0__s3");
+  EXPECT_EQ(runs[1].name, "ring__idm__heads-0__s7");
+  EXPECT_EQ(runs[2].name, "ring__idm__heads-4__s3");
+  EXPECT_EQ(runs[4].name, "ring__marl_cavg__heads-0__s3");
+  EXPECT_EQ(runs[15].name, "eight__marl_cavg__heads-4__s7");
+  const std::vector<std::string> want = {"train.episodes=5",       "scenario.ring.length_m=[220,270]",
+                                         "traffic.penetration=0.5", "method.name=marl_cavg",
+                                         "model.heads=4",          "seed=7"};
+  EXPECT_EQ(runs[15].sets, want);
+  EXPECT_EQ(runs[15].seed, 7u);
+  EXPECT_EQ(runs[15].sweep_value, "4");
+
+  // Steps: train + extra evals for learned methods, simulate for idm.
+  run::Suite se = s;
+  se.eval_key = "env.target_speed_mps";
+  se.eval_values = {"11.1"};
+  se.eval_sets = {"eval.episodes=2"};
+  run::RunSpec r = runs[15];
+  r.eval_values = se.eval_values;
+  const auto steps = run::run_steps(se, r, "/x");
+  ASSERT_EQ(steps.size(), 2u);
+  EXPECT_EQ(steps[0].argv[0], "train");
+  EXPECT_EQ(steps[0].output, "/x/eight__marl_cavg__heads-4__s7/eval/summary.json");
+  const std::vector<std::string> eval_argv = {
+      "eval", "--run", "/x/eight__marl_cavg__heads-4__s7", "--out",
+      "/x/eight__marl_cavg__heads-4__s7/eval_11.1", "--set", "eval.episodes=2", "--set",
+      "env.target_speed_mps=11.1"};
+  EXPECT_EQ(steps[1].argv, eval_argv);
+  run::RunSpec ri = runs[0];
+  ri.eval_values = se.eval_values;
+  const auto isteps = run::run_steps(se, ri, "/x");
+  EXPECT_EQ(isteps[0].argv[0], "simulate");
+  EXPECT_EQ(isteps[0].output, "/x/ring__idm__heads-0__s3/summary.json");
+  EXPECT_EQ(isteps[1].argv[0], "simulate");
+  EXPECT_EQ(isteps[1].argv.back(), "env.target_speed_mps=11.1");
+}
+
+TEST(Suite, SeedCountAndErrorsNameTheKey) {
+  const std::string root = tmpdir("errors");
+  write(root + "/ring.yaml", "seed: 1\nscenario:\n  name: ring\n");
+  const run::Suite s =
+      run::parse_suite("scenarios: {ring: ring.yaml}\nmethods: [ppo]\nseeds: 3\n", "s.yaml", root);
+  const std::vector<std::uint64_t> seeds = {1, 2, 3};
+  EXPECT_EQ(s.seeds, seeds);
+  auto err = [&](const std::string& text) -> std::string {
+    try {
+      run::expand_suite(run::parse_suite(text, "s.yaml", root), true);
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(err("scenarios: {ring: ring.yaml}\nmethods: [dqn]\nseeds: 1\n").find("methods"),
+            std::string::npos);
+  EXPECT_NE(err("scenarios: {ring: ring.yaml}\nmethods: [ppo]\nseeds: 1\nbogus: 1\n")
+                .find("'bogus'"),
+            std::string::npos);
+  EXPECT_NE(err("scenarios: {ring: ring.yaml}\nmethods: [ppo]\n").find("seeds"),
+            std::string::npos);
+  // A bad override fails at expansion (the run's config is validated like the file itself).
+  EXPECT_NE(err("scenarios: {ring: ring.yaml}\nmethods: [ppo]\nseeds: 1\nset: {train.epizodes: 1}\n")
+                .find("train.epizodes"),
+            std::string::npos);
+  EXPECT_NE(err("scenarios: {ring: missing.yaml}\nmethods: [ppo]\nseeds: 1\n").find("missing.yaml"),
+            std::string::npos);
+  // Values that sanitize to the same directory name are refused.
+  EXPECT_NE(err("scenarios: {ring: ring.yaml}\nmethods: [ppo]\nseeds: 1\n"
+                "sweep: {key: graph.adjacency, values: ['a b', 'a/b']}\n")
+                .find("share the directory"),
+            std::string::npos);
+}
+
+TEST(Sweep, RunsEverythingOnceThenSkipsCompleteRuns) {
+  Fixture f = make_fixture("skip", 3, "eval: {key: env.target_speed_mps, values: [5, 11.1]}\n");
+  const run::Suite s = run::load_suite(f.suite_path);
+  const auto runs = run::expand_suite(s, true);
+  ASSERT_EQ(runs.size(), 6u);
+  const auto r1 = run::run_sweep(s, runs, f.out, options(f, 2));
+  EXPECT_EQ(r1.complete, 6);
+  EXPECT_EQ(r1.failed, 0);
+  EXPECT_EQ(r1.skipped, 0);
+  expect_all_complete(f, runs);
+  auto c = counts(f);
+  EXPECT_EQ(c.size(), 6u * 3u);  // main + 2 extra evaluations per run
+  for (const auto& [k, n] : c) EXPECT_EQ(n, 1) << k;
+  EXPECT_EQ(c.count("ring__marl_cavg__s2+eval_11.1"), 1u);
+  // The child got the run's overrides and its output went to RUN/log.txt.
+  const std::string argv = read_lines(f.out + "/ring__marl_cavg__s2/argv.txt").at(0);
+  EXPECT_NE(argv.find("train --config " + fs::path(f.root + "/configs/ring.yaml").string()),
+            std::string::npos);
+  EXPECT_NE(argv.find("--set train.episodes=2 --set method.name=marl_cavg --set seed=2"),
+            std::string::npos);
+  const auto log = read_lines(f.out + "/ring__marl_cavg__s2/log.txt");
+  ASSERT_GE(log.size(), 4u);
+  EXPECT_EQ(log[0].rfind("$ " + f.script + " train", 0), 0u);
+
+  // Second invocation: nothing runs again.
+  const auto r2 = run::run_sweep(s, runs, f.out, options(f, 2));
+  EXPECT_EQ(r2.complete, 6);
+  EXPECT_EQ(r2.skipped, 6);
+  for (const auto& [k, n] : counts(f)) EXPECT_EQ(n, 1) << k;
+
+  // A missing extra evaluation is redone alone, without retraining.
+  fs::remove_all(f.out + "/ring__marl_cavg__s1/eval_5");
+  const auto r3 = run::run_sweep(s, runs, f.out, options(f, 2));
+  EXPECT_EQ(r3.skipped, 5);
+  c = counts(f);
+  EXPECT_EQ(c["ring__marl_cavg__s1+eval_5"], 2);
+  EXPECT_EQ(c["ring__marl_cavg__s1"], 1);
+  expect_all_complete(f, runs);
+}
+
+TEST(Sweep, KilledRunIsRecordedFailedThenRedoneFromScratch) {
+  Fixture f = make_fixture("failed", 2);
+  setenv("FAKE_FAIL", "ring__marl_cavg__s1", 1);
+  const run::Suite s = run::load_suite(f.suite_path);
+  const auto runs = run::expand_suite(s, true);
+  const auto r1 = run::run_sweep(s, runs, f.out, options(f, 2));
+  EXPECT_EQ(r1.failed, 1);
+  EXPECT_EQ(r1.complete, 3);  // the others still ran
+  const auto rows = read_index(f.out);
+  ASSERT_EQ(rows.size(), 4u);
+  EXPECT_EQ(rows[2].at("run"), "ring__marl_cavg__s1");
+  EXPECT_EQ(rows[2].at("status"), "failed");
+  EXPECT_NE(rows[2].at("note").find("signal 9"), std::string::npos);
+  EXPECT_TRUE(fs::exists(f.out + "/ring__marl_cavg__s1/junk.txt"));
+
+  const auto r2 = run::run_sweep(s, runs, f.out, options(f, 2));  // fails only once
+  EXPECT_EQ(r2.failed, 0);
+  EXPECT_EQ(r2.skipped, 3);
+  expect_all_complete(f, runs);
+  EXPECT_FALSE(fs::exists(f.out + "/ring__marl_cavg__s1/junk.txt"));  // fresh restart
+  for (const auto& [k, n] : counts(f)) EXPECT_EQ(n, 1) << k;
+  unsetenv("FAKE_FAIL");
+}
+
+TEST(Sweep, KillNineMidwayThenRerunCompletesEveryRunExactlyOnce) {
+  Fixture f = make_fixture("kill9", 6);  // 12 runs
+  setenv("FAKE_SLEEP", "0.25", 1);
+  const run::Suite s = run::load_suite(f.suite_path);
+  const auto runs = run::expand_suite(s, true);
+  ASSERT_EQ(runs.size(), 12u);
+
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const auto r = run::run_sweep(s, runs, f.out, options(f, 2));
+    _exit(r.failed ? 1 : 0);
+  }
+  // Kill the sweep once 3 runs have completed.
+  const auto t0 = std::chrono::steady_clock::now();
+  int done = 0;
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30)) {
+    done = 0;
+    for (const auto& [k, n] : counts(f)) done += n;
+    if (done >= 3) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  int st = 0;
+  ASSERT_EQ(waitpid(pid, &st, 0), pid);
+  ASSERT_TRUE(WIFSIGNALED(st));
+  int at_kill = 0;
+  for (const auto& [k, n] : counts(f)) at_kill += n;
+  EXPECT_GE(at_kill, 3);
+  EXPECT_LT(at_kill, 12) << "the sweep finished before it was killed: the test tested nothing";
+
+  // Rerun the same sweep: it waits for the killed sweep's orphans instead of duplicating them.
+  const auto r = run::run_sweep(s, runs, f.out, options(f, 2));
+  wait_for_locks(f.out);
+  EXPECT_EQ(r.failed, 0);
+  EXPECT_EQ(r.complete, 12);
+  EXPECT_GE(r.skipped, at_kill);
+  expect_all_complete(f, runs);
+  const auto c = counts(f);
+  EXPECT_EQ(c.size(), 12u);
+  for (const auto& [k, n] : c) EXPECT_EQ(n, 1) << k << " ran " << n << " times";
+  unsetenv("FAKE_SLEEP");
+}
+
+TEST(Sweep, ConcurrentSweepsOnOneDirectoryShareTheWork) {
+  Fixture f = make_fixture("concurrent", 4);
+  setenv("FAKE_SLEEP", "0.1", 1);
+  const run::Suite s = run::load_suite(f.suite_path);
+  const auto runs = run::expand_suite(s, true);
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) _exit(run::run_sweep(s, runs, f.out, options(f, 2)).failed ? 1 : 0);
+  const auto r = run::run_sweep(s, runs, f.out, options(f, 2));
+  int st = 0;
+  ASSERT_EQ(waitpid(pid, &st, 0), pid);
+  EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+  EXPECT_EQ(r.failed, 0);
+  wait_for_locks(f.out);
+  for (const auto& [k, n] : counts(f)) EXPECT_EQ(n, 1) << k;
+  EXPECT_EQ(counts(f).size(), runs.size());
+  unsetenv("FAKE_SLEEP");
+}

@@ -1,0 +1,312 @@
+// The trainer end to end on the fake env: a tiny learning problem, determinism, stop-and-resume
+// equality, truncation of rows after the last checkpoint, bad inputs and non-finite losses.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "cavg/common/error.hpp"
+#include "cavg/common/files.hpp"
+#include "cavg/rl/bench.hpp"
+#include "cavg/rl/trainer.hpp"
+#include "fake_env.hpp"
+
+namespace cavg::rl {
+namespace {
+
+namespace fs = std::filesystem;
+
+class TempDir {
+ public:
+  explicit TempDir(const std::string& tag) {
+    path_ = (fs::temp_directory_path() /
+             ("cavg_rl_" + tag + "_" + std::to_string(::getpid())))
+                .string();
+    fs::remove_all(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  std::string sub(const std::string& name) const { return path_join(path_, name); }
+
+ private:
+  std::string path_;
+};
+
+std::string slurp(const std::string& path) { return read_text_file(path); }
+
+/// metrics.csv without the non-deterministic columns (wall_s = column 3, the last column).
+std::vector<std::string> deterministic_rows(const std::string& path) {
+  std::istringstream is(slurp(path));
+  std::vector<std::string> rows;
+  std::string line;
+  while (std::getline(is, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ls(line);
+    std::string c;
+    while (std::getline(ls, c, ',')) cells.push_back(c);
+    std::string kept;
+    for (std::size_t i = 0; i + 1 < cells.size(); ++i) {
+      if (i == 3) continue;
+      kept += cells[i] + ",";
+    }
+    rows.push_back(kept);
+  }
+  return rows;
+}
+
+TrainOptions opts(const std::string& dir) {
+  TrainOptions o;
+  o.out_dir = dir;
+  return o;
+}
+
+TEST(Trainer, MetricsHeaderIsTheInterface) {
+  const std::string h = metrics_header();
+  EXPECT_EQ(h.rfind("update,episodes,env_steps,wall_s,return_mean,velocity_mean_mps,"
+                    "accel_abs_mean_mps2,collisions,",
+                    0),
+            0u);
+  for (const char* s : {"policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac",
+                        "explained_variance", "grad_norm", "lr", "env_steps_per_s"}) {
+    EXPECT_NE(h.find(s), std::string::npos) << s;
+  }
+}
+
+class Learning : public ::testing::TestWithParam<MethodName> {};
+
+// One-step problem: reward -|a - 0.4| for every agent, constant observation. The initial mean
+// action is ~0 (small-gain tanh head); after 40 updates the deterministic action is within 0.1
+// of 0.4.
+TEST_P(Learning, MeanMovesToTheTarget) {
+  test::FakeEnvSettings es;
+  es.max_agents = 2;
+  es.horizon = 1;
+  es.churn = false;
+  es.fixed_targets = true;
+  es.fixed_target = 0.4f;
+  test::FakeEnv env(es);
+  Config cfg = test::small_config(GetParam());
+  cfg.train.episodes = 640;
+  cfg.train.episodes_per_update = 16;
+  cfg.train.epochs = 4;
+  cfg.train.minibatch = 16;
+  cfg.train.lr = 1e-2;
+  cfg.train.checkpoint_every = 100;
+  TempDir tmp(std::string("learn_") + to_string(GetParam()));
+  const TrainResult r = train(cfg, env, opts(tmp.sub("run")));
+  EXPECT_EQ(r.updates, 40);
+  EXPECT_EQ(r.episodes, 640);
+  EXPECT_EQ(r.env_steps, 640);
+  const run::PolicyFn pol = load_policy(tmp.sub("run"), cfg, env.dims());
+  Eigen::VectorXf a;
+  pol(env.reset(123), a);
+  EXPECT_NEAR(a(0), 0.4f, 0.1f);
+  EXPECT_NEAR(a(1), 0.4f, 0.1f);
+  EXPECT_GT(r.last_return_mean, -0.3);  // initial expected |a - c| with std e^-0.5 is ~0.55
+}
+
+INSTANTIATE_TEST_SUITE_P(Policies, Learning,
+                         ::testing::Values(MethodName::kMarlCavg, MethodName::kMappo,
+                                           MethodName::kPpo),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
+
+test::FakeEnvSettings churn_env() {
+  test::FakeEnvSettings es;
+  es.collide_at_step = 5;  // even-seed episodes end by collision
+  return es;
+}
+
+TEST(Trainer, SameSeedSameMetricsAndResumeEqualsUninterrupted) {
+  for (MethodName m : {MethodName::kMarlCavg, MethodName::kPpo}) {
+    SCOPED_TRACE(to_string(m));
+    Config cfg = test::small_config(m);
+    cfg.train.episodes = 12;
+    cfg.train.episodes_per_update = 2;  // 6 updates
+    cfg.train.checkpoint_every = 2;
+    TempDir tmp(std::string("repro_") + to_string(m));
+    {
+      test::FakeEnv env(churn_env());
+      train(cfg, env, opts(tmp.sub("a")));
+    }
+    {
+      test::FakeEnv env(churn_env());
+      train(cfg, env, opts(tmp.sub("b")));
+    }
+    const auto ref = deterministic_rows(tmp.sub("a/metrics.csv"));
+    ASSERT_EQ(ref.size(), 7u);
+    EXPECT_EQ(ref, deterministic_rows(tmp.sub("b/metrics.csv")));
+    EXPECT_NE(slurp(tmp.sub("a/metrics.csv")).find(",1,"), std::string::npos);  // a collision
+
+    // Stop after update 3 (checkpoint at 3), then resume in a fresh process-like state.
+    {
+      test::FakeEnv env(churn_env());
+      TrainOptions o = opts(tmp.sub("c"));
+      int done = 0;
+      o.progress = [&](int k, int total, double) {
+        done = k;
+        EXPECT_EQ(total, 6);
+      };
+      o.stop_requested = [&]() { return done >= 3; };
+      const TrainResult r = train(cfg, env, o);
+      EXPECT_TRUE(r.stopped);
+      EXPECT_EQ(r.updates, 3);
+      EXPECT_EQ(deterministic_rows(tmp.sub("c/metrics.csv")).size(), 4u);
+    }
+    {
+      test::FakeEnv env(churn_env());
+      TrainOptions o = opts(tmp.sub("c"));
+      o.resume = true;
+      const TrainResult r = train(cfg, env, o);
+      EXPECT_FALSE(r.stopped);
+      EXPECT_EQ(r.updates, 6);
+      EXPECT_EQ(r.episodes, 12);
+    }
+    EXPECT_EQ(ref, deterministic_rows(tmp.sub("c/metrics.csv")));
+
+    // A crash after update 3 (checkpoint at 2): the resume drops row 3 and redoes it.
+    {
+      test::FakeEnv env(churn_env());
+      TrainOptions o = opts(tmp.sub("d"));
+      o.progress = [&](int k, int, double) {
+        if (k == 3) throw std::runtime_error("simulated crash");
+      };
+      EXPECT_THROW(train(cfg, env, o), std::runtime_error);
+      EXPECT_EQ(deterministic_rows(tmp.sub("d/metrics.csv")).size(), 4u);
+    }
+    {
+      test::FakeEnv env(churn_env());
+      TrainOptions o = opts(tmp.sub("d"));
+      o.resume = true;
+      train(cfg, env, o);
+    }
+    EXPECT_EQ(ref, deterministic_rows(tmp.sub("d/metrics.csv")));
+    // Same final parameters: identical deterministic actions.
+    test::FakeEnv env(churn_env());
+    const run::PolicyFn pa = load_policy(tmp.sub("a"), cfg, env.dims());
+    const run::PolicyFn pd = load_policy(tmp.sub("d"), cfg, env.dims());
+    Eigen::VectorXf xa, xd;
+    const env::EnvOutput& o = env.reset(77);
+    pa(o, xa);
+    pd(o, xd);
+    EXPECT_EQ(xa, xd);
+  }
+}
+
+template <class E>
+std::string expect_error(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const E& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "wrong exception type: " << e.what();
+    return "";
+  }
+  ADD_FAILURE() << "no exception";
+  return "";
+}
+
+TEST(Trainer, BadInputsAreInputErrorsAndOverwriteNothing) {
+  Config cfg = test::small_config(MethodName::kMarlCavg);
+  cfg.train.episodes = 2;
+  TempDir tmp("bad");
+  test::FakeEnv env(churn_env());
+  // Not a run: missing directory, directory without metrics.csv.
+  TrainOptions o = opts(tmp.sub("missing"));
+  o.resume = true;
+  std::string msg = expect_error<InputError>([&] { train(cfg, env, o); });
+  EXPECT_NE(msg.find(tmp.sub("missing")), std::string::npos) << msg;
+  make_dirs(tmp.sub("empty"));
+  o.out_dir = tmp.sub("empty");
+  msg = expect_error<InputError>([&] { train(cfg, env, o); });
+  EXPECT_NE(msg.find("metrics.csv"), std::string::npos) << msg;
+  EXPECT_FALSE(path_exists(tmp.sub("empty/checkpoints")));
+
+  // A real run, then: a fresh run into it; a resume with another architecture; a corrupt and a
+  // truncated checkpoint.
+  train(cfg, env, opts(tmp.sub("run")));
+  const std::string metrics = slurp(tmp.sub("run/metrics.csv"));
+  const std::string ckpt_file = checkpoint_path(tmp.sub("run"));
+  const std::string ckpt = slurp(ckpt_file);
+  msg = expect_error<InputError>([&] { train(cfg, env, opts(tmp.sub("run"))); });
+  EXPECT_NE(msg.find("--resume"), std::string::npos) << msg;
+
+  o.out_dir = tmp.sub("run");
+  Config other = cfg;
+  other.model.heads = 0;
+  msg = expect_error<InputError>([&] { train(other, env, o); });
+  EXPECT_NE(msg.find("latest.ckpt"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("architecture"), std::string::npos) << msg;
+  msg = expect_error<InputError>([&] { load_policy(tmp.sub("run"), other, env.dims()); });
+  EXPECT_NE(msg.find("latest.ckpt"), std::string::npos) << msg;
+
+  std::string corrupt = ckpt;
+  corrupt[corrupt.size() / 2] ^= 0x5a;
+  write_file_atomic(ckpt_file, corrupt);
+  msg = expect_error<InputError>([&] { train(cfg, env, o); });
+  EXPECT_NE(msg.find("latest.ckpt"), std::string::npos) << msg;
+  write_file_atomic(ckpt_file, ckpt.substr(0, ckpt.size() / 3));
+  msg = expect_error<InputError>([&] { train(cfg, env, o); });
+  EXPECT_NE(msg.find("latest.ckpt"), std::string::npos) << msg;
+  EXPECT_EQ(slurp(tmp.sub("run/metrics.csv")), metrics);  // nothing overwritten
+
+  // metrics.csv of another kind of file
+  write_file_atomic(ckpt_file, ckpt);
+  write_file_atomic(tmp.sub("run/metrics.csv"), "a,b,c\n1,2,3\n");
+  msg = expect_error<InputError>([&] { train(cfg, env, o); });
+  EXPECT_NE(msg.find("metrics.csv"), std::string::npos) << msg;
+  // the intact run resumes (already finished: nothing to do)
+  write_file_atomic(tmp.sub("run/metrics.csv"), metrics);
+  EXPECT_EQ(train(cfg, env, o).updates, 2);
+  EXPECT_EQ(slurp(tmp.sub("run/metrics.csv")), metrics);
+
+  // Methods the trainer cannot train.
+  for (MethodName m : {MethodName::kIdm, MethodName::kDdpg}) {
+    Config c = cfg;
+    c.method.name = m;
+    const std::string what = expect_error<ConfigError>([&] { train(c, env, opts(tmp.sub("x"))); });
+    EXPECT_NE(what.find("method.name"), std::string::npos) << what;
+  }
+  EXPECT_FALSE(path_exists(tmp.sub("x")));
+}
+
+TEST(Trainer, NonFiniteLossNamesTheUpdateAndLeavesAConsistentRun) {
+  Config cfg = test::small_config(MethodName::kMarlCavg);
+  cfg.train.episodes = 5;
+  cfg.train.checkpoint_every = 1;
+  test::FakeEnvSettings es = churn_env();
+  es.nan_after_resets = 2;  // the third episode (update 3) has NaN rewards
+  test::FakeEnv env(es);
+  TempDir tmp("nan");
+  const std::string msg = expect_error<RuntimeError>([&] { train(cfg, env, opts(tmp.sub("r"))); });
+  EXPECT_NE(msg.find("update 3"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("non-finite"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("_loss"), std::string::npos) << msg;
+  EXPECT_EQ(deterministic_rows(tmp.sub("r/metrics.csv")).size(), 3u);  // header + updates 1, 2
+  // The checkpoint is at update 2 and resumable (the env now behaves).
+  test::FakeEnv good(churn_env());
+  TrainOptions o = opts(tmp.sub("r"));
+  o.resume = true;
+  EXPECT_EQ(train(cfg, good, o).updates, 5);
+}
+
+TEST(Bench, SplitsTimeIntoSimulationInferenceAndUpdate) {
+  Config cfg = test::small_config(MethodName::kMarlCavg);
+  cfg.train.episodes_per_update = 2;
+  test::FakeEnv env(churn_env());
+  TrainBenchSettings s;
+  s.updates = 2;
+  const TrainBenchResult r = bench_training(cfg, env, s);
+  EXPECT_EQ(r.updates, 2);
+  EXPECT_GT(r.env_steps, 0);
+  EXPECT_GT(r.samples, r.env_steps);  // several agents per step
+  EXPECT_GT(r.inference_s, 0.0);
+  EXPECT_GT(r.update_s, 0.0);
+  EXPECT_LE(r.sim_s + r.inference_s + r.update_s, r.total_s * 1.01 + 1e-4);
+  EXPECT_NEAR(r.env_steps_per_s, r.env_steps / r.total_s, 1e-6 * r.env_steps_per_s);
+}
+
+}  // namespace
+}  // namespace cavg::rl

@@ -34,6 +34,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <set>
@@ -179,6 +180,38 @@ pid_t spawn(const std::string& exe, const RunStep& step, const std::string& log_
     _exit(127);
   }
   return pid;
+}
+
+// Writes `path` through a temp file private to this process ("<path>.<pid>.partial"), then renames
+// it into place, so that two sweeps on one directory never share a temp file.
+void write_index_atomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + "." + std::to_string(getpid()) + ".partial";
+  {
+    std::FILE* f = std::fopen(tmp.c_str(), "w");
+    if (!f) throw RuntimeError("cannot write " + tmp + ": " + std::strerror(errno));
+    const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+    if (std::fclose(f) != 0 || !ok) throw RuntimeError("cannot write " + tmp);
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw RuntimeError("cannot rename " + tmp + " to " + path + ": " + ec.message());
+}
+
+// Removes index temp files left by sweeps that are no longer running (killed mid-write).
+void remove_stale_index_temps(const std::string& out_dir) {
+  for (const auto& e : fs::directory_iterator(out_dir)) {
+    const std::string n = e.path().filename().string();
+    const std::string pre = "index.csv.", post = ".partial";
+    if (n.size() <= pre.size() + post.size() || n.rfind(pre, 0) != 0 ||
+        n.compare(n.size() - post.size(), post.size(), post) != 0)
+      continue;
+    const std::string pid_text = n.substr(pre.size(), n.size() - pre.size() - post.size());
+    const long pid = std::strtol(pid_text.c_str(), nullptr, 10);
+    if (pid > 0 && kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) {
+      std::error_code ec;
+      fs::remove(e.path(), ec);
+    }
+  }
 }
 
 }  // namespace
@@ -428,7 +461,8 @@ SweepResult run_sweep(const Suite& suite, const std::vector<RunSpec>& runs,
   res.runs = runs;
   res.outcomes.assign(runs.size(), RunOutcome{});
   const std::string index_path = path_join(out_dir, "index.csv");
-  auto write_index = [&] { write_file_atomic(index_path, index_csv(suite, runs, res.outcomes)); };
+  remove_stale_index_temps(out_dir);
+  auto write_index = [&] { write_index_atomic(index_path, index_csv(suite, runs, res.outcomes)); };
 
   // Fast pass: runs already complete need no lock (complete runs are never modified).
   std::vector<std::size_t> pending;

@@ -1,0 +1,14 @@
+# Ablation: adjacency information (position / velocity / both), ring, PR 0.4, target 30 km/h.
+name: adjacency
+scenarios:
+  ring:
+    config: ../ring-v0.yaml
+    set: {traffic.penetration: 0.4, traffic.max_agents: 22}
+methods: [marl_cavg]
+seeds: 10
+set:
+  train.episodes: 100
+  eval.episodes: 3
+sweep:
+  key: graph.adjacency
+  values: [position, velocity, both]

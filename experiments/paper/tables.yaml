@@ -1,0 +1,19 @@
+# The paper's three tables (paper_results.md): 6 methods x ring, figure eight, merge x 10 seeds,
+# 100 training episodes each. Format: README.md beside this file.
+#   cavg sweep --config experiments/paper/tables.yaml --out sweeps/tables
+#   cavg report --sweep sweeps/tables --out reports/tables
+name: paper-tables
+scenarios:
+  ring:                    # 22 vehicles, 16 CAVs (the paper's figure caption), target 30 km/h
+    config: ../ring-v0.yaml
+    set: {traffic.penetration: 0.7273, traffic.max_agents: 16}
+  figure_eight:            # 14 vehicles, 7 CAVs, target 30 km/h (the caption; eight-v0 has 25)
+    config: ../eight-v0.yaml
+    set: {env.target_speed_mps: 8.333333333333334}
+  merge:                   # PR 0.25, horizon 600, target 30 km/h; inflow 2000 veh/h (merge-v2)
+    config: ../merge-v2.yaml
+methods: [idm, ddpg, ppo, maddpg, mappo, marl_cavg]
+seeds: 10
+set:
+  train.episodes: 100
+  eval.episodes: 3

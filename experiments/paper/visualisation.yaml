@@ -1,0 +1,16 @@
+# Visualisation: velocity vs time and space-time diagram on the ring with automation switched on
+# part way through the evaluation (all vehicles human before, CAVs controlled after), target
+# 20 km/h, 8 heads. The paper shows 200 steps; at 0.1 s per step that is too short a window to
+# see waves dissolve, so the evaluation runs the full 300 s horizon and switches at 150 s.
+name: visualisation
+scenarios:
+  ring:
+    config: ../ring-v0.yaml
+    set: {traffic.penetration: 0.4, traffic.max_agents: 22, env.target_speed_mps: 5.555555555555555}
+methods: [idm, marl_cavg]
+seeds: 1
+set:
+  train.episodes: 100
+  model.heads: 8
+  eval.episodes: 1
+  eval.automation_on_s: 150

@@ -1,7 +1,3 @@
-// GCC 12.2 false positive (-Wmaybe-uninitialized on _mm512_undefined_ps inside Eigen's AVX-512
-// kernels, fixed in GCC 12.3). It must be silenced before Eigen is included.
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-
 #include "cavg/nn/bench.hpp"
 
 #include <algorithm>

@@ -1,6 +1,3 @@
-// GCC 12.2 false positive in Eigen's AVX-512 kernels (see src/nn/*.cpp); before any Eigen include.
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-
 #include "cavg/nn/checkpoint.hpp"
 
 #include <unistd.h>

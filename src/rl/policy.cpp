@@ -19,7 +19,8 @@ using Eigen::VectorXf;
 using nn::Mat;
 using nn::MatI;
 
-nn::GaussianHeadSettings head_settings(const Config& cfg, const env::EnvDims& dims, int action_dim) {
+nn::GaussianHeadSettings head_settings(const Config& cfg, const env::EnvDims& dims,
+                                       int action_dim) {
   nn::GaussianHeadSettings s;
   s.action_dim = action_dim;
   s.action_min = dims.action_min;
@@ -129,7 +130,8 @@ class CavgPolicy final : public MultiAgentBase {
     ts.obs_dim = dims.obs_dim;
     ts.encoder_hidden = ts.encoder_out = ts.gcn_out = cfg.model.hidden;
     ts.heads = cfg.model.heads;
-    ts.attention_dim = cfg.model.heads > 0 ? cfg.model.heads * cfg.model.head_dim : cfg.model.hidden;
+    ts.attention_dim =
+        cfg.model.heads > 0 ? cfg.model.heads * cfg.model.head_dim : cfg.model.hidden;
     ts.attention_out = cfg.model.hidden;
     actor_ = std::make_unique<nn::CavgTrunk>(store_, "actor", ts, rng);
     pi_ = std::make_unique<nn::GaussianHead>(store_, "actor.pi", actor_->out_dim(),
@@ -208,8 +210,8 @@ class MappoPolicy final : public MultiAgentBase {
     src_obs_ = &obs_;
   }
   void load_batch(const FrameBatch& b) override {
-    const int n = static_cast<int>(b.obs.rows()), od = dims_.obs_dim,
-              cd = dims_.central_obs_dim(), a = dims_.max_agents;
+    const int n = static_cast<int>(b.obs.rows()), od = dims_.obs_dim, cd = dims_.central_obs_dim(),
+              a = dims_.max_agents;
     cin_.resize(n, od + cd);
     cin_.leftCols(od) = b.obs;
     for (int i = 0; i < n; ++i) cin_.block(i, od, 1, cd) = b.central_obs.row(i / a);

@@ -14,8 +14,8 @@ PpoSettings ppo_settings_from_config(const Config& cfg, int rows_per_frame) {
   PpoSettings s;
   const TrainConfig& t = cfg.train;
   s.epochs = t.epochs;
-  s.minibatch_frames = std::max(
-      1, static_cast<int>(std::lround(static_cast<double>(t.minibatch) / std::max(1, rows_per_frame))));
+  s.minibatch_frames = std::max(1, static_cast<int>(std::lround(static_cast<double>(t.minibatch) /
+                                                                std::max(1, rows_per_frame))));
   s.clip = t.clip;
   s.vf_coef = t.vf_coef;
   s.ent_coef = t.ent_coef;
@@ -28,12 +28,13 @@ PpoSettings ppo_settings_from_config(const Config& cfg, int rows_per_frame) {
 }
 
 std::vector<std::string> PpoStats::names() {
-  return {"policy_loss", "value_loss", "entropy",   "approx_kl",
+  return {"policy_loss", "value_loss",         "entropy",   "approx_kl",
           "clip_frac",   "explained_variance", "grad_norm", "lr"};
 }
 
 std::vector<double> PpoStats::values() const {
-  return {policy_loss, value_loss, entropy, approx_kl, clip_frac, explained_variance, grad_norm, lr};
+  return {policy_loss, value_loss,         entropy,   approx_kl,
+          clip_frac,   explained_variance, grad_norm, lr};
 }
 
 PpoLoss ppo_loss(const Eigen::Ref<const Eigen::VectorXf>& log_prob,
@@ -146,9 +147,8 @@ PpoStats PpoLearner::update(RolloutBuffer& buffer, int update_index) {
       const double stddev = std::sqrt(std::max(0.0, ss / n - mean * mean));
       for (int t = 0; t < frames; ++t) {
         for (Eigen::Index u = 0; u < adv.cols(); ++u) {
-          adv(t, u) = mask(t, u) > 0.5f
-                          ? static_cast<float>((adv(t, u) - mean) / (stddev + 1e-8))
-                          : 0.0f;
+          adv(t, u) =
+              mask(t, u) > 0.5f ? static_cast<float>((adv(t, u) - mean) / (stddev + 1e-8)) : 0.0f;
         }
       }
     }
@@ -174,16 +174,17 @@ PpoStats PpoLearner::update(RolloutBuffer& buffer, int update_index) {
       if (mask_.sum() < 0.5f) continue;  // no agent present in these frames
 
       policy_.evaluate(batch_, eval_);
-      const PpoLoss loss = ppo_loss(eval_.log_prob, old_lp_, adv_, eval_.value, ret_,
-                                    eval_.entropy, mask_, settings_, d_lp_, d_v_, d_ent_);
+      const PpoLoss loss = ppo_loss(eval_.log_prob, old_lp_, adv_, eval_.value, ret_, eval_.entropy,
+                                    mask_, settings_, d_lp_, d_v_, d_ent_);
       check_finite(loss.policy_loss, update_index, "policy_loss");
       check_finite(loss.value_loss, update_index, "value_loss");
       check_finite(loss.entropy, update_index, "entropy");
       nn::ParamStore& params = policy_.params();
       params.zero_grad();
       policy_.backward(batch_, d_lp_, d_v_, d_ent_);
-      const double gnorm = settings_.max_grad_norm > 0 ? params.clip_grad_norm(settings_.max_grad_norm)
-                                                       : params.grad_norm();
+      const double gnorm = settings_.max_grad_norm > 0
+                               ? params.clip_grad_norm(settings_.max_grad_norm)
+                               : params.grad_norm();
       check_finite(gnorm, update_index, "grad_norm");
       adam_.step();
 

@@ -47,7 +47,8 @@ RolloutBuffer::RolloutBuffer(const env::EnvDims& dims, int units_per_frame, int 
   central_.setZero(c, dims.central_obs_dim());
   alive_.setZero(c, a);
   actions_.setZero(c, a);
-  for (RowMatXf* m : {&log_prob_, &value_, &mask_, &next_value_, &next_mask_, &cont_, &adv_, &ret_}) {
+  for (RowMatXf* m :
+       {&log_prob_, &value_, &mask_, &next_value_, &next_mask_, &cont_, &adv_, &ret_}) {
     m->setZero(c, units_);
   }
   reward_.setZero(c);

@@ -60,7 +60,8 @@ std::vector<run::EpisodeMetrics> OnPolicyRunner::collect(int first_episode, int 
       acc.add(nx);
       ++ep_steps;
       ++steps;
-      const bool end = nx.done || ep_steps >= dims.horizon || (max_steps > 0 && ep_steps >= max_steps);
+      const bool end =
+          nx.done || ep_steps >= dims.horizon || (max_steps > 0 && ep_steps >= max_steps);
       const bool terminal = nx.done && nx.collided;
       policy_->unit_mask(nx.alive, next_mask_);
       if (terminal) {

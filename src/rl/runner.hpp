@@ -1,5 +1,6 @@
 // Internal to the rl layer: rollout collection + PPO update of one on-policy run, shared by the
-// trainer and the throughput benchmark. Owns the policy, the learner, the buffer and the action RNG.
+// trainer and the throughput benchmark. Owns the policy, the learner, the buffer and the action
+// RNG.
 #pragma once
 
 #include <cstdint>

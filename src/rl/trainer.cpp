@@ -104,8 +104,9 @@ std::vector<std::string> split_lines(const std::string& text) {
 }  // namespace
 
 std::string metrics_header() {
-  std::string h = "update,episodes,env_steps,wall_s,return_mean,velocity_mean_mps,"
-                  "accel_abs_mean_mps2,collisions";
+  std::string h =
+      "update,episodes,env_steps,wall_s,return_mean,velocity_mean_mps,"
+      "accel_abs_mean_mps2,collisions";
   for (const std::string& n : PpoStats::names()) h += "," + n;
   h += ",log_std_mean,env_steps_per_s";
   return h;
@@ -149,8 +150,8 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
     if (!path_exists(ckpt_file)) {
       throw InputError(ckpt_file + ": missing; --resume needs a checkpoint");
     }
-    const std::string blob = nn::load_checkpoint(ckpt_file, policy.params(),
-                                                 &runner.learner().adam(), arch);
+    const std::string blob =
+        nn::load_checkpoint(ckpt_file, policy.params(), &runner.learner().adam(), arch);
     state = decode_state(blob, ckpt_file);
     // Complete data rows (a row is complete when its line ended with '\n': every line but a
     // possibly partial last one; the file is written atomically, so all are complete).
@@ -164,12 +165,14 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
     for (int i = 1; i <= state.update; ++i) metrics_text += lines[i] + "\n";
   } else {
     if (path_exists(metrics_file) || path_exists(ckpt_file)) {
-      throw InputError(out + ": already holds a training run (metrics.csv or checkpoint); use "
+      throw InputError(out +
+                       ": already holds a training run (metrics.csv or checkpoint); use "
                        "--resume or another --out");
     }
   }
   make_dirs(path_join(out, "checkpoints"));
-  if (options.resume) write_file_atomic(metrics_file, metrics_text);  // rows after the checkpoint dropped
+  if (options.resume)
+    write_file_atomic(metrics_file, metrics_text);  // rows after the checkpoint dropped
 
   const int per_update = cfg.train.episodes_per_update;
   TrainResult result;
@@ -239,8 +242,7 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
   return result;
 }
 
-run::PolicyFn load_policy(const std::string& run_dir, const Config& cfg,
-                          const env::EnvDims& dims) {
+run::PolicyFn load_policy(const std::string& run_dir, const Config& cfg, const env::EnvDims& dims) {
   std::shared_ptr<ActorCritic> policy = make_policy(cfg, dims, 0);
   const std::string file = checkpoint_path(run_dir);
   if (!path_exists(file)) throw InputError(file + ": missing; not a trained run directory");

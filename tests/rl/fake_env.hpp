@@ -23,10 +23,10 @@ struct FakeEnvSettings {
   int max_neighbors = 2;
   int horizon = 6;
   float action_min = -1.0f, action_max = 1.0f;
-  bool churn = true;          ///< slots appear and leave (see alive_at())
-  bool fixed_targets = false; ///< every target = fixed_target
+  bool churn = true;           ///< slots appear and leave (see alive_at())
+  bool fixed_targets = false;  ///< every target = fixed_target
   float fixed_target = 0.4f;
-  int collide_at_step = -1;   ///< >= 1: episodes with an even seed end by collision at this step
+  int collide_at_step = -1;  ///< >= 1: episodes with an even seed end by collision at this step
   float collision_penalty = -5.0f;
   int nan_after_resets = -1;  ///< >= 0: rewards are NaN in every episode after this many resets
 };
@@ -105,10 +105,14 @@ class FakeEnv final : public env::MultiAgentEnv {
     if (!s_.churn) return true;
     const int h = s_.horizon;
     switch (i % 4) {
-      case 0: return true;
-      case 1: return k < h - 2;                       // leaves
-      case 2: return k >= 2;                          // appears
-      default: return k >= 1 + static_cast<int>(seed_ % 2) && k < 3 + static_cast<int>(seed_ % 3);
+      case 0:
+        return true;
+      case 1:
+        return k < h - 2;  // leaves
+      case 2:
+        return k >= 2;  // appears
+      default:
+        return k >= 1 + static_cast<int>(seed_ % 2) && k < 3 + static_cast<int>(seed_ % 3);
     }
   }
 

@@ -29,7 +29,8 @@ TEST(Gae, HandComputedTerminalTruncationAndMonteCarlo) {
   const RowMatXf cont = col({1, 1, 0});
   RowMatXf adv, ret;
   // Terminal at the end: next value 0. gamma 0.9, lambda 0.8:
-  // G2 = 3; G1 = 2 + 0.9 (0.2 * 1.5 + 0.8 * 3) = 4.43; G0 = 1 + 0.9 (0.2 * 1 + 0.8 * 4.43) = 4.3696.
+  // G2 = 3; G1 = 2 + 0.9 (0.2 * 1.5 + 0.8 * 3) = 4.43; G0 = 1 + 0.9 (0.2 * 1 + 0.8 * 4.43)
+  // = 4.3696.
   compute_gae(r, v, col({1.0f, 1.5f, 0.0f}), mask, cont, 0.9, 0.8, adv, ret);
   EXPECT_NEAR(ret(2, 0), 3.0, 1e-5);
   EXPECT_NEAR(ret(1, 0), 4.43, 1e-5);
@@ -108,7 +109,8 @@ TEST(Gae, MatchesNStepReturnDefinition) {
       for (int n = 1; n <= n_max; ++n) {
         disc += std::pow(gamma, n - 1) * ro.r(t + n - 1);
         const double gn = disc + std::pow(gamma, n) * ro.nv(t + n - 1, k);
-        lam_ret += (n < n_max ? (1 - lambda) * std::pow(lambda, n - 1) : std::pow(lambda, n - 1)) * gn;
+        lam_ret +=
+            (n < n_max ? (1 - lambda) * std::pow(lambda, n - 1) : std::pow(lambda, n - 1)) * gn;
       }
       EXPECT_NEAR(ret(t, k), lam_ret, 1e-4) << "t=" << t << " unit " << k;
       EXPECT_NEAR(adv(t, k), lam_ret - ro.v(t, k), 1e-4);

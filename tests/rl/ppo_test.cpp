@@ -7,13 +7,14 @@
 // 0.04 away from the clip boundaries so that no step crosses a kink of the surrogate.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
+#include "cavg/rl/ppo.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
 #include "cavg/common/error.hpp"
-#include "cavg/rl/ppo.hpp"
 #include "fake_env.hpp"
 #include "rl/runner.hpp"
 
@@ -52,9 +53,9 @@ TEST(PpoLoss, ClippingOnHandMadeRatios) {
   double kl = 0;
   for (int i = 0; i < 5; ++i) kl += (r[i] - 1) - std::log(r[i]);
   EXPECT_NEAR(l.approx_kl, kl / 5, 1e-6);
-  EXPECT_EQ(dlp(0), 0.0f);  // ratio > 1+eps with A > 0
-  EXPECT_EQ(dlp(3), 0.0f);  // ratio < 1-eps with A < 0
-  EXPECT_NEAR(dlp(1), 1.5 * 1.0 / 5, 1e-6);   // -ratio * A / n
+  EXPECT_EQ(dlp(0), 0.0f);                   // ratio > 1+eps with A > 0
+  EXPECT_EQ(dlp(3), 0.0f);                   // ratio < 1-eps with A < 0
+  EXPECT_NEAR(dlp(1), 1.5 * 1.0 / 5, 1e-6);  // -ratio * A / n
   EXPECT_NEAR(dlp(2), -0.5 * 1.0 / 5, 1e-6);
   EXPECT_NEAR(dlp(4), -1.1 * 0.5 / 5, 1e-6);
   EXPECT_EQ(dlp(5), 0.0f);  // masked
@@ -68,7 +69,8 @@ TEST(PpoLoss, ClippingOnHandMadeRatios) {
     p(i) += 1e-3f;
     m(i) -= 1e-3f;
     const double fd = (ppo_loss(p, old, adv, v, ret, ent, mask, s, a, b, c).loss -
-                       ppo_loss(m, old, adv, v, ret, ent, mask, s, a, b, c).loss) / 2e-3;
+                       ppo_loss(m, old, adv, v, ret, ent, mask, s, a, b, c).loss) /
+                      2e-3;
     EXPECT_NEAR(fd, dlp(i), 2e-4) << i;
   }
 }

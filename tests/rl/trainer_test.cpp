@@ -2,6 +2,8 @@
 // equality, truncation of rows after the last checkpoint, bad inputs and non-finite losses.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
+#include "cavg/rl/trainer.hpp"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -11,7 +13,6 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/rl/bench.hpp"
-#include "cavg/rl/trainer.hpp"
 #include "fake_env.hpp"
 
 namespace cavg::rl {
@@ -22,8 +23,7 @@ namespace fs = std::filesystem;
 class TempDir {
  public:
   explicit TempDir(const std::string& tag) {
-    path_ = (fs::temp_directory_path() /
-             ("cavg_rl_" + tag + "_" + std::to_string(::getpid())))
+    path_ = (fs::temp_directory_path() / ("cavg_rl_" + tag + "_" + std::to_string(::getpid())))
                 .string();
     fs::remove_all(path_);
   }

@@ -9,19 +9,19 @@
 namespace cavg::rl {
 
 struct TrainBenchSettings {
-  int updates = 2;               ///< timed updates (each collects train.episodes_per_update episodes)
-  int max_steps_per_episode = 0; ///< > 0: cap on decision steps per episode (shorter benchmark)
+  int updates = 2;  ///< timed updates (each collects train.episodes_per_update episodes)
+  int max_steps_per_episode = 0;  ///< > 0: cap on decision steps per episode (shorter benchmark)
 };
 
 struct TrainBenchResult {
   int updates = 0;
-  std::int64_t env_steps = 0;   ///< decision steps collected
-  std::int64_t samples = 0;     ///< alive agent samples (units) collected
-  double total_s = 0.0;         ///< wall time of rollouts and updates
-  double sim_s = 0.0;           ///< inside env.reset() and env.step()
-  double inference_s = 0.0;     ///< act() and the next-state critic pass
-  double update_s = 0.0;        ///< GAE and the PPO update
-  double env_steps_per_s = 0.0; ///< env_steps / total_s (including updates)
+  std::int64_t env_steps = 0;    ///< decision steps collected
+  std::int64_t samples = 0;      ///< alive agent samples (units) collected
+  double total_s = 0.0;          ///< wall time of rollouts and updates
+  double sim_s = 0.0;            ///< inside env.reset() and env.step()
+  double inference_s = 0.0;      ///< act() and the next-state critic pass
+  double update_s = 0.0;         ///< GAE and the PPO update
+  double env_steps_per_s = 0.0;  ///< env_steps / total_s (including updates)
 };
 
 /// Runs `settings.updates` rollout+update cycles of cfg.method.name on `env` (nothing written to

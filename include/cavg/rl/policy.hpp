@@ -1,19 +1,18 @@
-// On-policy actor-critics behind one interface: MARL-CAVG (graph actor and critic), MAPPO (MLP actor
-// on the local observation, MLP critic on [local obs, central obs]) and the centralised single-agent
-// PPO (one MLP on the central observation emitting every slot's acceleration).
+// On-policy actor-critics behind one interface: MARL-CAVG (graph actor and critic), MAPPO (MLP
+// actor on the local observation, MLP critic on [local obs, central obs]) and the centralised
+// single-agent PPO (one MLP on the central observation emitting every slot's acceleration).
 //
 // Samples ("units"). A multi-agent policy has one unit per agent slot (units_per_frame() =
-// max_agents, unit mask = alive); the centralised policy has one unit per frame (units_per_frame() =
-// 1, unit mask = 1 when any CAV is present). Log-probabilities, values and entropies are per unit;
-// the centralised policy's log-probability is the sum over the ALIVE slots' action dimensions (dead
-// slots' actions are ignored), its entropy likewise.
+// max_agents, unit mask = alive); the centralised policy has one unit per frame (units_per_frame()
+// = 1, unit mask = 1 when any CAV is present). Log-probabilities, values and entropies are per
+// unit; the centralised policy's log-probability is the sum over the ALIVE slots' action dimensions
+// (dead slots' actions are ignored), its entropy likewise.
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
 #include <random>
 #include <string>
-
-#include <Eigen/Core>
 
 #include "cavg/common/config.hpp"
 #include "cavg/env/multi_agent_env.hpp"
@@ -71,7 +70,8 @@ class ActorCritic {
   virtual void evaluate(const FrameBatch& batch, EvalOutput& result) = 0;
   /// Backward of the last evaluate(): d(loss)/d(log_prob), d(loss)/d(value), d(loss)/d(entropy),
   /// each (frames*units_per_frame). ADDS into the parameter gradients.
-  virtual void backward(const FrameBatch& batch, const Eigen::Ref<const Eigen::VectorXf>& d_log_prob,
+  virtual void backward(const FrameBatch& batch,
+                        const Eigen::Ref<const Eigen::VectorXf>& d_log_prob,
                         const Eigen::Ref<const Eigen::VectorXf>& d_value,
                         const Eigen::Ref<const Eigen::VectorXf>& d_entropy) = 0;
   virtual nn::ParamStore& params() = 0;

@@ -2,12 +2,11 @@
 // whole frames, clipped surrogate, value loss, entropy bonus, Adam, global gradient clipping.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "cavg/common/config.hpp"
 #include "cavg/nn/adam.hpp"
@@ -18,11 +17,11 @@ namespace cavg::rl {
 
 struct PpoSettings {
   int epochs = 4;
-  int minibatch_frames = 1;   ///< frames per minibatch (train.minibatch / rows per frame, >= 1)
-  double clip = 0.2;          ///< epsilon
+  int minibatch_frames = 1;  ///< frames per minibatch (train.minibatch / rows per frame, >= 1)
+  double clip = 0.2;         ///< epsilon
   double vf_coef = 0.5;
   double ent_coef = 0.0;
-  double max_grad_norm = 0.5; ///< <= 0: no clipping
+  double max_grad_norm = 0.5;  ///< <= 0: no clipping
   bool normalize_advantages = true;
   double lr = 3e-4;
   double gamma = 0.99;

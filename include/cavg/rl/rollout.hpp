@@ -70,29 +70,29 @@ class RolloutBuffer {
                     Eigen::VectorXf& out) const;
 
   // Stored data (rows beyond frames() are stale).
-  const RowMatXf& log_prob() const { return log_prob_; }     ///< (capacity x units)
-  const RowMatXf& value() const { return value_; }           ///< (capacity x units)
-  const RowMatXf& mask() const { return mask_; }             ///< (capacity x units)
-  const RowMatXf& next_value() const { return next_value_; } ///< (capacity x units)
-  const RowMatXf& cont() const { return cont_; }             ///< (capacity x units)
-  const Eigen::VectorXf& reward() const { return reward_; }  ///< (capacity)
-  const RowMatXf& advantages() const { return adv_; }        ///< (capacity x units) after GAE
+  const RowMatXf& log_prob() const { return log_prob_; }      ///< (capacity x units)
+  const RowMatXf& value() const { return value_; }            ///< (capacity x units)
+  const RowMatXf& mask() const { return mask_; }              ///< (capacity x units)
+  const RowMatXf& next_value() const { return next_value_; }  ///< (capacity x units)
+  const RowMatXf& cont() const { return cont_; }              ///< (capacity x units)
+  const Eigen::VectorXf& reward() const { return reward_; }   ///< (capacity)
+  const RowMatXf& advantages() const { return adv_; }         ///< (capacity x units) after GAE
   RowMatXf& advantages() { return adv_; }
-  const RowMatXf& returns() const { return ret_; }           ///< (capacity x units) after GAE
-  const RowMatXf& actions() const { return actions_; }       ///< (capacity x max_agents)
-  const RowMatXf& alive() const { return alive_; }           ///< (capacity x max_agents)
+  const RowMatXf& returns() const { return ret_; }      ///< (capacity x units) after GAE
+  const RowMatXf& actions() const { return actions_; }  ///< (capacity x max_agents)
+  const RowMatXf& alive() const { return alive_; }      ///< (capacity x max_agents)
 
  private:
   env::EnvDims dims_;
   int units_, capacity_, frames_ = 0;
-  RowMatXf obs_;       // (capacity*max_agents x obs_dim)
-  RowMatXi nbr_idx_;   // (capacity*max_agents x K) agent slots
-  RowMatXf nbr_w_;     // (capacity*max_agents x K)
-  RowMatXf central_;   // (capacity x central_obs_dim)
+  RowMatXf obs_;              // (capacity*max_agents x obs_dim)
+  RowMatXi nbr_idx_;          // (capacity*max_agents x K) agent slots
+  RowMatXf nbr_w_;            // (capacity*max_agents x K)
+  RowMatXf central_;          // (capacity x central_obs_dim)
   RowMatXf alive_, actions_;  // (capacity x max_agents)
   RowMatXf log_prob_, value_, mask_, next_value_, next_mask_, cont_, adv_, ret_;  // (capacity x U)
-  Eigen::VectorXf reward_;     // (capacity)
-  Eigen::VectorXi episode_end_;  // (capacity)
+  Eigen::VectorXf reward_;                                                        // (capacity)
+  Eigen::VectorXi episode_end_;                                                   // (capacity)
 };
 
 }  // namespace cavg::rl

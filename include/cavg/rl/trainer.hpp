@@ -40,7 +40,7 @@ struct TrainResult {
   int total_updates = 0;  ///< ceil(train.episodes / train.episodes_per_update)
   int episodes = 0;
   std::int64_t env_steps = 0;
-  bool stopped = false;   ///< returned early on a stop request
+  bool stopped = false;  ///< returned early on a stop request
   double last_return_mean = 0.0;
   std::string checkpoint;  ///< path of the checkpoint written last
 };
@@ -60,8 +60,7 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
 /// Loads <run_dir>/checkpoints/latest.ckpt into the policy of cfg.method.name for `dims` and
 /// returns a deterministic (mean-action, clipped to the bounds) policy for run::run_episodes.
 /// InputError naming the file when it is missing, corrupt or of another architecture.
-run::PolicyFn load_policy(const std::string& run_dir, const Config& cfg,
-                          const env::EnvDims& dims);
+run::PolicyFn load_policy(const std::string& run_dir, const Config& cfg, const env::EnvDims& dims);
 
 /// Path of the checkpoint train() writes in `run_dir`.
 std::string checkpoint_path(const std::string& run_dir);

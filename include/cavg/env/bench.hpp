@@ -19,7 +19,9 @@ struct EnvBenchResult {
 ///  1. ring-v2 env: ring 230 m, 22 vehicles, 17 CAVs obeying zero actions, humans under the
 ///     project's IDM with noise 0.2, observations, adjacency and reward computed every step;
 ///  2. bare SUMO: the same generated network and initial vehicles, no commands, SUMO's IDM vType
-///     drives everything, only Simulation::step is timed.
+///     drives everything, only Simulation::step is timed. Every 50 steps (untimed) each vehicle
+///     gets the loop route of its current edge, so all 22 stay on the ring for the whole run (the
+///     routes themselves end after two laps).
 /// Each run does `warmup_steps` untimed steps first, then `steps` timed steps. Network files go
 /// to `work_dir`. Requires that no other libsumo session is alive in the process.
 EnvBenchResult run_env_bench(const std::string& work_dir, int steps = 3000, int warmup_steps = 300,

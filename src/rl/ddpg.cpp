@@ -1,0 +1,346 @@
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12 false positive inside Eigen
+
+#include "cavg/rl/ddpg.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "cavg/common/error.hpp"
+#include "cavg/nn/checkpoint.hpp"
+
+namespace cavg::rl {
+
+namespace {
+
+using nn::Mat;
+
+constexpr float kActorOutGain = 0.1f;
+
+nn::MlpTrunkSettings trunk_settings(int in_dim, int hidden) {
+  nn::MlpTrunkSettings t;
+  t.in_dim = in_dim;
+  t.hidden = hidden;
+  t.layers = 2;
+  t.activation = nn::Activation::kRelu;
+  return t;
+}
+
+int actor_in_dim(const OffPolicySettings& s) {
+  return s.kind == OffPolicyKind::kDdpg ? s.max_agents * s.obs_dim + s.max_agents : s.obs_dim;
+}
+
+void require_finite(double v, const char* what) {
+  if (!std::isfinite(v)) {
+    throw RuntimeError(std::string("off-policy training: non-finite ") + what +
+                       " (diverged; lower train.lr or check the rewards)");
+  }
+}
+
+}  // namespace
+
+bool is_off_policy_method(MethodName name) {
+  return name == MethodName::kDdpg || name == MethodName::kMaddpg;
+}
+
+OffPolicySettings off_policy_settings_from_config(const Config& cfg, const env::EnvDims& dims) {
+  if (!is_off_policy_method(cfg.method.name)) {
+    throw ConfigError(
+        cfg.source, "method.name",
+        std::string(to_string(cfg.method.name)) + " is not an off-policy method (ddpg, maddpg)");
+  }
+  OffPolicySettings s;
+  s.kind = cfg.method.name == MethodName::kDdpg ? OffPolicyKind::kDdpg : OffPolicyKind::kMaddpg;
+  s.max_agents = dims.max_agents;
+  s.obs_dim = dims.obs_dim;
+  s.hidden = cfg.model.hidden;
+  s.action_min = dims.action_min;
+  s.action_max = dims.action_max;
+  s.gamma = cfg.train.gamma;
+  s.tau = cfg.train.tau;
+  s.lr = cfg.train.lr;
+  s.max_grad_norm = cfg.train.max_grad_norm;
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Actor
+
+OffPolicyActor::OffPolicyActor(nn::ParamStore& store, const std::string& prefix,
+                               const OffPolicySettings& s, std::mt19937_64& rng)
+    : kind_(s.kind),
+      agents_(s.max_agents),
+      obs_dim_(s.obs_dim),
+      trunk_(store, prefix + ".trunk", trunk_settings(actor_in_dim(s), s.hidden), rng),
+      out_(store, prefix + ".out", s.hidden, s.kind == OffPolicyKind::kDdpg ? s.max_agents : 1, rng,
+           kActorOutGain) {}
+
+const Mat& OffPolicyActor::forward(const Eigen::Ref<const Mat>& obs,
+                                   const Eigen::Ref<const Mat>& alive) {
+  const int b = static_cast<int>(obs.rows()), a = agents_, d = obs_dim_;
+  alive_ = alive;
+  if (kind_ == OffPolicyKind::kDdpg) {
+    in_.resize(b, a * d + a);
+    in_.leftCols(a * d) = obs;
+    in_.rightCols(a) = alive;
+    const Mat& h = trunk_.forward(in_);
+    t_ = out_.forward(h).array().tanh();  // (B x A)
+    u_ = t_.cwiseProduct(alive_);
+  } else {
+    in_.resize(b * a, d);
+    for (int r = 0; r < b; ++r) {
+      for (int i = 0; i < a; ++i) in_.row(r * a + i) = obs.block(r, i * d, 1, d);
+    }
+    const Mat& h = trunk_.forward(in_);
+    t_ = out_.forward(h).array().tanh();  // (B*A x 1)
+    u_.resize(b, a);
+    for (int r = 0; r < b; ++r) {
+      for (int i = 0; i < a; ++i) u_(r, i) = t_(r * a + i, 0) * alive_(r, i);
+    }
+  }
+  return u_;
+}
+
+void OffPolicyActor::backward(const Eigen::Ref<const Mat>& du) {
+  const int b = static_cast<int>(du.rows()), a = agents_;
+  if (kind_ == OffPolicyKind::kDdpg) {
+    dpre_ = du.cwiseProduct(alive_).cwiseProduct((1.0f - t_.array().square()).matrix());
+  } else {
+    dpre_.resize(b * a, 1);
+    for (int r = 0; r < b; ++r) {
+      for (int i = 0; i < a; ++i) {
+        const float t = t_(r * a + i, 0);
+        dpre_(r * a + i, 0) = du(r, i) * alive_(r, i) * (1.0f - t * t);
+      }
+    }
+  }
+  const Mat& dh = out_.backward(dpre_, true);
+  trunk_.backward(dh, false);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Critic
+
+CentralCritic::CentralCritic(nn::ParamStore& store, const std::string& prefix,
+                             const OffPolicySettings& s, std::mt19937_64& rng)
+    : agents_(s.max_agents),
+      obs_dim_(s.obs_dim),
+      trunk_(store, prefix + ".trunk",
+             trunk_settings(s.max_agents * s.obs_dim + 2 * s.max_agents, s.hidden), rng),
+      out_(store, prefix + ".out", s.hidden, 1, rng) {}
+
+const Mat& CentralCritic::forward(const Eigen::Ref<const Mat>& obs,
+                                  const Eigen::Ref<const Mat>& alive,
+                                  const Eigen::Ref<const Mat>& u) {
+  const int b = static_cast<int>(obs.rows()), a = agents_, d = obs_dim_;
+  alive_ = alive;
+  in_.resize(b, a * d + 2 * a);
+  in_.leftCols(a * d) = obs;
+  in_.middleCols(a * d, a) = alive;
+  in_.rightCols(a) = u.cwiseProduct(alive);
+  const Mat& h = trunk_.forward(in_);
+  return out_.forward(h);
+}
+
+const Mat& CentralCritic::backward(const Eigen::Ref<const Mat>& dq, bool need_du) {
+  const int a = agents_;
+  const Mat& dh = out_.backward(dq, true);
+  const Mat& dx = trunk_.backward(dh, need_du);
+  if (!need_du) {
+    du_.resize(0, 0);
+    return du_;
+  }
+  du_ = dx.rightCols(a).cwiseProduct(alive_);
+  return du_;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Stats
+
+void OffPolicyStats::accumulate(const OffPolicyStats& s) {
+  const int n = grad_steps + 1;
+  auto upd = [n](double& mean, double v) { mean += (v - mean) / n; };
+  upd(critic_loss, s.critic_loss);
+  upd(actor_loss, s.actor_loss);
+  upd(q_mean, s.q_mean);
+  upd(target_mean, s.target_mean);
+  upd(critic_grad_norm, s.critic_grad_norm);
+  upd(actor_grad_norm, s.actor_grad_norm);
+  grad_steps = n;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Learner
+
+OffPolicyLearner::OffPolicyLearner(const OffPolicySettings& settings, std::uint64_t init_seed)
+    : settings_(settings) {
+  if (!(settings.tau > 0.0 && settings.tau <= 1.0)) {
+    throw std::invalid_argument("OffPolicyLearner: tau must lie in (0, 1]");
+  }
+  std::mt19937_64 rng(init_seed);
+  actor_ = std::make_unique<OffPolicyActor>(actor_store_, "actor", settings, rng);
+  critic_ = std::make_unique<CentralCritic>(critic_store_, "critic", settings, rng);
+  std::mt19937_64 unused(0);  // target initial values are copied below
+  actor_targ_ = std::make_unique<OffPolicyActor>(actor_targ_store_, "actor", settings, unused);
+  critic_targ_ = std::make_unique<CentralCritic>(critic_targ_store_, "critic", settings, unused);
+  actor_targ_store_.copy_values_from(actor_store_);
+  critic_targ_store_.copy_values_from(critic_store_);
+  nn::AdamSettings adam;
+  adam.lr = static_cast<float>(settings.lr);
+  actor_adam_ = std::make_unique<nn::Adam>(actor_store_, adam);
+  critic_adam_ = std::make_unique<nn::Adam>(critic_store_, adam);
+}
+
+void OffPolicyLearner::act(const env::EnvOutput& out, Eigen::VectorXf& u) {
+  const int a = settings_.max_agents, d = settings_.obs_dim;
+  obs1_.resize(1, a * d);
+  alive1_.resize(1, a);
+  for (int i = 0; i < a; ++i) {
+    obs1_.block(0, i * d, 1, d) = out.obs.row(i);
+    alive1_(0, i) = out.alive(i) >= 0.5f ? 1.0f : 0.0f;
+  }
+  const Mat& um = actor_->forward(obs1_, alive1_);
+  u = um.row(0).transpose();
+}
+
+double OffPolicyLearner::critic_loss_grad(const ReplayBatch& batch, OffPolicyStats* stats) {
+  const int b = batch.rows();
+  const Mat& u_next = actor_targ_->forward(batch.next_obs, batch.next_alive);
+  const Mat& q_next = critic_targ_->forward(batch.next_obs, batch.next_alive, u_next);
+  const float gamma = static_cast<float>(settings_.gamma);
+  target_ = batch.reward.array() + gamma * (1.0f - batch.terminal.array()) * q_next.array();
+  critic_store_.zero_grad();
+  const Mat& q = critic_->forward(batch.obs, batch.alive, batch.actions);
+  dq_ = (2.0f / b) * (q - target_);
+  const double loss = (q - target_).squaredNorm() / b;
+  if (stats != nullptr) {
+    stats->q_mean = q.mean();
+    stats->target_mean = target_.mean();
+  }
+  critic_->backward(dq_, false);
+  return loss;
+}
+
+double OffPolicyLearner::actor_loss_grad(const ReplayBatch& batch) {
+  const int b = batch.rows();
+  actor_store_.zero_grad();
+  const Mat& u = actor_->forward(batch.obs, batch.alive);
+  const Mat& q = critic_->forward(batch.obs, batch.alive, u);
+  const double loss = -static_cast<double>(q.mean());
+  dq_.setConstant(b, 1, -1.0f / b);
+  const Mat& du = critic_->backward(dq_, true);
+  actor_->backward(du);
+  return loss;
+}
+
+void OffPolicyLearner::soft_update_targets() {
+  const float tau = static_cast<float>(settings_.tau);
+  actor_targ_store_.lerp_values_from(actor_store_, tau);
+  critic_targ_store_.lerp_values_from(critic_store_, tau);
+}
+
+OffPolicyStats OffPolicyLearner::update(const ReplayBatch& batch) {
+  OffPolicyStats s;
+  s.critic_loss = critic_loss_grad(batch, &s);
+  require_finite(s.critic_loss, "critic loss");
+  s.critic_grad_norm = settings_.max_grad_norm > 0
+                           ? critic_store_.clip_grad_norm(settings_.max_grad_norm)
+                           : critic_store_.grad_norm();
+  require_finite(s.critic_grad_norm, "critic gradient");
+  critic_adam_->step();
+
+  s.actor_loss = actor_loss_grad(batch);
+  require_finite(s.actor_loss, "actor loss");
+  s.actor_grad_norm = settings_.max_grad_norm > 0
+                          ? actor_store_.clip_grad_norm(settings_.max_grad_norm)
+                          : actor_store_.grad_norm();
+  require_finite(s.actor_grad_norm, "actor gradient");
+  actor_adam_->step();
+
+  soft_update_targets();
+  s.grad_steps = 1;
+  return s;
+}
+
+std::string OffPolicyLearner::architecture() const {
+  std::ostringstream os;
+  os << (settings_.kind == OffPolicyKind::kDdpg ? "ddpg" : "maddpg")
+     << "(agents=" << settings_.max_agents << ",obs=" << settings_.obs_dim
+     << ",hidden=" << settings_.hidden << ",a=[" << settings_.action_min << ","
+     << settings_.action_max << "])+targets+adam2";
+  return os.str();
+}
+
+void OffPolicyLearner::build_bundle(nn::ParamStore& bundle, bool copy_values) const {
+  auto add_store = [&](const std::string& tag, const nn::ParamStore& st) {
+    for (std::size_t i = 0; i < st.size(); ++i) {
+      const nn::Param& p = st.at(i);
+      nn::Param& q = bundle.add(tag + "/" + p.name, static_cast<int>(p.value.rows()),
+                                static_cast<int>(p.value.cols()));
+      if (copy_values) q.value = p.value;
+    }
+  };
+  auto add_moments = [&](const std::string& tag, const nn::ParamStore& st, const nn::Adam& adam) {
+    for (std::size_t i = 0; i < st.size(); ++i) {
+      const nn::Param& p = st.at(i);
+      const int r = static_cast<int>(p.value.rows()), c = static_cast<int>(p.value.cols());
+      nn::Param& m = bundle.add(tag + ".m/" + p.name, r, c);
+      nn::Param& v = bundle.add(tag + ".v/" + p.name, r, c);
+      if (copy_values) {
+        m.value = adam.first_moments()[i];
+        v.value = adam.second_moments()[i];
+      }
+    }
+  };
+  add_store("actor", actor_store_);
+  add_store("critic", critic_store_);
+  add_store("target_actor", actor_targ_store_);
+  add_store("target_critic", critic_targ_store_);
+  add_moments("adam_actor", actor_store_, *actor_adam_);
+  add_moments("adam_critic", critic_store_, *critic_adam_);
+}
+
+void OffPolicyLearner::save(const std::string& file, const std::string& blob) const {
+  nn::ParamStore bundle;
+  build_bundle(bundle, true);
+  std::string full = "adam_steps " + std::to_string(actor_adam_->step_count()) + " " +
+                     std::to_string(critic_adam_->step_count()) + "\n" + blob;
+  nn::save_checkpoint(file, bundle, nullptr, architecture(), full);
+}
+
+std::string OffPolicyLearner::load(const std::string& file) {
+  nn::ParamStore bundle;
+  build_bundle(bundle, false);
+  std::string full = nn::load_checkpoint(file, bundle, nullptr, architecture());
+  const std::size_t nl = full.find('\n');
+  long long sa = -1, sc = -1;
+  {
+    std::istringstream is(nl == std::string::npos ? std::string() : full.substr(0, nl));
+    std::string key;
+    is >> key >> sa >> sc;
+    if (is.fail() || key != "adam_steps" || sa < 0 || sc < 0) {
+      throw InputError(file + ": not an off-policy checkpoint (no optimiser step counts)");
+    }
+  }
+  // Validated: now distribute the values.
+  std::size_t k = 0;
+  auto take_store = [&](nn::ParamStore& st) {
+    for (std::size_t i = 0; i < st.size(); ++i) st.at(i).value = bundle.at(k++).value;
+  };
+  auto take_moments = [&](nn::ParamStore& st, nn::Adam& adam, long long steps) {
+    std::vector<Mat> m, v;
+    for (std::size_t i = 0; i < st.size(); ++i) {
+      m.push_back(bundle.at(k++).value);
+      v.push_back(bundle.at(k++).value);
+    }
+    adam.set_state(steps, std::move(m), std::move(v));
+  };
+  take_store(actor_store_);
+  take_store(critic_store_);
+  take_store(actor_targ_store_);
+  take_store(critic_targ_store_);
+  take_moments(actor_store_, *actor_adam_, sa);
+  take_moments(critic_store_, *critic_adam_, sc);
+  return full.substr(nl + 1);
+}
+
+}  // namespace cavg::rl

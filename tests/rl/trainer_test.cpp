@@ -119,11 +119,11 @@ test::FakeEnvSettings churn_env() {
 }
 
 TEST(Trainer, SameSeedSameMetricsAndResumeEqualsUninterrupted) {
-  for (MethodName m : {MethodName::kMarlCavg, MethodName::kPpo}) {
+  for (MethodName m : {MethodName::kMarlCavg, MethodName::kMappo, MethodName::kPpo}) {
     SCOPED_TRACE(to_string(m));
     Config cfg = test::small_config(m);
-    cfg.train.episodes = 12;
-    cfg.train.episodes_per_update = 2;  // 6 updates
+    cfg.train.episodes = 11;
+    cfg.train.episodes_per_update = 2;  // 6 updates, the last one with a single episode
     cfg.train.checkpoint_every = 2;
     TempDir tmp(std::string("repro_") + to_string(m));
     {
@@ -136,6 +136,7 @@ TEST(Trainer, SameSeedSameMetricsAndResumeEqualsUninterrupted) {
     }
     const auto ref = deterministic_rows(tmp.sub("a/metrics.csv"));
     ASSERT_EQ(ref.size(), 7u);
+    EXPECT_EQ(ref[6].rfind("6,11,", 0), 0u) << ref[6];
     EXPECT_EQ(ref, deterministic_rows(tmp.sub("b/metrics.csv")));
     EXPECT_NE(slurp(tmp.sub("a/metrics.csv")).find(",1,"), std::string::npos);  // a collision
 
@@ -161,7 +162,7 @@ TEST(Trainer, SameSeedSameMetricsAndResumeEqualsUninterrupted) {
       const TrainResult r = train(cfg, env, o);
       EXPECT_FALSE(r.stopped);
       EXPECT_EQ(r.updates, 6);
-      EXPECT_EQ(r.episodes, 12);
+      EXPECT_EQ(r.episodes, 11);
     }
     EXPECT_EQ(ref, deterministic_rows(tmp.sub("c/metrics.csv")));
 

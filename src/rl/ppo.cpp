@@ -155,7 +155,10 @@ PpoStats PpoLearner::update(RolloutBuffer& buffer, int update_index) {
   }
 
   order_.resize(frames);
-  const int mb = std::min(settings_.minibatch_frames, frames);
+  // Minibatches of (nearly) equal size, padded with empty frames to exactly `per` frames, so that
+  // every minibatch has the same row count and the layers never reallocate within an update.
+  const int n_mb = (frames + settings_.minibatch_frames - 1) / settings_.minibatch_frames;
+  const int per = (frames + n_mb - 1) / n_mb;
   for (int epoch = 0; epoch < settings_.epochs; ++epoch) {
     std::iota(order_.begin(), order_.end(), 0);
     // Fisher-Yates with a portable index draw.
@@ -163,9 +166,11 @@ PpoStats PpoLearner::update(RolloutBuffer& buffer, int update_index) {
       const int j = static_cast<int>(rng_() % static_cast<std::uint64_t>(i + 1));
       std::swap(order_[i], order_[j]);
     }
-    for (int start = 0; start < frames; start += mb) {
-      const int end = std::min(frames, start + mb);
+    for (int j = 0; j < n_mb; ++j) {
+      const int start = static_cast<int>(static_cast<std::int64_t>(j) * frames / n_mb);
+      const int end = static_cast<int>(static_cast<std::int64_t>(j + 1) * frames / n_mb);
       ids_.assign(order_.begin() + start, order_.begin() + end);
+      ids_.resize(per, -1);
       buffer.gather(ids_, batch_);
       buffer.gather_units(buffer.log_prob(), ids_, old_lp_);
       buffer.gather_units(buffer.advantages(), ids_, adv_);

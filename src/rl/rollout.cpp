@@ -108,6 +108,15 @@ void RolloutBuffer::gather(const std::vector<int>& frame_ids, FrameBatch& batch)
   for (int j = 0; j < n; ++j) {
     const Eigen::Index f = frame_ids[j];
     const Eigen::Index src = f * a, dst = static_cast<Eigen::Index>(j) * a;
+    if (f < 0) {  // padding: a frame without agents
+      batch.obs.middleRows(dst, a).setZero();
+      batch.central_obs.row(j).setZero();
+      batch.alive.middleRows(dst, a).setZero();
+      batch.actions.middleRows(dst, a).setZero();
+      batch.nbr_idx.middleRows(dst, a).setConstant(-1);
+      batch.nbr_w.middleRows(dst, a).setZero();
+      continue;
+    }
     batch.obs.middleRows(dst, a) = obs_.middleRows(src, a);
     batch.central_obs.row(j) = central_.row(f);
     const Eigen::VectorXf alive = alive_.row(f).transpose();
@@ -124,7 +133,12 @@ void RolloutBuffer::gather_units(const RowMatXf& src, const std::vector<int>& fr
   const int n = static_cast<int>(frame_ids.size());
   out.resize(static_cast<Eigen::Index>(n) * units_);
   for (int j = 0; j < n; ++j) {
-    out.segment(static_cast<Eigen::Index>(j) * units_, units_) = src.row(frame_ids[j]).transpose();
+    if (frame_ids[j] < 0) {
+      out.segment(static_cast<Eigen::Index>(j) * units_, units_).setZero();
+    } else {
+      out.segment(static_cast<Eigen::Index>(j) * units_, units_) =
+          src.row(frame_ids[j]).transpose();
+    }
   }
 }
 

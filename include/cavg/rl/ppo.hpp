@@ -17,8 +17,11 @@ namespace cavg::rl {
 
 struct PpoSettings {
   int epochs = 4;
-  int minibatch_frames = 1;  ///< frames per minibatch (train.minibatch / rows per frame, >= 1)
-  double clip = 0.2;         ///< epsilon
+  /// Frames per minibatch (train.minibatch / rows per frame, >= 1). An epoch splits the shuffled
+  /// frames into ceil(frames / minibatch_frames) minibatches of nearly equal size, each padded
+  /// with empty frames to the same size.
+  int minibatch_frames = 1;
+  double clip = 0.2;  ///< epsilon
   double vf_coef = 0.5;
   double ent_coef = 0.0;
   double max_grad_norm = 0.5;  ///< <= 0: no clipping

@@ -63,9 +63,11 @@ class RolloutBuffer {
 
   /// Copies the listed frames (in order) into `batch` (resized to frame_ids.size() frames), with
   /// neighbour slots turned into batch row indices. Per-unit arrays of those frames, in the same
-  /// order, can be read with gather_units().
+  /// order, can be read with gather_units(). A frame id of -1 adds an empty padding frame (no
+  /// agents: every row absent, all zeros) so that minibatches can share one size.
   void gather(const std::vector<int>& frame_ids, FrameBatch& batch) const;
-  /// Gathers (frame_ids.size() * units) entries of a (capacity x units) per-unit array.
+  /// Gathers (frame_ids.size() * units) entries of a (capacity x units) per-unit array (zeros for
+  /// padding ids -1).
   void gather_units(const RowMatXf& src, const std::vector<int>& frame_ids,
                     Eigen::VectorXf& out) const;
 

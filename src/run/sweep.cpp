@@ -437,7 +437,8 @@ std::string index_csv(const Suite& suite, const std::vector<RunSpec>& runs,
     for (char& c : note)
       if (c == ',' || c == '\n' || c == '"') c = ' ';
     s += r.name + "," + r.scenario + "," + r.method + "," + suite.sweep_key + "," +
-         sanitize_name(r.sweep_value) + "," + std::to_string(r.seed) + "," + to_string(o.status) +
+         (r.sweep_value.empty() ? std::string() : sanitize_name(r.sweep_value)) + "," +
+         std::to_string(r.seed) + "," + to_string(o.status) +
          "," + (o.skipped ? "" : wall) + "," + r.name + "/" + summary_relpath(r) + "," +
          suite.eval_key + "," + evals + "," + note + "\n";
   }

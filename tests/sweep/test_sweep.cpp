@@ -407,3 +407,20 @@ TEST(Sweep, ConcurrentSweepsOnOneDirectoryShareTheWork) {
   EXPECT_EQ(counts(f).size(), runs.size());
   unsetenv("FAKE_SLEEP");
 }
+
+TEST(Suite, EveryPaperSuiteExpandsAndValidates) {
+  const fs::path dir = fs::path(CAVG_SOURCE_DIR) / "experiments" / "paper";
+  std::map<std::string, std::size_t> sizes;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.path().extension() != ".yaml") continue;
+    const run::Suite s = run::load_suite(e.path().string());
+    const auto runs = run::expand_suite(s, /*validate=*/true);
+    sizes[fs::relative(e.path(), dir).string()] = runs.size();
+  }
+  EXPECT_EQ(sizes.at("tables.yaml"), 180u);
+  EXPECT_EQ(sizes.at("reduced/tables.yaml"), 54u);
+  EXPECT_EQ(sizes.at("reduced/heads.yaml"), 18u);
+  EXPECT_EQ(sizes.at("reduced/adjacency.yaml"), 9u);
+  EXPECT_EQ(sizes.at("target_speed.yaml"), 50u);
+  EXPECT_EQ(sizes.at("heads.yaml"), 60u);
+}

@@ -363,12 +363,16 @@ std::vector<RunSpec> expand_suite(const Suite& suite, bool validate) {
   // Validate after the name check, so that a name clash is reported as such.
   if (validate)
     for (const RunSpec& r : runs) {
-      load_config(r.config_path, r.sets);
-      for (const auto& v : r.eval_values) {
-        std::vector<std::string> ev = r.sets;
-        ev.insert(ev.end(), suite.eval_sets.begin(), suite.eval_sets.end());
-        ev.push_back(suite.eval_key + "=" + v);
-        load_config(r.config_path, ev);
+      try {
+        load_config(r.config_path, r.sets);
+        for (const auto& v : r.eval_values) {
+          std::vector<std::string> ev = r.sets;
+          ev.insert(ev.end(), suite.eval_sets.begin(), suite.eval_sets.end());
+          ev.push_back(suite.eval_key + "=" + v);
+          load_config(r.config_path, ev);
+        }
+      } catch (const ConfigError& e) {  // name the suite and the run, keep the config's message
+        throw ConfigError(suite.source, e.key(), "run " + r.name + ": " + e.what());
       }
     }
   return runs;

@@ -10,6 +10,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/rl/ddpg.hpp"
 #include "cavg/rl/trainer.hpp"
 #include "cli/args.hpp"
 #include "cli/common.hpp"
@@ -21,7 +22,7 @@ namespace {
 const char* kTrainUsage =
     "usage: cavg train --config F --out DIR [--set key=value ...] [--spacetime-every N]\n"
     "       cavg train --resume DIR [--set key=value ...]\n"
-    "Trains method.name (marl_cavg, mappo, ppo) for train.episodes episodes, then evaluates the\n"
+    "Trains method.name (marl_cavg, mappo, ppo, maddpg, ddpg) for train.episodes episodes, then evaluates the\n"
     "final policy deterministically over eval.episodes fresh seeds into DIR/eval/.\n"
     "Writes config.yaml, metrics.csv (one row per update), checkpoints/latest.ckpt (every\n"
     "train.checkpoint_every updates and at the end), sumo.txt. SIGINT/SIGTERM stop after a\n"
@@ -105,7 +106,10 @@ run::Summary evaluate(const std::string& run_dir, const Config& cfg, env::SumoMu
                       const std::string& out_dir) {
   const run::EpisodePlan plan = eval_plan(cfg);
   run::PolicyFn policy;
-  if (plan.cav_control) policy = rl::load_policy(run_dir, cfg, env.dims());
+  if (plan.cav_control)
+    policy = rl::is_off_policy_method(cfg.method.name)
+                 ? rl::load_off_policy(run_dir, cfg, env.dims())
+                 : rl::load_policy(run_dir, cfg, env.dims());
   make_dirs(out_dir);
   std::unique_ptr<run::SpacetimeWriter> st;
   if (cfg.eval.spacetime_every > 0)
@@ -155,7 +159,9 @@ int cmd_train(int argc, char** argv) {
                to_string(cfg.scenario.name), cfg.train.episodes, out);
   // The resolved config is written before the first update so that a stopped run can resume.
   if (!resume) write_file_atomic(path_join(out, "config.yaml"), to_yaml(cfg));
-  const rl::TrainResult r = rl::train(cfg, *env, opt);
+  const rl::TrainResult r = rl::is_off_policy_method(cfg.method.name)
+                                ? rl::train_off_policy(cfg, *env, opt)
+                                : rl::train(cfg, *env, opt);
   write_file_atomic(path_join(out, "sumo.txt"),
                     run::sumo_record(env->sumo_version(), env->sumo_args()));
   if (r.stopped) {

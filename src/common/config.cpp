@@ -359,6 +359,8 @@ const Schema& schema() {
     s.add_double("train.max_grad_norm", CAVG_REF(double, train.max_grad_norm), 0, 1e9,
                  "0 = no clipping");
     s.add_bool("train.normalize_advantages", CAVG_REF(bool, train.normalize_advantages), "");
+    s.add_double("train.reward_scale", CAVG_REF(double, train.reward_scale), 1e-9, 1e9,
+                 "learner reward = env reward * reward_scale");
     s.add_int("train.checkpoint_every", CAVG_REF(int, train.checkpoint_every), 1, 1000000, "");
     s.add_int("train.replay_size", CAVG_REF(int, train.replay_size), 1, 100000000, "");
     s.add_int("train.batch_size", CAVG_REF(int, train.batch_size), 1, 1000000, "");

@@ -76,7 +76,7 @@ std::vector<run::EpisodeMetrics> OnPolicyRunner::collect(int first_episode, int 
         policy_->values(next_in_, nv_);
         inference_s += seconds_since(t0);
       }
-      buffer_->set_outcome(frame, nx.reward, end, nv_, next_mask_);
+      buffer_->set_outcome(frame, nx.reward * static_cast<float>(cfg_.train.reward_scale), end, nv_, next_mask_);
       if (end) break;
       cur_ = nx;
     }

@@ -125,6 +125,7 @@ struct TrainConfig {
   double ent_coef = 0.0;
   double max_grad_norm = 0.5;
   bool normalize_advantages = true;
+  double reward_scale = 0.01;  ///< the learner sees reward * reward_scale (metrics are unscaled)
   int checkpoint_every = 5;  ///< updates
   // off-policy methods (DDPG, MADDPG)
   int replay_size = 200000;

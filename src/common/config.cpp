@@ -288,6 +288,8 @@ const Schema& schema() {
               "vehicles on closed networks");
     s.add_double("traffic.penetration", CAVG_REF(double, traffic.penetration), 0, 1, "CAV share");
     s.add_int("traffic.max_agents", CAVG_REF(int, traffic.max_agents), 1, 1000, "agent slots");
+    s.add_double("traffic.cav_min_gap_m", CAVG_REF(double, traffic.cav_min_gap_m), 0, 20,
+                 "SUMO minGap of CAVs is at least this");
 
     s.add_double("human.v0_mps", CAVG_REF(double, human.v0_mps), 0.1, 100, "IDM v0");
     s.add_double("human.time_headway_s", CAVG_REF(double, human.time_headway_s), 0, 10, "IDM T");

@@ -44,6 +44,10 @@ std::vector<VehicleTypeSpec> make_vtypes(const Config& cfg, double min_gap_m,
   human.color = "1,1,1";
   VehicleTypeSpec cav = human;
   cav.id = "cav";
+  // SUMO's safe-speed filter keeps a CAV at least minGap behind its leader. With the ring's
+  // minGap 0 a policy pressing forward ends up touching the leader within floating-point error
+  // (a collision at gap -0.001 m), so CAVs keep a physical buffer of traffic.cav_min_gap_m.
+  cav.min_gap_m = std::max(min_gap_m, cfg.traffic.cav_min_gap_m);
   cav.color = "1,0,0";
   return {human, cav};
 }

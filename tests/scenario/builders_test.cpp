@@ -64,10 +64,10 @@ TEST(RingBuilder, GeometryAndLoopRoutes) {
   ASSERT_NE(loop_top, nullptr);
   EXPECT_EQ(loop_top->edges, (std::vector<std::string>{"top", "left", "bottom", "right", "top",
                                                        "left", "bottom", "right"}));
-  // vTypes: minGap 0 on the ring, IDM, 5 m.
+  // vTypes: minGap 0 for humans on the ring, CAVs keep traffic.cav_min_gap_m (1 m), IDM, 5 m.
   ASSERT_EQ(s.vtypes.size(), 2u);
   for (const VehicleTypeSpec& t : s.vtypes) {
-    EXPECT_DOUBLE_EQ(t.min_gap_m, 0.0);
+    EXPECT_DOUBLE_EQ(t.min_gap_m, t.id == "cav" ? 1.0 : 0.0) << t.id;
     EXPECT_DOUBLE_EQ(t.accel_mps2, 1.0);
     EXPECT_DOUBLE_EQ(t.decel_mps2, 1.5);
     EXPECT_DOUBLE_EQ(t.length_m, 5.0);

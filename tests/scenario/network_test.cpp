@@ -237,7 +237,8 @@ TEST(Writer, RoutesAndSumocfg) {
   const std::string rcfg = slurp(r.sumocfg);
   EXPECT_NE(rcfg.find("<net-file value=\"ring.net.xml\"/>"), std::string::npos) << rcfg;
   const std::string rrou = slurp(r.rou_xml);
-  EXPECT_EQ(attr_of(line_with(rrou, "<vType id=\"cav\""), "minGap"), "0");
+  EXPECT_EQ(attr_of(line_with(rrou, "<vType id=\"human\""), "minGap"), "0");
+  EXPECT_EQ(attr_of(line_with(rrou, "<vType id=\"cav\""), "minGap"), "1");
   EXPECT_EQ(attr_of(line_with(rrou, "<route id=\"loop_bottom\""), "edges"),
             "bottom right top left bottom right top left");
   EXPECT_EQ(rrou.find("<vehicle"), std::string::npos);  // initial vehicles are inserted at reset

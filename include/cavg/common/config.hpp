@@ -63,6 +63,7 @@ struct TrafficConfig {
   int vehicles = 22;          ///< vehicle count on closed networks (ring, figure eight)
   double penetration = 0.18;  ///< CAV share
   int max_agents = 22;        ///< agent slots (merge: CAVs beyond this drive as humans)
+  double cav_min_gap_m = 1.0; ///< SUMO minGap of CAVs at least this (safe-speed buffer)
 };
 
 struct HumanConfig {

@@ -227,6 +227,7 @@ TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
   const float scale = 0.5f * (dims.action_max - dims.action_min);
   const float offset = 0.5f * (dims.action_max + dims.action_min);
   const float noise_std = static_cast<float>(cfg.train.exploration_std);
+  const float reward_scale = static_cast<float>(cfg.train.reward_scale);  // learner's reward
   const double step_s = cfg.env.sim_step_s * cfg.env.sims_per_step;
   env::RowMatXf obs(a, dims.obs_dim);
   Eigen::VectorXf alive(a), u(a), applied(a);
@@ -271,7 +272,7 @@ TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
       ++result.env_steps;
       ++new_steps;
       const bool terminal = nx.done && nx.collided;
-      replay.add(obs, alive, u, nx.reward, nx.obs, nx.alive, terminal);
+      replay.add(obs, alive, u, nx.reward * reward_scale, nx.obs, nx.alive, terminal);
       if (result.env_steps > cfg.train.warm_start_steps && replay.size() >= cfg.train.batch_size) {
         replay.sample(cfg.train.batch_size, sample_rng, batch);
         stats.accumulate(learner.update(batch));

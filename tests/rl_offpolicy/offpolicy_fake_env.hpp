@@ -160,6 +160,7 @@ inline Config small_config(MethodName method) {
   cfg.train.warm_start_steps = 10;
   cfg.train.max_grad_norm = 1.0;
   cfg.train.checkpoint_every = 2;
+  cfg.train.reward_scale = 1.0;  // the fake rewards are O(1) already
   cfg.env.sim_step_s = 0.1;
   cfg.env.sims_per_step = 1;
   return cfg;

@@ -172,6 +172,29 @@ TEST(OffPolicyTrainer, WarmStartColumnsAndReplaySize) {
   EXPECT_NE(t[3][column("critic_loss")], "0");
 }
 
+TEST(OffPolicyTrainer, TheLearnerSeesScaledRewardsAndMetricsStayUnscaled) {
+  TempDir tmp("scale");
+  std::vector<std::vector<std::vector<std::string>>> t;
+  for (double scale : {1.0, 0.5}) {
+    FakeEnv env(FakeSettings{});  // horizon 6
+    Config cfg = small_config(MethodName::kDdpg);
+    cfg.train.gamma = 0.0;  // target = learner reward
+    cfg.train.warm_start_steps = 11;  // episode 2 (steps 7-12) has exactly one gradient step
+    cfg.train.episodes = 2;
+    cfg.train.reward_scale = scale;
+    const std::string dir = tmp.sub("s" + std::to_string(scale));
+    train_off_policy(cfg, env, options_for(dir));
+    t.push_back(table(dir + "/metrics.csv"));
+  }
+  const int tm = column("target_mean"), ret = column("return_mean"), gs = column("grad_steps");
+  ASSERT_EQ(t[0][2][gs], "1");
+  EXPECT_EQ(t[0][1][ret], t[1][1][ret]);
+  EXPECT_EQ(t[0][2][ret], t[1][2][ret]);
+  const double full = std::stod(t[0][2][tm]), half = std::stod(t[1][2][tm]);
+  EXPECT_LT(full, -0.01);
+  EXPECT_DOUBLE_EQ(half, 0.5 * full);
+}
+
 TEST(OffPolicyTrainer, WarmStartActionsAreUniformInTheBounds) {
   TempDir tmp("uniform");
   FakeSettings s;

@@ -175,7 +175,8 @@ std::string off_policy_metrics_header();
 /// episode e (0-based) uses seed derive_seed(cfg.seed, kTrainEpisodes, e); at every env step the
 /// transition is stored and, once train.warm_start_steps env steps have been taken in the run and
 /// the replay holds >= train.batch_size transitions, one gradient step is made on a uniform
-/// replay batch. Warm-start steps take uniform random actions in the bounds. Seeds: parameters
+/// replay batch. The replay (and so the critic) sees reward * train.reward_scale; metrics.csv
+/// reports the unscaled env reward. Warm-start steps take uniform random actions in the bounds. Seeds: parameters
 /// kInit, actions/noise kPolicy, replay sampling kMinibatch. Run directory and resume exactly as
 /// train() (trainer.hpp); the checkpoint also holds the target networks, both Adam states, the
 /// RNG states and the whole replay buffer, so a resumed run equals an uninterrupted one.

@@ -164,6 +164,7 @@ void SumoMultiAgentEnv::init(const Config& cfg, const std::string& work_dir) {
   vehs_.assign(capacity_, Veh{});
   free_.reserve(capacity_);
   active_.reserve(capacity_);
+  order_.reserve(capacity_);
   index_ = IdIndex(capacity_);
   departed_buf_.reserve(64);
   arrived_buf_.reserve(64);
@@ -232,13 +233,13 @@ void SumoMultiAgentEnv::prepare_network(double ring_length_m) {
     return static_cast<int>(edges_.size()) - 1;
   };
   for (const auto& [lane_id, len] : layout_.lane_length_m) {
-    (void)len;
     const size_t us = lane_id.rfind('_');
     const std::string eid = us == std::string::npos ? lane_id : lane_id.substr(0, us);
     LaneInfo li;
     li.edge = edge_idx(eid);
     li.lane = us == std::string::npos ? 0 : std::atoi(lane_id.c_str() + us + 1);
     li.internal = !lane_id.empty() && lane_id[0] == ':';
+    li.length_m = len;
     lanes_.push_back(li);
     lane_index_.emplace(lane_id, static_cast<int>(lanes_.size()) - 1);
   }
@@ -255,6 +256,29 @@ void SumoMultiAgentEnv::prepare_network(double ring_length_m) {
       edges_[e].loop_route = static_cast<int>(loop_route_ids_.size()) - 1;
       edges_[e].loop_last_edge = edge_idx(r->second->edges.back());
     }
+  }
+  // Single-lane edges: a vehicle leaves its lane only by driving off its end.
+  std::vector<int> lanes_per_edge(edges_.size(), 0);
+  for (const LaneInfo& li : lanes_) ++lanes_per_edge[li.edge];
+  single_lane_edges_ = !lanes_.empty() && std::all_of(lanes_per_edge.begin(), lanes_per_edge.end(),
+                                                      [](int n) { return n <= 1; });
+  // Ordered loop (the ring): the lanes, laid end to end by their offsets, cover
+  // [0, total_length_m) exactly once, so the order of the vehicles along the lap is the order of
+  // SUMO's lane continuation. Not the figure eight: at its crossing SUMO's getLeader also reports
+  // vehicles on the crossing lanes, which no order along the lap reproduces.
+  ordered_loop_ = false;
+  if (cfg_.scenario.name == ScenarioName::kRing && spec_.closed && single_lane_edges_ &&
+      layout_.total_length_m > 0.0) {
+    std::vector<std::pair<double, double>> spans;  // (offset, length)
+    for (const LaneInfo& li : lanes_) spans.emplace_back(edges_[li.edge].offset_m, li.length_m);
+    std::sort(spans.begin(), spans.end());
+    constexpr double kTolM = 1e-6;
+    bool tiles = std::abs(spans.front().first) <= kTolM;
+    for (size_t k = 1; k < spans.size() && tiles; ++k)
+      tiles = std::abs(spans[k - 1].first + spans[k - 1].second - spans[k].first) <= kTolM;
+    tiles = tiles &&
+            std::abs(spans.back().first + spans.back().second - layout_.total_length_m) <= kTolM;
+    ordered_loop_ = tiles;
   }
   type_length_m_.clear();
   for (const auto& t : spec_.vtypes) type_length_m_[t.id] = t.length_m;
@@ -387,8 +411,13 @@ void SumoMultiAgentEnv::sim_step(const Eigen::Ref<const Eigen::VectorXf>* action
       a = sim::idm_accel(idm_, h.v, has_leader ? vehs_[h.leader].v : 0.0, h.gap, has_leader);
       if (noise_std > 0.0) a += noise_std * normal_(noise_rng_);
     }
-    sim_->set_speed(ids_[r], sim::next_speed(h.v, a, dt_s_));
-    h.speed_held = true;
+    // setSpeed is persistent: a command equal to the one in force is not sent again.
+    const double v_next = sim::next_speed(h.v, a, dt_s_);
+    if (!h.speed_held || v_next != h.speed_cmd) {
+      sim_->set_speed(ids_[r], v_next);
+      h.speed_held = true;
+      h.speed_cmd = v_next;
+    }
     h.a_cmd = a;
     h.commanded = true;
   }
@@ -449,9 +478,16 @@ void SumoMultiAgentEnv::read_state() {
   for (const int r : active_) {
     Veh& h = vehs_[r];
     const std::string& id = ids_[r];
+    const double old_pos = h.lane_pos;
     h.v_prev = h.v;
     h.v = sim_->speed_mps(id);
     h.lane_pos = sim_->lane_position_m(id);
+    // Single-lane edges: still on the lane iff the position advanced by exactly v_new * dt (a
+    // lane change shifts it by at least the shortest lane length, 0.1 m).
+    constexpr double kSameLaneTolM = 1e-6;
+    if (single_lane_edges_ && h.lane_ref >= 0 &&
+        std::abs(h.lane_pos - (old_pos + h.v * dt_s_)) <= kSameLaneTolM)
+      continue;
     std::string& lane = lane_buf_[r];
     sim_->lane_id(id, str_buf_);
     if (h.lane_ref < 0 || str_buf_ != lane) {
@@ -461,19 +497,13 @@ void SumoMultiAgentEnv::read_state() {
         throw SumoError("lane '" + lane + "' is not in the network layout", sim_->time_s(), id);
       h.lane_ref = li->second;
     }
-    sim_->position_xy(id, h.x, h.y);
   }
   for (const int r : active_) {
     Veh& h = vehs_[r];
     h.follower = -1;
     h.follower_gap = 0.0;
   }
-  for (const int r : active_) {
-    Veh& h = vehs_[r];
-    const double d = sim_->leader(ids_[r], kLeaderRangeM, str_buf_);
-    h.leader = d >= 0.0 ? index_.find(ids_, str_buf_) : -1;
-    h.gap = h.leader >= 0 ? d + h.min_gap_m : layout_.total_length_m;
-  }
+  find_leaders();
   for (const int r : active_) {
     const Veh& h = vehs_[r];
     if (h.leader < 0) continue;
@@ -498,6 +528,39 @@ void SumoMultiAgentEnv::read_state() {
   }
 }
 
+void SumoMultiAgentEnv::find_leaders() {
+  if (!ordered_loop_) {
+    for (const int r : active_) {
+      Veh& h = vehs_[r];
+      const double d = sim_->leader(ids_[r], kLeaderRangeM, str_buf_);
+      h.leader = str_buf_.empty() ? -1 : index_.find(ids_, str_buf_);
+      h.gap = h.leader >= 0 ? d + h.min_gap_m : layout_.total_length_m;
+    }
+    return;
+  }
+  // Sorted by position along the lap; each vehicle's leader is the next one (wrapping round).
+  const double L = layout_.total_length_m;
+  order_.clear();
+  for (const int r : active_) {
+    const Veh& h = vehs_[r];
+    order_.emplace_back(edges_[lanes_[h.lane_ref].edge].offset_m + h.lane_pos, r);
+  }
+  std::sort(order_.begin(), order_.end());
+  const size_t n = order_.size();
+  for (size_t k = 0; k < n; ++k) {
+    Veh& h = vehs_[order_[k].second];
+    h.leader = -1;
+    h.gap = L;
+    if (n < 2) continue;
+    const size_t kl = k + 1 < n ? k + 1 : 0;
+    const double d = order_[kl].first - order_[k].first + (kl == 0 ? L : 0.0);
+    const double gap = d - vehs_[order_[kl].second].length_m;
+    if (gap - h.min_gap_m > kLeaderRangeM) continue;
+    h.leader = order_[kl].second;
+    h.gap = gap;
+  }
+}
+
 void SumoMultiAgentEnv::assign_new_slots() {
   if (next_slot_ >= dims_.max_agents) return;
   for (const int r : active_) {
@@ -512,7 +575,26 @@ void SumoMultiAgentEnv::assign_new_slots() {
   }
 }
 
+const std::vector<VehicleRecord>& SumoMultiAgentEnv::vehicles() const {
+  if (records_xy_stamp_ != output_stamp_) {
+    int n = 0;
+    for (const int r : active_) {
+      const Veh& h = vehs_[r];
+      VehicleRecord& rec = records_[n++];
+      if (h.xy_stamp == output_stamp_) {
+        rec.x_m = h.x;
+        rec.y_m = h.y;
+      } else {
+        sim_->position_xy(ids_[r], rec.x_m, rec.y_m);
+      }
+    }
+    records_xy_stamp_ = output_stamp_;
+  }
+  return records_;
+}
+
 void SumoMultiAgentEnv::write_output() {
+  ++output_stamp_;
   StepInfo& info = out_.info;
   info = StepInfo{};
   const double L = layout_.total_length_m > 0.0 ? layout_.total_length_m : 1.0;
@@ -531,8 +613,6 @@ void SumoMultiAgentEnv::write_output() {
     rec.edge = e.id;
     rec.lane = li.lane;
     rec.position_m = e.offset_m + h.lane_pos;
-    rec.x_m = h.x;
-    rec.y_m = h.y;
     rec.speed_mps = h.v;
     rec.accel_mps2 = h.is_new ? 0.0 : (h.v - h.v_prev) / (dt_s_ * cfg_.env.sims_per_step);
   }
@@ -553,7 +633,9 @@ void SumoMultiAgentEnv::write_output() {
   for (int s = 0; s < dims_.max_agents; ++s) {
     const int r = slot_rec_[s];
     if (r < 0) continue;
-    const Veh& h = vehs_[r];
+    Veh& h = vehs_[r];
+    sim_->position_xy(ids_[r], h.x, h.y);
+    h.xy_stamp = output_stamp_;
     out_.alive[s] = 1.0f;
     const LaneInfo& li = lanes_[h.lane_ref];
     const double x = edges_[li.edge].offset_m + h.lane_pos;

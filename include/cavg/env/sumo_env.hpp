@@ -12,8 +12,22 @@
 //     current edge (Flow's continuous router);
 //  3. SUMO steps; collisions (--collision.action warn keeps the vehicles, so the state stays
 //     readable) end the episode; arrivals/departures update the vehicle table (merge);
-//  4. the state of every vehicle is read once (speed, lane position, lane, x/y, leader) and the
+//  4. the state of every vehicle is read once (speed, lane position, lane, leader) and the
 //     observations, adjacency, reward and info are written into preallocated buffers.
+//
+// Cost of a step (the libsumo calls, each ~0.1-0.3 us, dominate the project's share):
+//  - speed and lane position: one call each per vehicle and SUMO step;
+//  - lane: on networks whose edges all have one lane a vehicle cannot leave its lane except by
+//    driving off its end, so when the new lane position is the old one plus v_new * dt (SUMO's
+//    Euler update, within 1e-6 m) and not past the lane's end the lane is known; otherwise (and
+//    on multi-lane networks) Vehicle::getLaneID is asked;
+//  - leader: on a single-lane ring whose lanes tile the lap [0, L), the leader is the next vehicle along the lap by position x and the gap is
+//    (x_leader - length_leader - x) mod L (what SUMO's getLeader + minGap measures along the
+//    lane continuation); elsewhere (the figure eight's crossing, the merge) Vehicle::getLeader;
+//  - x/y: read for agent slots once per decision step (the graph); for the other vehicles only
+//    when vehicles() is called (the space-time recorder), from the same SUMO state;
+//  - speed command: setSpeed is persistent, so a command equal to the one in force is not
+//    re-issued.
 //
 // Agent slots: at the end of the warm-up every CAV present gets a slot in insertion order; CAVs
 // entering later (merge) get the next unused slot; a vacated slot is never reused in the episode;
@@ -70,7 +84,7 @@ class SumoMultiAgentEnv final : public MultiAgentEnv {
   const EnvOutput& reset(std::uint64_t seed) override;
   const EnvOutput& step(const Eigen::Ref<const Eigen::VectorXf>& actions) override;
   const EnvOutput& output() const override { return out_; }
-  const std::vector<VehicleRecord>& vehicles() const override { return records_; }
+  const std::vector<VehicleRecord>& vehicles() const override;
   int vehicle_count() const override { return static_cast<int>(active_.size()); }
   /// Default: true unless method.name is idm.
   void set_cav_control(bool enabled) override { cav_control_ = enabled; }
@@ -95,6 +109,7 @@ class SumoMultiAgentEnv final : public MultiAgentEnv {
     int edge = -1;  ///< index into edges_
     int lane = 0;
     bool internal = false;
+    double length_m = 0.0;
   };
   struct EdgeInfo {
     std::string id;
@@ -114,6 +129,8 @@ class SumoMultiAgentEnv final : public MultiAgentEnv {
     double a_cmd = 0.0;     ///< commanded acceleration of the last step
     bool commanded = false; ///< received a command in the last step
     bool speed_held = false;
+    double speed_cmd = 0.0;  ///< the setSpeed value in force while speed_held
+    long xy_stamp = -1;      ///< output_stamp_ of the step whose x/y are in x, y
     bool is_new = true;
     bool slot_denied = false;  ///< entered when every slot was used: drives as a human
   };
@@ -125,6 +142,9 @@ class SumoMultiAgentEnv final : public MultiAgentEnv {
   void register_departed();
   void remove_arrived();
   void read_state();
+  /// Leaders and bumper gaps of every vehicle: by sorting positions along the lap when
+  /// ordered_loop_, else by Vehicle::getLeader.
+  void find_leaders();
   void assign_new_slots();
   void write_output();
 
@@ -143,6 +163,8 @@ class SumoMultiAgentEnv final : public MultiAgentEnv {
   double collision_penalty_ = 0.0;
   int speed_mode_ = 1;
   bool multi_lane_ = false;
+  bool single_lane_edges_ = false;  ///< every edge of the network has exactly one lane
+  bool ordered_loop_ = false;       ///< ring, single-lane, lanes tile [0, total_length_m)
   bool cav_control_ = true;
   bool controlling_ = false;  ///< warm-up over
   bool collided_ = false;
@@ -184,9 +206,15 @@ class SumoMultiAgentEnv final : public MultiAgentEnv {
   int arrived_step_ = 0;
   int collisions_step_ = 0;
 
+  std::vector<std::pair<double, int>> order_;  ///< (x along the lap, record), capacity_ scratch
+
   // per-slot scratch for the graph
   Eigen::VectorXd slot_x_, slot_y_, slot_v_;
-  std::vector<VehicleRecord> records_;
+  /// Filled by write_output() except x_m / y_m of vehicles without an agent slot, which
+  /// vehicles() reads lazily (once per output_stamp_) from the unchanged SUMO state.
+  mutable std::vector<VehicleRecord> records_;
+  long output_stamp_ = 0;  ///< incremented by every write_output()
+  mutable long records_xy_stamp_ = -1;
 };
 
 }  // namespace cavg::env

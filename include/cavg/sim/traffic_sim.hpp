@@ -46,7 +46,8 @@ class TrafficSim {
   virtual void lane_id(const std::string& id, std::string& out) = 0;
   virtual void position_xy(const std::string& id, double& x_m, double& y_m) = 0;
   /// Leader within `range_m`: writes its id into `leader_id` and returns SUMO's leader distance
-  /// (front of ego minus minGap to back of leader, m); returns < 0 (and clears the id) if none.
+  /// (front of ego minus minGap to back of leader, m; negative when closer than minGap). No
+  /// leader: clears the id and returns -1 (so test the id, not the sign).
   virtual double leader(const std::string& id, double range_m, std::string& leader_id) = 0;
   /// SUMO vehicle type of a vehicle (written into `out`).
   virtual void type_id(const std::string& id, std::string& out) = 0;

@@ -285,10 +285,7 @@ TEST(OffPolicyTrainer, MetricsAreReproducibleAndSeedDependent) {
 }
 
 /// Blob of a checkpoint with the wall_s line removed (the only non-deterministic entry).
-std::string deterministic_blob(const std::string& run_dir, const Config& cfg,
-                               const env::EnvDims& dims, OffPolicyLearner& into) {
-  (void)cfg;
-  (void)dims;
+std::string deterministic_blob(const std::string& run_dir, OffPolicyLearner& into) {
   std::string blob = into.load(checkpoint_path(run_dir));
   const std::size_t w = blob.find("\nwall_s ");
   EXPECT_NE(w, std::string::npos);
@@ -342,8 +339,8 @@ TEST_P(Resume, StopAndResumeEqualsAnUninterruptedRun) {
   FakeEnv dims_env(fsettings);
   const OffPolicySettings s = off_policy_settings_from_config(cfg, dims_env.dims());
   OffPolicyLearner a(s, 0), b(s, 0);
-  const std::string ba = deterministic_blob(tmp.sub("full"), cfg, dims_env.dims(), a);
-  const std::string bb = deterministic_blob(tmp.sub("split"), cfg, dims_env.dims(), b);
+  const std::string ba = deterministic_blob(tmp.sub("full"), a);
+  const std::string bb = deterministic_blob(tmp.sub("split"), b);
   EXPECT_EQ(ba, bb);  // counters, RNG states and the replay buffer, byte for byte
   EXPECT_TRUE(same_values(a.actor_params(), b.actor_params()));
   EXPECT_TRUE(same_values(a.critic_params(), b.critic_params()));

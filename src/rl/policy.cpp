@@ -140,7 +140,9 @@ class CavgPolicy final : public MultiAgentBase {
     vhead_ = std::make_unique<nn::ValueHead>(store_, "critic.v", critic_->out_dim(), rng);
   }
   std::string architecture() const override {
-    return dims_string("marl_cavg", dims_) + "|actor:" + actor_->architecture() +
+    // The CAVG parameters do not depend on the number of agents, neighbour slots or action
+    // bounds, so a policy evaluates on other penetrations and scenarios with the same features.
+    return "marl_cavg(obs=" + std::to_string(dims_.obs_dim) + ")|actor:" + actor_->architecture() +
            "|critic:" + critic_->architecture();
   }
 

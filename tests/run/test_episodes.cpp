@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "cavg/common/config.hpp"
+#include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/json.hpp"
 #include "cavg/run/episodes.hpp"

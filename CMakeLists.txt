@@ -16,6 +16,24 @@ find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(Threads REQUIRED)
 
+# MPI data-parallel training (optional): AUTO enables it when an MPI C library is found.
+set(CAVG_MPI AUTO CACHE STRING "MPI data-parallel training: AUTO (when found), ON (required), OFF")
+set_property(CACHE CAVG_MPI PROPERTY STRINGS AUTO ON OFF)
+set(CAVG_HAVE_MPI OFF)
+if(NOT CAVG_MPI STREQUAL "OFF")
+  enable_language(C)  # FindMPI's C component (the C API, used from C++) needs it
+endif()
+if(CAVG_MPI STREQUAL "ON")
+  find_package(MPI REQUIRED COMPONENTS C)
+  set(CAVG_HAVE_MPI ON)
+elseif(NOT CAVG_MPI STREQUAL "OFF")
+  find_package(MPI QUIET COMPONENTS C)
+  if(MPI_C_FOUND)
+    set(CAVG_HAVE_MPI ON)
+  endif()
+endif()
+message(STATUS "cavg: MPI data-parallel training ${CAVG_HAVE_MPI}")
+
 # libsumo (in-process SUMO) ships without a CMake package on Debian.
 find_path(LIBSUMO_INCLUDE_DIR libsumo/libsumo.h)
 find_library(LIBSUMO_LIBRARY sumocpp)
@@ -58,6 +76,10 @@ cavg_layer(env cavg_sim)                                    # multi-agent env, g
 cavg_layer(nn cavg_common)                                  # layers, Adam, checkpoints
 cavg_layer(run cavg_env)                                    # episodes, metrics, space-time, summaries
 cavg_layer(rl cavg_nn cavg_run)                             # buffers, GAE, PPO, policies, trainer
+if(CAVG_HAVE_MPI)  # PUBLIC: the CLI and the tests see CAVG_HAVE_MPI and mpi.h too
+  target_compile_definitions(cavg_rl PUBLIC CAVG_HAVE_MPI=1)
+  target_link_libraries(cavg_rl PUBLIC MPI::MPI_C)
+endif()
 
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(cavg ${cli_srcs})
@@ -71,8 +93,27 @@ if(CAVG_BUILD_TESTS)
   # which libsumo (one simulation per process) needs.
   file(GLOB test_groups LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/tests/*)
   foreach(dir ${test_groups})
-    if(IS_DIRECTORY ${dir})
-      get_filename_component(group ${dir} NAME)
+    get_filename_component(group ${dir} NAME)
+    if(IS_DIRECTORY ${dir} AND group STREQUAL "mpi")
+      # Data-parallel tests: one binary run under `mpirun -np 2` (only when MPI is enabled).
+      if(CAVG_HAVE_MPI)
+        file(GLOB tsrcs CONFIGURE_DEPENDS ${dir}/*.cpp)
+        add_executable(test_mpi ${tsrcs})
+        target_link_libraries(test_mpi PRIVATE cavg_rl cavg_run GTest::gtest)
+        set(mpi_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+        set(mpi_flags ${MPIEXEC_PREFLAGS})
+        if(MPI_C_LIBRARY_VERSION_STRING MATCHES "Open MPI")
+          list(APPEND mpi_flags --oversubscribe)  # 2 ranks on fewer cores
+        endif()
+        add_test(NAME mpi.train_np2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2
+                 ${mpi_flags} $<TARGET_FILE:test_mpi>)
+        add_test(NAME mpi.cli_np2 COMMAND ${CMAKE_COMMAND} -E env ${mpi_env}
+                 bash ${dir}/cli_mpi.sh $<TARGET_FILE:cavg> ${PROJECT_SOURCE_DIR}
+                 "${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG}" "${mpi_flags}")
+        set_tests_properties(mpi.train_np2 mpi.cli_np2 PROPERTIES LABELS mpi TIMEOUT 600
+                             ENVIRONMENT "${mpi_env}")
+      endif()
+    elseif(IS_DIRECTORY ${dir})
       file(GLOB tsrcs CONFIGURE_DEPENDS ${dir}/*.cpp)
       if(tsrcs)
         add_executable(test_${group} ${tsrcs})

@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <map>
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
@@ -11,27 +12,124 @@
 #include "cavg/env/sumo_env.hpp"
 #include "cavg/nn/bench.hpp"
 #include "cavg/rl/bench.hpp"
+#include "cavg/rl/parallel.hpp"
 #include "cli/args.hpp"
 
 namespace cavg::cli {
 
 namespace {
 const char* kBenchUsage =
-    "usage: cavg bench [--json] [--only env|nn|train] [--out DIR]\n"
+    "usage: cavg bench [--json] [--only env|nn|train|train-mpi] [--out DIR]\n"
     "  env    ring-v2 env step (22 vehicles, 17 CAVs, observations, adjacency, human IDM) vs a\n"
     "         bare libsumo step of the same network under SUMO's own IDM, their ratio, steps/s\n"
     "  nn     forward+backward of the CAVG actor-critic at minibatch 4096: samples/s, GFLOP/s,\n"
     "         beside a plain Eigen float GEMM measured in the same run\n"
     "  train  MARL-CAVG training throughput on ring-v2 in env steps/s including updates, split\n"
-    "         into simulation, inference and update time\n"
+    "         into simulation, inference and update time; in builds with MPI also the same\n"
+    "         figure with 2 ranks (a child `mpirun -np 2 cavg bench --only train-mpi`) and the\n"
+    "         speed-up of 2 ranks over 1\n"
+    "  train-mpi  the training figure of this process group; run it under mpirun (rank 0\n"
+    "         prints the group's env steps/s, every rank collecting its own episodes)\n"
     "Generated networks go to --out DIR (default: a temporary directory).\n";
+
+// The training benchmark's config: MARL-CAVG on ring-v2, one 1000-step episode per update.
+Config train_bench_config() {
+  return parse_config(
+      "scenario: {name: ring}\ntraffic: {penetration: 0.77}\nmethod: {name: marl_cavg}\n"
+      "env: {horizon: 1000, warmup_steps: 100}\ntrain: {episodes_per_update: 1}\n",
+      "bench:ring-v2");
 }
+
+// --only train-mpi: the training benchmark on every rank of this process group.
+int bench_train_group(const Args& a) {
+  rl::ParallelSession group;
+  const std::string base = a.out.empty() ? (std::filesystem::temp_directory_path() /
+                                            ("cavg_bench_" + std::to_string(getpid())))
+                                               .string()
+                                         : a.out;
+  const std::string work = path_join(base, "train_rank" + std::to_string(group.rank()));
+  make_dirs(work);
+  const Config cfg = train_bench_config();
+  rl::TrainBenchResult r;
+  {
+    env::SumoMultiAgentEnv e(cfg, work);
+    rl::TrainBenchSettings ts;
+    ts.updates = 2;
+    ts.reducer = &group.reducer();
+    r = rl::bench_training(cfg, e, ts);
+  }
+  if (a.out.empty()) std::filesystem::remove_all(base);
+  if (group.rank() != 0) return 0;
+  if (a.json) {
+    std::puts(JsonObject()
+                  .set("train_mpi", JsonObject()
+                                        .set("ranks", static_cast<long long>(r.ranks))
+                                        .set("env_steps", static_cast<long long>(r.env_steps))
+                                        .set("env_steps_per_s", r.env_steps_per_s))
+                  .dump()
+                  .c_str());
+  } else {
+    std::printf("training (marl_cavg, ring-v2) with %d ranks: %.0f env steps/s incl. updates\n",
+                r.ranks, r.env_steps_per_s);
+  }
+  return 0;
+}
+
+// Runs `mpirun -np 2 <this binary> bench --only train-mpi --json` and returns its env steps/s;
+// on failure returns a negative value and the reason in `why`.
+double two_rank_train_figure(const std::string& work, std::string& why) {
+  std::string launcher = find_executable("mpirun");
+  if (launcher.empty()) launcher = find_executable("mpiexec");
+  if (launcher.empty()) {
+    why = "no mpirun/mpiexec on PATH";
+    return -1;
+  }
+  std::error_code ec;
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe", ec).string();
+  if (ec) {
+    why = "cannot locate the cavg binary";
+    return -1;
+  }
+  std::string cmd = "'" + launcher + "' -np 2";
+  for (const std::string& f : rl::mpi_oversubscribe_flags()) cmd += " " + f;
+  cmd += " '" + self + "' bench --only train-mpi --json --out '" + work + "' 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) {
+    why = "cannot start " + launcher;
+    return -1;
+  }
+  std::string text;
+  char buf[4096];
+  for (std::size_t n; (n = std::fread(buf, 1, sizeof(buf), pipe)) > 0;) text.append(buf, n);
+  const int status = pclose(pipe);
+  const std::string key = "{\"train_mpi\":";
+  const std::string::size_type at = text.rfind(key);
+  const std::string::size_type end = at == std::string::npos ? at : text.find('}', at);
+  if (status != 0 || end == std::string::npos) {
+    const std::string first_line = text.substr(0, text.find('\n'));
+    why = launcher + " failed" + (first_line.empty() ? "" : ": " + first_line);
+    return -1;
+  }
+  std::map<std::string, double> num;
+  std::map<std::string, std::string> str;
+  read_json_scalars(text.substr(at + key.size(), end + 1 - at - key.size()), "train-mpi", num,
+                    str);
+  if (num["ranks"] != 2 || !(num["env_steps_per_s"] > 0)) {
+    why = "unexpected output of the 2-rank run";
+    return -1;
+  }
+  return num["env_steps_per_s"];
+}
+
+}  // namespace
 
 int cmd_bench(int argc, char** argv) {
   const Args a = parse_args(argc, argv, "bench", {"json", "only", "out"});
   if (print_help_if_asked(a, kBenchUsage)) return 0;
-  if (!a.only.empty() && a.only != "env" && a.only != "nn" && a.only != "train")
-    throw UsageError("cavg bench: --only takes env, nn or train, not '" + a.only + "'");
+  if (!a.only.empty() && a.only != "env" && a.only != "nn" && a.only != "train" &&
+      a.only != "train-mpi")
+    throw UsageError("cavg bench: --only takes env, nn, train or train-mpi, not '" + a.only + "'");
+  if (a.only == "train-mpi") return bench_train_group(a);
   const bool all = a.only.empty();
   const std::string work =
       a.out.empty() ? (std::filesystem::temp_directory_path() /
@@ -76,14 +174,14 @@ int cmd_bench(int argc, char** argv) {
           r.gemm_gflops, r.ratio);
   }
   if (all || a.only == "train") {
-    Config cfg = parse_config(
-        "scenario: {name: ring}\ntraffic: {penetration: 0.77}\nmethod: {name: marl_cavg}\n"
-        "env: {horizon: 1000, warmup_steps: 100}\ntrain: {episodes_per_update: 1}\n",
-        "bench:ring-v2");
-    env::SumoMultiAgentEnv e(cfg, path_join(work, "train"));
-    rl::TrainBenchSettings ts;
-    ts.updates = 2;
-    const rl::TrainBenchResult r = rl::bench_training(cfg, e, ts);
+    const Config cfg = train_bench_config();
+    rl::TrainBenchResult r;
+    {  // the env (and its SUMO) closes before the 2-rank child starts
+      env::SumoMultiAgentEnv e(cfg, path_join(work, "train"));
+      rl::TrainBenchSettings ts;
+      ts.updates = 2;
+      r = rl::bench_training(cfg, e, ts);
+    }
     const double per = r.env_steps > 0 ? 1e6 / r.env_steps : 0;
     j.set("train", JsonObject()
                        .set("updates", r.updates)
@@ -97,6 +195,27 @@ int cmd_bench(int argc, char** argv) {
           "training (marl_cavg, ring-v2): %.0f env steps/s incl. updates; per env step: "
           "simulation %.1f us, inference %.1f us, update %.1f us\n",
           r.env_steps_per_s, r.sim_s * per, r.inference_s * per, r.update_s * per);
+    if (rl::mpi_built() && !rl::launched_by_mpi()) {
+      // The 2-rank figure, measured right after the 1-rank one (same config and updates; each
+      // rank collects its own episode per update, so 2 ranks take twice the env steps).
+      std::string why;
+      const double two = two_rank_train_figure(path_join(work, "train_mpi"), why);
+      if (two > 0) {
+        const double speedup = r.env_steps_per_s > 0 ? two / r.env_steps_per_s : 0.0;
+        j.set("train_mpi", JsonObject()
+                               .set("ranks", 2LL)
+                               .set("env_steps_per_s", two)
+                               .set("env_steps_per_s_1rank", r.env_steps_per_s)
+                               .set("speedup", speedup));
+        if (!a.json)
+          std::printf(
+              "training with 2 MPI ranks: %.0f env steps/s incl. updates   speed-up over 1 "
+              "rank %.2fx (target >= 1.7 on 2 cores)\n",
+              two, speedup);
+      } else if (!a.json) {
+        std::printf("training with 2 MPI ranks: not measured (%s)\n", why.c_str());
+      }
+    }
   }
   if (a.json) std::fputs(j.dump().c_str(), stdout);
   if (a.out.empty()) std::filesystem::remove_all(work);

@@ -11,6 +11,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/rl/ddpg.hpp"
+#include "cavg/rl/parallel.hpp"
 #include "cavg/rl/trainer.hpp"
 #include "cli/args.hpp"
 #include "cli/common.hpp"
@@ -25,8 +26,11 @@ const char* kTrainUsage =
     "Trains method.name (marl_cavg, mappo, ppo, maddpg, ddpg) for train.episodes episodes, then evaluates the\n"
     "final policy deterministically over eval.episodes fresh seeds into DIR/eval/.\n"
     "Writes config.yaml, metrics.csv (one row per update), checkpoints/latest.ckpt (every\n"
-    "train.checkpoint_every updates and at the end), sumo.txt. SIGINT/SIGTERM stop after a\n"
-    "checkpoint; --resume DIR continues exactly where the checkpoint left off.\n";
+    "train.checkpoint_every updates and at the end), sumo.txt, seeds.csv. SIGINT/SIGTERM stop\n"
+    "after a checkpoint; --resume DIR continues exactly where the checkpoint left off.\n"
+    "Data-parallel (PPO family, in builds with MPI): `mpirun -np K cavg train ...`; every rank\n"
+    "runs its own SUMO and collects train.episodes_per_update episodes per update (K times the\n"
+    "data), gradients are averaged before each optimiser step, rank 0 writes DIR.\n";
 
 const char* kEvalUsage =
     "usage: cavg eval --run DIR --out DIR2 [--config F] [--set key=value ...] [--episodes N]\n"
@@ -121,7 +125,11 @@ run::Summary evaluate(const std::string& run_dir, const Config& cfg, env::SumoMu
 
 }  // namespace
 
-int cmd_train(int argc, char** argv) {
+namespace {
+
+int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
+  const int rank = group.rank();
+  const bool rank0 = rank == 0;
   const Args a =
       parse_args(argc, argv, "train", {"config", "out", "set", "resume", "spacetime-every"});
   if (print_help_if_asked(a, kTrainUsage)) return 0;
@@ -141,27 +149,40 @@ int cmd_train(int argc, char** argv) {
   if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
   if (cfg.method.name == MethodName::kIdm)
     throw ConfigError(cfg.source, "method.name", "idm does not train; use cavg simulate");
+  if (group.size() > 1 && rl::is_off_policy_method(cfg.method.name))
+    throw ConfigError(cfg.source, "method.name",
+                      std::string(to_string(cfg.method.name)) +
+                          " trains in one process only; data-parallel (mpirun -np > 1) training "
+                          "supports marl_cavg, mappo and ppo");
+  // Every rank has checked the run directory above before rank 0 writes into it.
+  group.reducer().all_gather(std::string());
 
-  auto env = make_env(cfg, out);
+  auto env = make_env(cfg, out, rank);
   install_signal_handlers();
   Progress progress;
   rl::TrainOptions opt;
   opt.out_dir = out;
   opt.resume = resume;
   opt.stop_requested = [] { return g_stop.load(); };
+  if (group.size() > 1) opt.reducer = &group.reducer();
   bool first = true;
-  opt.progress = [&](int done, int total, double ret) {
+  if (rank0) opt.progress = [&](int done, int total, double ret) {
     if (first) progress.begin_at(done - 1);
     first = false;
     progress.update(done, total, ret);
   };
-  spdlog::info("train: {} on {}, {} episodes, run directory {}", to_string(cfg.method.name),
-               to_string(cfg.scenario.name), cfg.train.episodes, out);
-  // The resolved config is written before the first update so that a stopped run can resume.
-  if (!resume) write_file_atomic(path_join(out, "config.yaml"), to_yaml(cfg));
+  if (rank0) {
+    spdlog::info("train: {} on {}, {} episodes{}, run directory {}", to_string(cfg.method.name),
+                 to_string(cfg.scenario.name), cfg.train.episodes,
+                 group.size() > 1 ? " per rank x " + std::to_string(group.size()) + " ranks" : "",
+                 out);
+    // The resolved config is written before the first update so that a stopped run can resume.
+    if (!resume) write_file_atomic(path_join(out, "config.yaml"), to_yaml(cfg));
+  }
   const rl::TrainResult r = rl::is_off_policy_method(cfg.method.name)
                                 ? rl::train_off_policy(cfg, *env, opt)
                                 : rl::train(cfg, *env, opt);
+  if (!rank0) return r.stopped ? 130 : 0;  // rank 0 writes the results and evaluates
   write_file_atomic(path_join(out, "sumo.txt"),
                     run::sumo_record(env->sumo_version(), env->sumo_args()));
   if (r.stopped) {
@@ -177,6 +198,27 @@ int cmd_train(int argc, char** argv) {
               path_join(out, "metrics.csv").c_str());
   print_summary("eval", s, eval_dir);
   return 0;
+}
+
+}  // namespace
+
+int cmd_train(int argc, char** argv) {
+  rl::ParallelSession group;  // MPI only when started by an MPI launcher
+  if (group.size() == 1) return train_in_group(argc, argv, group);
+  // With several ranks an error on one of them would leave the others waiting in a collective:
+  // report it and end the whole group with the error's exit code.
+  int code = 1;
+  try {
+    return train_in_group(argc, argv, group);
+  } catch (const Error& e) {
+    std::fprintf(stderr, "cavg train (rank %d): error: %s\n", group.rank(), e.what());
+    code = e.exit_code();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cavg train (rank %d): error: %s\n", group.rank(), e.what());
+  }
+  std::fflush(stderr);
+  group.abort_group(code);
+  return code;
 }
 
 int cmd_eval(int argc, char** argv) {

@@ -7,13 +7,16 @@
 
 namespace cavg::cli {
 
-std::unique_ptr<env::SumoMultiAgentEnv> make_env(const Config& cfg, const std::string& out_dir) {
+std::unique_ptr<env::SumoMultiAgentEnv> make_env(const Config& cfg, const std::string& out_dir,
+                                                 int rank) {
   if (find_executable(cfg.sumo.netconvert).empty())
     throw InputError("netconvert executable '" + cfg.sumo.netconvert +
                      "' not found (key sumo.netconvert; install Debian's 'sumo' package)");
   make_dirs(out_dir);
   const std::string net_dir =
       cfg.sumo.network_dir.empty() ? path_join(out_dir, "network") : cfg.sumo.network_dir;
+  if (rank > 0) return std::make_unique<env::SumoMultiAgentEnv>(
+                    cfg, path_join(net_dir, "rank" + std::to_string(rank)));
   return std::make_unique<env::SumoMultiAgentEnv>(cfg, net_dir);
 }
 

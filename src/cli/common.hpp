@@ -12,8 +12,10 @@ namespace cavg::cli {
 
 /// Checks what a SUMO run needs before anything is written (netconvert present -> else
 /// InputError naming it), creates `out_dir` and builds the env; generated networks go to
-/// cfg.sumo.network_dir or <out_dir>/network.
-std::unique_ptr<env::SumoMultiAgentEnv> make_env(const Config& cfg, const std::string& out_dir);
+/// cfg.sumo.network_dir or <out_dir>/network; data-parallel worker `rank` > 0 uses the
+/// subdirectory rank<r> of it, so that the workers' generated files never collide.
+std::unique_ptr<env::SumoMultiAgentEnv> make_env(const Config& cfg, const std::string& out_dir,
+                                                 int rank = 0);
 
 /// Writes the files of an evaluation into `dir`: spacetime.csv (already recorded by `st`, which is
 /// committed here), summary.json and sumo.txt. Returns the summary.

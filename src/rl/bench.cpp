@@ -2,7 +2,10 @@
 
 #include "cavg/rl/bench.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <string>
+#include <vector>
 
 #include "runner.hpp"
 
@@ -10,9 +13,13 @@ namespace cavg::rl {
 
 TrainBenchResult bench_training(const Config& cfg, env::MultiAgentEnv& env,
                                 const TrainBenchSettings& settings) {
-  OnPolicyRunner runner(cfg, env);
+  GradientReducer single_process;
+  GradientReducer& group = settings.reducer ? *settings.reducer : single_process;
+  OnPolicyRunner runner(cfg, env, group.rank());
+  if (settings.reducer) runner.learner().set_reducer(settings.reducer);
   TrainBenchResult r;
   const int per_update = std::max(1, cfg.train.episodes_per_update);
+  group.all_gather(std::string());  // start the clocks together
   const auto t0 = std::chrono::steady_clock::now();
   for (int k = 0; k < settings.updates; ++k) {
     runner.collect(k * per_update, per_update, settings.max_steps_per_episode);
@@ -25,6 +32,25 @@ TrainBenchResult bench_training(const Config& cfg, env::MultiAgentEnv& env,
   r.sim_s = runner.sim_s;
   r.inference_s = runner.inference_s;
   r.update_s = runner.update_s;
+  if (group.size() > 1) {
+    const int k = group.size();
+    // [steps, samples, sim_s, inference_s, update_s, total_s of worker 0..k-1]
+    std::vector<double> v(5 + k, 0.0);
+    v[0] = static_cast<double>(r.env_steps);
+    v[1] = static_cast<double>(r.samples);
+    v[2] = r.sim_s;
+    v[3] = r.inference_s;
+    v[4] = r.update_s;
+    v[5 + group.rank()] = r.total_s;
+    group.sum(v);
+    r.env_steps = static_cast<std::int64_t>(v[0]);
+    r.samples = static_cast<std::int64_t>(v[1]);
+    r.sim_s = v[2] / k;
+    r.inference_s = v[3] / k;
+    r.update_s = v[4] / k;
+    r.total_s = *std::max_element(v.begin() + 5, v.end());
+  }
+  r.ranks = group.size();
   r.env_steps_per_s = r.total_s > 0 ? static_cast<double>(r.env_steps) / r.total_s : 0.0;
   return r;
 }

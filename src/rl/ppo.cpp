@@ -121,14 +121,65 @@ void check_finite(double v, int update, const char* what) {
 
 }  // namespace
 
+void PpoLearner::minibatch_step(int update_index, PpoStats& stats) {
+  nn::ParamStore& params = policy_.params();
+  const bool have_data = mask_.sum() >= 0.5f;  // some agent present in these frames
+  if (!have_data && !reducer_) return;
+  PpoLoss loss;
+  if (have_data) {
+    policy_.evaluate(batch_, eval_);
+    loss = ppo_loss(eval_.log_prob, old_lp_, adv_, eval_.value, ret_, eval_.entropy, mask_,
+                    settings_, d_lp_, d_v_, d_ent_);
+  }
+  if (reducer_) {
+    // Every worker backpropagates its own minibatch, then all average the gradients and the loss
+    // statistics (over the workers that had data): the clipping, the finiteness checks and the
+    // Adam step below all see the same averaged values, so parameters stay bit-identical.
+    params.zero_grad();
+    if (have_data) policy_.backward(batch_, d_lp_, d_v_, d_ent_);
+    std::vector<double> ls = {loss.policy_loss, loss.value_loss, loss.entropy, loss.approx_kl,
+                              loss.clip_frac};
+    if (average_gradients(*reducer_, params, ls, have_data) == 0) return;
+    loss.policy_loss = ls[0];
+    loss.value_loss = ls[1];
+    loss.entropy = ls[2];
+    loss.approx_kl = ls[3];
+    loss.clip_frac = ls[4];
+  }
+  check_finite(loss.policy_loss, update_index, "policy_loss");
+  check_finite(loss.value_loss, update_index, "value_loss");
+  check_finite(loss.entropy, update_index, "entropy");
+  if (!reducer_) {
+    params.zero_grad();
+    policy_.backward(batch_, d_lp_, d_v_, d_ent_);
+  }
+  const double gnorm = settings_.max_grad_norm > 0 ? params.clip_grad_norm(settings_.max_grad_norm)
+                                                   : params.grad_norm();
+  check_finite(gnorm, update_index, "grad_norm");
+  adam_.step();
+
+  stats.policy_loss += loss.policy_loss;
+  stats.value_loss += loss.value_loss;
+  stats.entropy += loss.entropy;
+  stats.approx_kl += loss.approx_kl;
+  stats.clip_frac += loss.clip_frac;
+  stats.grad_norm += gnorm;
+  ++stats.minibatches;
+}
+
 PpoStats PpoLearner::update(RolloutBuffer& buffer, int update_index) {
   PpoStats stats;
   stats.lr = settings_.lr;
   const int frames = buffer.frames();
-  if (frames == 0) return stats;
+  if (frames == 0 && !reducer_) return stats;  // (a worker's empty rollout still joins in)
   buffer.compute_advantages(settings_.gamma, settings_.gae_lambda);
   stats.explained_variance =
       explained_variance(buffer.value(), buffer.returns(), buffer.mask(), frames);
+  if (reducer_) {  // mean over the workers
+    std::vector<double> ev = {stats.explained_variance};
+    reducer_->sum(ev);
+    stats.explained_variance = ev[0] / reducer_->size();
+  }
 
   RowMatXf& adv = buffer.advantages();
   const RowMatXf& mask = buffer.mask();
@@ -141,6 +192,13 @@ PpoStats PpoLearner::update(RolloutBuffer& buffer, int update_index) {
         s += adv(t, u);
         ss += static_cast<double>(adv(t, u)) * adv(t, u);
       }
+    }
+    if (reducer_) {  // statistics of all workers' rollouts
+      std::vector<double> sums = {n, s, ss};
+      reducer_->sum(sums);
+      n = sums[0];
+      s = sums[1];
+      ss = sums[2];
     }
     if (n > 0) {
       const double mean = s / n;
@@ -157,7 +215,16 @@ PpoStats PpoLearner::update(RolloutBuffer& buffer, int update_index) {
   order_.resize(frames);
   // Minibatches of (nearly) equal size, padded with empty frames to exactly `per` frames, so that
   // every minibatch has the same row count and the layers never reallocate within an update.
-  const int n_mb = (frames + settings_.minibatch_frames - 1) / settings_.minibatch_frames;
+  int n_mb = (frames + settings_.minibatch_frames - 1) / settings_.minibatch_frames;
+  if (reducer_) {
+    // Every worker runs the same number of minibatch steps (the most any worker needs; a worker
+    // with fewer frames gets smaller minibatches), so the collectives pair up.
+    std::vector<double> counts(reducer_->size(), 0.0);
+    counts[reducer_->rank()] = n_mb;
+    reducer_->sum(counts);
+    for (double c : counts) n_mb = std::max(n_mb, static_cast<int>(c));
+  }
+  if (n_mb == 0) return stats;  // every worker's rollout is empty
   const int per = (frames + n_mb - 1) / n_mb;
   for (int epoch = 0; epoch < settings_.epochs; ++epoch) {
     std::iota(order_.begin(), order_.end(), 0);
@@ -176,30 +243,7 @@ PpoStats PpoLearner::update(RolloutBuffer& buffer, int update_index) {
       buffer.gather_units(buffer.advantages(), ids_, adv_);
       buffer.gather_units(buffer.returns(), ids_, ret_);
       buffer.gather_units(buffer.mask(), ids_, mask_);
-      if (mask_.sum() < 0.5f) continue;  // no agent present in these frames
-
-      policy_.evaluate(batch_, eval_);
-      const PpoLoss loss = ppo_loss(eval_.log_prob, old_lp_, adv_, eval_.value, ret_, eval_.entropy,
-                                    mask_, settings_, d_lp_, d_v_, d_ent_);
-      check_finite(loss.policy_loss, update_index, "policy_loss");
-      check_finite(loss.value_loss, update_index, "value_loss");
-      check_finite(loss.entropy, update_index, "entropy");
-      nn::ParamStore& params = policy_.params();
-      params.zero_grad();
-      policy_.backward(batch_, d_lp_, d_v_, d_ent_);
-      const double gnorm = settings_.max_grad_norm > 0
-                               ? params.clip_grad_norm(settings_.max_grad_norm)
-                               : params.grad_norm();
-      check_finite(gnorm, update_index, "grad_norm");
-      adam_.step();
-
-      stats.policy_loss += loss.policy_loss;
-      stats.value_loss += loss.value_loss;
-      stats.entropy += loss.entropy;
-      stats.approx_kl += loss.approx_kl;
-      stats.clip_frac += loss.clip_frac;
-      stats.grad_norm += gnorm;
-      ++stats.minibatches;
+      minibatch_step(update_index, stats);
     }
   }
   if (stats.minibatches > 0) {

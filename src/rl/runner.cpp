@@ -15,13 +15,17 @@ double seconds_since(Clock::time_point t0) {
 }
 }  // namespace
 
-OnPolicyRunner::OnPolicyRunner(const Config& cfg, env::MultiAgentEnv& env)
-    : cfg_(cfg), env_(env), act_rng_(derive_seed(cfg.seed, SeedStream::kPolicy, 0)) {
+OnPolicyRunner::OnPolicyRunner(const Config& cfg, env::MultiAgentEnv& env, int rank)
+    : cfg_(cfg),
+      env_(env),
+      rank_(rank),
+      act_rng_(derive_seed(cfg.seed, SeedStream::kPolicy, 0, static_cast<std::uint64_t>(rank))) {
   const env::EnvDims& dims = env.dims();
   policy_ = make_policy(cfg, dims, derive_seed(cfg.seed, SeedStream::kInit, 0));
   const int rows_per_frame = policy_->units_per_frame() == 1 ? 1 : dims.max_agents;
   learner_ = std::make_unique<PpoLearner>(*policy_, ppo_settings_from_config(cfg, rows_per_frame),
-                                          derive_seed(cfg.seed, SeedStream::kMinibatch, 0));
+                                          derive_seed(cfg.seed, SeedStream::kMinibatch, 0,
+                                                      static_cast<std::uint64_t>(rank)));
   const int capacity = std::max(1, cfg.train.episodes_per_update) * std::max(1, dims.horizon);
   buffer_ = std::make_unique<RolloutBuffer>(dims, policy_->units_per_frame(), capacity);
   const int units = policy_->units_per_frame();
@@ -39,7 +43,8 @@ std::vector<run::EpisodeMetrics> OnPolicyRunner::collect(int first_episode, int 
   std::vector<run::EpisodeMetrics> metrics;
   run::EpisodeAccumulator acc;
   for (int e = first_episode; e < first_episode + count; ++e) {
-    const std::uint64_t seed = derive_seed(cfg_.seed, SeedStream::kTrainEpisodes, e);
+    const std::uint64_t seed = derive_seed(cfg_.seed, SeedStream::kTrainEpisodes, e,
+                                            static_cast<std::uint64_t>(rank_));
     Clock::time_point t0 = Clock::now();
     cur_ = env_.reset(seed);
     sim_s += seconds_since(t0);

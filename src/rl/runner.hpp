@@ -21,11 +21,13 @@ class OnPolicyRunner {
  public:
   /// Builds the policy (ConfigError for untrainable methods), the learner and the buffer for
   /// train.episodes_per_update episodes of env.dims().horizon steps. Seeds: parameters from
-  /// derive_seed(seed, kInit, 0), actions from kPolicy, minibatches from kMinibatch.
-  OnPolicyRunner(const Config& cfg, env::MultiAgentEnv& env);
+  /// derive_seed(seed, kInit, 0) (the same on every worker), actions from
+  /// derive_seed(seed, kPolicy, 0, rank), minibatches from derive_seed(seed, kMinibatch, 0, rank).
+  /// `rank` is the data-parallel worker index (0 for a single process).
+  OnPolicyRunner(const Config& cfg, env::MultiAgentEnv& env, int rank = 0);
 
   /// Clears the buffer and collects episodes [first_episode, first_episode + count) (seeds
-  /// derive_seed(seed, kTrainEpisodes, e)). max_steps > 0 truncates episodes there.
+  /// derive_seed(seed, kTrainEpisodes, e, rank)). max_steps > 0 truncates episodes there.
   std::vector<run::EpisodeMetrics> collect(int first_episode, int count, int max_steps = 0);
   /// One PPO update on the collected rollout.
   PpoStats update(int update_index);
@@ -33,6 +35,7 @@ class OnPolicyRunner {
   ActorCritic& policy() { return *policy_; }
   PpoLearner& learner() { return *learner_; }
   std::mt19937_64& act_rng() { return act_rng_; }
+  int rank() const { return rank_; }
   const RolloutBuffer& buffer() const { return *buffer_; }
 
   // Cumulative timing (s) and counts since construction.
@@ -42,6 +45,7 @@ class OnPolicyRunner {
  private:
   const Config& cfg_;
   env::MultiAgentEnv& env_;
+  int rank_;
   std::unique_ptr<ActorCritic> policy_;
   std::unique_ptr<PpoLearner> learner_;
   std::unique_ptr<RolloutBuffer> buffer_;

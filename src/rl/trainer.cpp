@@ -4,11 +4,14 @@
 
 #include <charconv>
 #include <chrono>
+#include <cstring>
 #include <memory>
 #include <sstream>
+#include <type_traits>
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/common/seeds.hpp"
 #include "cavg/nn/checkpoint.hpp"
 #include "runner.hpp"
 
@@ -25,13 +28,17 @@ std::string fmt(double v) {
   return std::string(buf, res.ptr);
 }
 
-/// Counters and RNG states stored in the checkpoint blob.
+/// Counters and RNG states stored in the checkpoint blob. act_rng/mb_rng are worker 0's (the only
+/// ones of a single-process run); a data-parallel run adds "ranks K" and the states of workers
+/// 1..K-1 as "act_rng.<r>"/"mb_rng.<r>" lines.
 struct RunState {
   int update = 0;
   int episodes = 0;
   std::int64_t env_steps = 0;
   double wall_s = 0.0;
   std::string act_rng, mb_rng;
+  int ranks = 1;
+  std::vector<std::string> rank_act_rngs, rank_mb_rngs;  ///< workers 1..ranks-1
 };
 
 std::string encode_state(const RunState& s) {
@@ -40,6 +47,13 @@ std::string encode_state(const RunState& s) {
      << "update " << s.update << "\nepisodes " << s.episodes << "\nenv_steps " << s.env_steps
      << "\nwall_s " << fmt(s.wall_s) << "\nact_rng " << s.act_rng << "\nmb_rng " << s.mb_rng
      << "\n";
+  if (s.ranks > 1) {
+    os << "ranks " << s.ranks << "\n";
+    for (int r = 1; r < s.ranks; ++r) {
+      os << "act_rng." << r << " " << s.rank_act_rngs[r - 1] << "\nmb_rng." << r << " "
+         << s.rank_mb_rngs[r - 1] << "\n";
+    }
+  }
   return os.str();
 }
 
@@ -68,6 +82,18 @@ RunState decode_state(const std::string& blob, const std::string& file) {
   s.act_rng = field("act_rng");
   s.mb_rng = field("mb_rng");
   if (s.update < 0 || s.episodes < 0 || s.env_steps < 0) throw fail("negative counter");
+  if (is.peek() != std::char_traits<char>::eof()) {
+    try {
+      s.ranks = std::stoi(field("ranks"));
+    } catch (const std::logic_error&) {
+      throw fail("bad ranks");
+    }
+    if (s.ranks < 1) throw fail("bad ranks");
+    for (int r = 1; r < s.ranks; ++r) {
+      s.rank_act_rngs.push_back(field(("act_rng." + std::to_string(r)).c_str()));
+      s.rank_mb_rngs.push_back(field(("mb_rng." + std::to_string(r)).c_str()));
+    }
+  }
   return s;
 }
 
@@ -101,6 +127,32 @@ std::vector<std::string> split_lines(const std::string& text) {
   return lines;
 }
 
+// Episode metrics of one worker's update, as bytes for all_gather (exact, same binary on every
+// worker): the env step count, then the EpisodeMetrics structs.
+static_assert(std::is_trivially_copyable_v<run::EpisodeMetrics>);
+
+std::string pack_episodes(std::int64_t steps, const std::vector<run::EpisodeMetrics>& eps) {
+  std::string out(sizeof(steps) + eps.size() * sizeof(run::EpisodeMetrics), '\0');
+  std::memcpy(out.data(), &steps, sizeof(steps));
+  if (!eps.empty()) std::memcpy(out.data() + sizeof(steps), eps.data(), eps.size() * sizeof(eps[0]));
+  return out;
+}
+
+std::int64_t unpack_episodes(const std::string& in, std::vector<run::EpisodeMetrics>& eps) {
+  std::int64_t steps = 0;
+  std::memcpy(&steps, in.data(), sizeof(steps));
+  const std::size_t n = (in.size() - sizeof(steps)) / sizeof(run::EpisodeMetrics);
+  const std::size_t old = eps.size();
+  eps.resize(old + n);
+  if (n > 0) std::memcpy(eps.data() + old, in.data() + sizeof(steps), n * sizeof(eps[0]));
+  return steps;
+}
+
+std::string seeds_row(int update, int rank, int episode, std::uint64_t seed) {
+  return std::to_string(update) + "," + std::to_string(rank) + "," + std::to_string(episode) +
+         "," + std::to_string(seed) + "\n";
+}
+
 }  // namespace
 
 std::string metrics_header() {
@@ -124,18 +176,26 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
     throw ConfigError(cfg.source, "train.episodes_per_update",
                       "train.episodes and train.episodes_per_update must be >= 1");
   }
+  GradientReducer single_process;
+  GradientReducer& group = options.reducer ? *options.reducer : single_process;
+  const int rank = group.rank(), ranks = group.size();
+  const bool writer = rank == 0;  // only worker 0 touches out_dir
   const std::string& out = options.out_dir;
   const std::string metrics_file = path_join(out, "metrics.csv");
+  const std::string seeds_file = path_join(out, "seeds.csv");
   const std::string ckpt_file = checkpoint_path(out);
   const std::string header = metrics_header();
+  const std::string seeds_header = "update,rank,episode,seed\n";
+  const int per_update = cfg.train.episodes_per_update;
 
-  OnPolicyRunner runner(cfg, env);
+  OnPolicyRunner runner(cfg, env, rank);
+  if (options.reducer) runner.learner().set_reducer(options.reducer);
   ActorCritic& policy = runner.policy();
   const std::string arch = policy.architecture();
 
   RunState state;
   std::string metrics_text = header + "\n";
-  if (options.resume) {
+  if (options.resume && writer) {
     if (!is_directory(out)) {
       throw InputError("--resume " + out + ": not a run directory (it does not exist)");
     }
@@ -153,6 +213,11 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
     const std::string blob =
         nn::load_checkpoint(ckpt_file, policy.params(), &runner.learner().adam(), arch);
     state = decode_state(blob, ckpt_file);
+    if (state.ranks != ranks) {
+      throw InputError(ckpt_file + ": written by a run of " + std::to_string(state.ranks) +
+                       " process(es); resume it with the same number (this run has " +
+                       std::to_string(ranks) + ")");
+    }
     // Complete data rows (a row is complete when its line ended with '\n': every line but a
     // possibly partial last one; the file is written atomically, so all are complete).
     if (static_cast<int>(lines.size()) - 1 < state.update) {
@@ -160,32 +225,60 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
                        " rows but the checkpoint " + ckpt_file + " is at update " +
                        std::to_string(state.update));
     }
-    set_rng_state(runner.act_rng(), state.act_rng, ckpt_file);
-    set_rng_state(runner.learner().rng(), state.mb_rng, ckpt_file);
     for (int i = 1; i <= state.update; ++i) metrics_text += lines[i] + "\n";
-  } else {
-    if (path_exists(metrics_file) || path_exists(ckpt_file)) {
-      throw InputError(out +
-                       ": already holds a training run (metrics.csv or checkpoint); use "
-                       "--resume or another --out");
-    }
   }
-  make_dirs(path_join(out, "checkpoints"));
-  if (options.resume)
-    write_file_atomic(metrics_file, metrics_text);  // rows after the checkpoint dropped
+  if (options.resume) {
+    if (ranks > 1) {  // worker 0 validated and loaded; the others receive its state
+      std::string blob = writer ? encode_state(state) : std::string();
+      group.broadcast(blob);
+      if (!writer) state = decode_state(blob, ckpt_file);
+      broadcast_parameters(group, policy.params(), &runner.learner().adam());
+    }
+    set_rng_state(runner.act_rng(), rank == 0 ? state.act_rng : state.rank_act_rngs[rank - 1],
+                  ckpt_file);
+    set_rng_state(runner.learner().rng(), rank == 0 ? state.mb_rng : state.rank_mb_rngs[rank - 1],
+                  ckpt_file);
+  } else if (writer && (path_exists(metrics_file) || path_exists(ckpt_file))) {
+    throw InputError(out +
+                     ": already holds a training run (metrics.csv or checkpoint); use "
+                     "--resume or another --out");
+  }
 
-  const int per_update = cfg.train.episodes_per_update;
   TrainResult result;
   result.total_updates = (cfg.train.episodes + per_update - 1) / per_update;
   result.updates = state.update;
   result.episodes = state.episodes;
   result.env_steps = state.env_steps;
 
+  // seeds.csv: the rows of the updates before a resume are regenerated from the seed derivation
+  // (the same values the workers used) rather than read back.
+  std::string seeds_text = seeds_header;
+  auto add_seed_rows = [&](int k) {
+    const int first = (k - 1) * per_update;
+    const int count = std::min(per_update, cfg.train.episodes - first);
+    for (int r = 0; r < ranks; ++r) {
+      for (int e = first; e < first + count; ++e) {
+        seeds_text += seeds_row(k, r, e,
+                                derive_seed(cfg.seed, SeedStream::kTrainEpisodes,
+                                            static_cast<std::uint64_t>(e),
+                                            static_cast<std::uint64_t>(r)));
+      }
+    }
+  };
+  for (int k = 1; k <= state.update; ++k) add_seed_rows(k);
+  if (writer) {
+    make_dirs(path_join(out, "checkpoints"));
+    // On a resume the rows after the checkpoint are dropped.
+    write_file_atomic(metrics_file, metrics_text);
+    write_file_atomic(seeds_file, seeds_text);
+  }
+
   const Clock::time_point session_start = Clock::now();
   const double wall_base = state.wall_s;
   auto wall_now = [&]() {
     return wall_base + std::chrono::duration<double>(Clock::now() - session_start).count();
   };
+  // Collective: every worker's RNG states go into worker 0's checkpoint.
   auto save = [&]() {
     RunState s;
     s.update = result.updates;
@@ -194,16 +287,31 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
     s.wall_s = wall_now();
     s.act_rng = rng_state(runner.act_rng());
     s.mb_rng = rng_state(runner.learner().rng());
-    nn::save_checkpoint(ckpt_file, policy.params(), &runner.learner().adam(), arch,
-                        encode_state(s));
+    s.ranks = ranks;
+    if (ranks > 1) {
+      const std::vector<std::string> all = group.all_gather(s.act_rng + "\n" + s.mb_rng);
+      for (int r = 1; r < ranks; ++r) {
+        const std::string::size_type nl = all[r].find('\n');
+        s.rank_act_rngs.push_back(all[r].substr(0, nl));
+        s.rank_mb_rngs.push_back(all[r].substr(nl + 1));
+      }
+    }
+    if (writer) {
+      nn::save_checkpoint(ckpt_file, policy.params(), &runner.learner().adam(), arch,
+                          encode_state(s));
+    }
     result.checkpoint = ckpt_file;
   };
-  if (!options.resume) {
-    write_file_atomic(metrics_file, metrics_text);
-  }
 
+  std::vector<run::EpisodeMetrics> all_eps;
   while (result.updates < result.total_updates) {
-    if (options.stop_requested && options.stop_requested()) {
+    bool stop = options.stop_requested && options.stop_requested();
+    if (ranks > 1) {  // stop together, after the same update
+      std::vector<double> flag = {stop ? 1.0 : 0.0};
+      group.sum(flag);
+      stop = flag[0] > 0.0;
+    }
+    if (stop) {
       save();
       result.stopped = true;
       return result;
@@ -215,13 +323,30 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
     const std::int64_t steps_before = runner.steps;
     const std::vector<run::EpisodeMetrics> eps = runner.collect(first, count);
     const PpoStats stats = runner.update(k);
+
+    // Every worker's episodes, in rank order.
+    all_eps.clear();
+    std::int64_t new_steps = 0;
+    for (const std::string& part : group.all_gather(pack_episodes(runner.steps - steps_before, eps)))
+      new_steps += unpack_episodes(part, all_eps);
     const double update_wall = std::chrono::duration<double>(Clock::now() - t0).count();
-    const std::int64_t new_steps = runner.steps - steps_before;
+    if (ranks > 1) {  // invariant: the workers hold the same parameters
+      const std::uint64_t h = parameter_hash(policy.params());
+      std::string mine(sizeof(h), '\0');
+      std::memcpy(mine.data(), &h, sizeof(h));
+      for (const std::string& other : group.all_gather(mine)) {
+        if (other != mine) {
+          throw RuntimeError("update " + std::to_string(k) +
+                             ": the workers' parameters differ after the gradient averaging");
+        }
+      }
+    }
+    if (options.after_update) options.after_update(k, policy.params());
 
     result.updates = k;
-    result.episodes += count;
+    result.episodes += count * ranks;
     result.env_steps += new_steps;
-    const run::Summary sum = run::summarize(eps);
+    const run::Summary sum = run::summarize(all_eps);
     result.last_return_mean = sum.return_mean;
 
     std::string row = std::to_string(k) + "," + std::to_string(result.episodes) + "," +
@@ -232,9 +357,16 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
     row += "," + fmt(policy.log_std_mean());
     row += "," + fmt(update_wall > 0 ? new_steps / update_wall : 0.0);
     metrics_text += row + "\n";
+    for (std::size_t i = 0; i < all_eps.size(); ++i) {  // the seeds the workers used
+      seeds_text += seeds_row(k, static_cast<int>(i) / count, first + static_cast<int>(i) % count,
+                              all_eps[i].seed);
+    }
     // metrics.csv first, then the checkpoint: a crash in between leaves extra rows, which a
     // resume drops (never a checkpoint ahead of the metrics).
-    write_file_atomic(metrics_file, metrics_text);
+    if (writer) {
+      write_file_atomic(metrics_file, metrics_text);
+      write_file_atomic(seeds_file, seeds_text);
+    }
     if (k % std::max(1, cfg.train.checkpoint_every) == 0 || k == result.total_updates) save();
     if (options.progress) options.progress(k, result.total_updates, sum.return_mean);
   }

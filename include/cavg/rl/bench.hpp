@@ -5,12 +5,16 @@
 
 #include "cavg/common/config.hpp"
 #include "cavg/env/multi_agent_env.hpp"
+#include "cavg/rl/grad_reducer.hpp"
 
 namespace cavg::rl {
 
 struct TrainBenchSettings {
   int updates = 2;  ///< timed updates (each collects train.episodes_per_update episodes)
   int max_steps_per_episode = 0;  ///< > 0: cap on decision steps per episode (shorter benchmark)
+  /// Data-parallel benchmark (not owned; nullptr = one process): every worker runs the cycles on
+  /// its own env with the averaged update of train() and the result describes the whole group.
+  GradientReducer* reducer = nullptr;
 };
 
 struct TrainBenchResult {
@@ -22,8 +26,12 @@ struct TrainBenchResult {
   double inference_s = 0.0;      ///< act() and the next-state critic pass
   double update_s = 0.0;         ///< GAE and the PPO update
   double env_steps_per_s = 0.0;  ///< env_steps / total_s (including updates)
+  int ranks = 1;                 ///< worker processes
 };
 
+/// With a reducer of K workers: env_steps and samples are summed over the workers, total_s is the
+/// slowest worker's, sim/inference/update seconds are the workers' means, env_steps_per_s is the
+/// group's (summed steps / total_s); every worker gets the same result. ranks = K.
 /// Runs `settings.updates` rollout+update cycles of cfg.method.name on `env` (nothing written to
 /// disk) and times them. Episode seeds as in training. ConfigError as train() for bad methods.
 TrainBenchResult bench_training(const Config& cfg, env::MultiAgentEnv& env,

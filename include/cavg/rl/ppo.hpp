@@ -10,6 +10,7 @@
 
 #include "cavg/common/config.hpp"
 #include "cavg/nn/adam.hpp"
+#include "cavg/rl/grad_reducer.hpp"
 #include "cavg/rl/policy.hpp"
 #include "cavg/rl/rollout.hpp"
 
@@ -85,12 +86,27 @@ class PpoLearner {
   /// optimiser step). `update_index` (1-based) only names the update in messages.
   PpoStats update(RolloutBuffer& buffer, int update_index);
 
+  /// Data-parallel training: with a reducer (not owned; nullptr = single process, the default),
+  /// update() becomes a collective of the reducer's workers, each on its own rollout. The
+  /// advantage normalisation uses the mean/std over all workers' samples; every worker runs the
+  /// same number of minibatch steps (the largest per-worker count); before each Adam step the
+  /// minibatch gradients and loss statistics are averaged over the workers that had samples
+  /// (average_gradients), and clipping, finiteness checks and statistics use that average, so the
+  /// workers' parameters stay bit-identical; explained_variance is the workers' mean. With one
+  /// worker the result equals the reducer-less update bit for bit.
+  void set_reducer(GradientReducer* reducer) { reducer_ = reducer; }
+
   nn::Adam& adam() { return adam_; }
   std::mt19937_64& rng() { return rng_; }
   const PpoSettings& settings() const { return settings_; }
 
  private:
+  /// Loss, backward, (averaging,) clipping and Adam step of the minibatch gathered in batch_ and
+  /// the *_ vectors; adds its statistics to `stats`.
+  void minibatch_step(int update_index, PpoStats& stats);
+
   ActorCritic& policy_;
+  GradientReducer* reducer_ = nullptr;
   PpoSettings settings_;
   nn::Adam adam_;
   std::mt19937_64 rng_;

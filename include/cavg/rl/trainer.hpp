@@ -3,6 +3,7 @@
 //
 // Run directory written by train() (interface.md):
 //   <out>/metrics.csv            one row per update, rewritten atomically after every update
+//   <out>/seeds.csv              the episode seeds of every update (and worker), written with it
 //   <out>/checkpoints/latest.ckpt  parameters, Adam state and a blob holding the counters (update,
 //                                episodes, env steps, cumulative wall time) and the RNG states;
 //                                written atomically every train.checkpoint_every updates, at the
@@ -17,6 +18,8 @@
 
 #include "cavg/common/config.hpp"
 #include "cavg/env/multi_agent_env.hpp"
+#include "cavg/nn/param_store.hpp"
+#include "cavg/rl/grad_reducer.hpp"
 #include "cavg/run/episodes.hpp"
 
 namespace cavg::rl {
@@ -33,6 +36,11 @@ struct TrainOptions {
   std::function<bool()> stop_requested;
   /// Called after every update: (update index 1-based, total updates, that update's return_mean).
   std::function<void(int, int, double)> progress;
+  /// Data-parallel training (not owned; nullptr = single process). See "Data-parallel runs" below.
+  GradientReducer* reducer = nullptr;
+  /// Observer called on every worker after each update's optimiser steps with the policy's
+  /// parameters (e.g. to check that the workers agree); may be empty.
+  std::function<void(int, const nn::ParamStore&)> after_update;
 };
 
 struct TrainResult {
@@ -55,6 +63,24 @@ struct TrainResult {
 /// checkpoint's update count; InputError when a fresh run would overwrite an existing run in
 /// out_dir; RuntimeError on non-finite losses/gradients (nothing is written for that update).
 /// Nothing in out_dir is modified before the resume inputs are validated.
+///
+/// Data-parallel runs (options.reducer with K workers; all workers call train() together, each
+/// with its own env): every worker collects the update's episodes itself, so an update sees K
+/// times the data of a single process: worker r's episode e uses
+/// derive_seed(cfg.seed, kTrainEpisodes, e, r) (worker 0's seeds are the single-process ones) and
+/// its actions/minibatch shuffles the rank-r streams of kPolicy/kMinibatch; the parameters start
+/// equal (kInit) and the PPO update averages the gradients (PpoLearner::set_reducer), so they stay
+/// bit-identical (checked after every update: RuntimeError otherwise). metrics.csv counts
+/// episodes and env_steps over all workers, its episode metrics summarise every worker's episodes
+/// (rank order), env_steps_per_s is all workers' steps per wall second. Only worker 0 touches
+/// out_dir: metrics.csv, seeds.csv and the checkpoint, which also holds every worker's RNG
+/// states; a resume needs the same K (InputError otherwise) and worker 0 broadcasts the loaded
+/// state. A stop request on any worker stops all of them after the same update. With K = 1 the
+/// run equals the reducer-less run exactly (timing columns aside). Any error other than those the
+/// workers raise together (config errors, non-finite losses) leaves the other workers blocked in
+/// a collective: the caller must abort the group (ParallelSession::abort_group).
+///
+/// <out>/seeds.csv (every run): "update,rank,episode,seed", one row per collected episode.
 TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions& options);
 
 /// Loads <run_dir>/checkpoints/latest.ckpt into the policy of cfg.method.name for `dims` and

@@ -60,6 +60,7 @@ Args parse_args(int argc, char** argv, const std::string& command,
     else if (flag == "spacetime-every") a.spacetime_every = to_int(flag, value);
     else if (flag == "episodes") a.episodes = to_int(flag, value);
     else if (flag == "only") a.only = value;
+    else if (flag == "variant") a.variant = value;
   }
   return a;
 }

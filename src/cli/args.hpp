@@ -17,6 +17,7 @@ struct Args {
   int spacetime_every = -1;    ///< --spacetime-every N (-1 = from the config)
   int episodes = -1;           ///< --episodes N (-1 = from the config)
   std::string only;            ///< bench --only <part>
+  std::string variant;         ///< netgen --variant NAME
 };
 
 /// Parses argv[2..] for `command`; `allowed` lists the long flags it takes (without "--").

@@ -13,22 +13,29 @@ namespace cavg::cli {
 namespace {
 const char* kNetgenUsage =
     "usage: cavg netgen --config F --out DIR [--set key=value ...]\n"
+    "       cavg netgen --config F --variant NAME --out ROOT\n"
     "Writes <name>.nod.xml, .edg.xml, .con.xml, .net.xml (via netconvert), .rou.xml and .sumocfg\n"
-    "of the configured scenario into DIR. A ring with a length range uses its lower bound.\n";
+    "of the configured scenario into DIR. A ring with a length range uses its lower bound.\n"
+    "With --variant, the committed layout: ROOT/networks/NAME/ (plain XML and .net.xml) and\n"
+    "ROOT/sumo_cfg/NAME/ (.rou.xml and .sumocfg referring to the network by a relative path).\n";
 }
 
 int cmd_netgen(int argc, char** argv) {
-  const Args a = parse_args(argc, argv, "netgen", {"config", "out", "set"});
+  const Args a = parse_args(argc, argv, "netgen", {"config", "out", "set", "variant"});
   if (print_help_if_asked(a, kNetgenUsage)) return 0;
   if (a.config.empty()) throw UsageError("cavg netgen: --config F is required");
   if (a.out.empty()) throw UsageError("cavg netgen: --out DIR is required");
   const Config cfg = load_config(a.config, a.sets);
-  const scenario::ScenarioSpec spec = scenario::build_scenario(cfg);
-  scenario::WriteOptions opt;
-  opt.net_dir = a.out;
-  opt.netconvert = cfg.sumo.netconvert;
-  opt.sim_step_s = cfg.env.sim_step_s;
-  const scenario::GeneratedFiles files = scenario::write_scenario(spec, opt);
+  scenario::GeneratedFiles files;
+  if (!a.variant.empty()) {
+    files = scenario::write_variant(cfg, a.variant, a.out);
+  } else {
+    scenario::WriteOptions opt;
+    opt.net_dir = a.out;
+    opt.netconvert = cfg.sumo.netconvert;
+    opt.sim_step_s = cfg.env.sim_step_s;
+    files = scenario::write_scenario(scenario::build_scenario(cfg), opt);
+  }
   std::printf("network: %s\nroutes:  %s\nsumocfg: %s\n", files.net_xml.c_str(),
               files.rou_xml.c_str(), files.sumocfg.c_str());
   return 0;

@@ -1,8 +1,7 @@
 // The committed networks/<variant>/ and sumo_cfg/<variant>/ files are exactly what the library
 // writes from experiments/<variant>.yaml (byte for byte), and the configs hold the paper's numbers.
 //
-// tools/regen_networks.sh runs the disabled test Regeneration.DISABLED_WriteCommittedFiles with
-// CAVG_REGEN_ROOT=<source dir> to rewrite the committed files.
+// tools/regen_networks.sh rewrites the committed files with `cavg netgen --variant`.
 #include <cstdlib>
 #include <filesystem>
 #include <set>
@@ -101,15 +100,6 @@ TEST(Regeneration, VariantConfigsHoldPaperNumbers) {
   }
 }
 
-// Not a check: rewrites the committed files (tools/regen_networks.sh).
-TEST(Regeneration, DISABLED_WriteCommittedFiles) {
-  const char* root = std::getenv("CAVG_REGEN_ROOT");
-  ASSERT_NE(root, nullptr) << "set CAVG_REGEN_ROOT to the source directory";
-  for (const char* v : kVariants) {
-    for (const char* sub : {"networks", "sumo_cfg"}) fs::remove_all(fs::path(root) / sub / v);
-    write_variant(variant_config(v), v, root);
-  }
-}
 
 }  // namespace
 }  // namespace cavg::scenario

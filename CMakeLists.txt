@@ -107,8 +107,7 @@ if(CAVG_BUILD_TESTS)
         endif()
         add_test(NAME mpi.train_np2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2
                  ${mpi_flags} $<TARGET_FILE:test_mpi>)
-        add_test(NAME mpi.cli_np2 COMMAND ${CMAKE_COMMAND} -E env ${mpi_env}
-                 bash ${dir}/cli_mpi.sh $<TARGET_FILE:cavg> ${PROJECT_SOURCE_DIR}
+        add_test(NAME mpi.cli_np2 COMMAND bash ${dir}/cli_mpi.sh $<TARGET_FILE:cavg> ${PROJECT_SOURCE_DIR}
                  "${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG}" "${mpi_flags}")
         set_tests_properties(mpi.train_np2 mpi.cli_np2 PROPERTIES LABELS mpi TIMEOUT 600
                              ENVIRONMENT "${mpi_env}")

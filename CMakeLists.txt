@@ -102,7 +102,9 @@ if(CAVG_BUILD_TESTS)
         target_link_libraries(test_mpi PRIVATE cavg_rl cavg_run GTest::gtest)
         set(mpi_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
         set(mpi_flags ${MPIEXEC_PREFLAGS})
-        if(MPI_C_LIBRARY_VERSION_STRING MATCHES "Open MPI")
+        execute_process(COMMAND ${MPIEXEC_EXECUTABLE} --version OUTPUT_VARIABLE mpiexec_version
+                        ERROR_QUIET)
+        if(mpiexec_version MATCHES "Open MPI|OpenRTE")
           list(APPEND mpi_flags --oversubscribe)  # 2 ranks on fewer cores
         endif()
         add_test(NAME mpi.train_np2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2

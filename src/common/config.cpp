@@ -369,6 +369,8 @@ const Schema& schema() {
     s.add_double("train.tau", CAVG_REF(double, train.tau), 0, 1, "");
     s.add_double("train.exploration_std", CAVG_REF(double, train.exploration_std), 0, 100, "");
     s.add_int("train.warm_start_steps", CAVG_REF(int, train.warm_start_steps), 0, 100000000, "");
+    s.add_int("train.update_every_steps", CAVG_REF(int, train.update_every_steps), 1, 1000000,
+              "off-policy: env steps per gradient step");
 
     s.add_int("eval.episodes", CAVG_REF(int, eval.episodes), 1, 100000, "");
     s.add_double("eval.automation_on_s", CAVG_REF(double, eval.automation_on_s), 0, kInf, "");

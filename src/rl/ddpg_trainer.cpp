@@ -273,7 +273,8 @@ TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
       ++new_steps;
       const bool terminal = nx.done && nx.collided;
       replay.add(obs, alive, u, nx.reward * reward_scale, nx.obs, nx.alive, terminal);
-      if (result.env_steps > cfg.train.warm_start_steps && replay.size() >= cfg.train.batch_size) {
+      if (result.env_steps > cfg.train.warm_start_steps && replay.size() >= cfg.train.batch_size &&
+          result.env_steps % cfg.train.update_every_steps == 0) {
         replay.sample(cfg.train.batch_size, sample_rng, batch);
         stats.accumulate(learner.update(batch));
       }

@@ -172,6 +172,25 @@ TEST(OffPolicyTrainer, WarmStartColumnsAndReplaySize) {
   EXPECT_NE(t[3][column("critic_loss")], "0");
 }
 
+TEST(OffPolicyTrainer, UpdateEveryStepsThinsTheGradientSteps) {
+  TempDir tmp("every");
+  FakeEnv env(FakeSettings{});  // horizon 6
+  Config cfg = small_config(MethodName::kDdpg);
+  cfg.train.warm_start_steps = 0;
+  cfg.train.batch_size = 2;
+  cfg.train.episodes = 3;
+  cfg.train.update_every_steps = 4;
+  train_off_policy(cfg, env, options_for(tmp.sub("run")));
+  const auto t = table(tmp.sub("run") + "/metrics.csv");
+  ASSERT_EQ(t.size(), 4u);
+  // Gradient steps at env steps 4, 8, 12, 16: one in each of episodes 1 (steps 1-6), 2 (7-12)
+  // twice, and 3 (13-18) once.
+  const int gs = column("grad_steps");
+  EXPECT_EQ(t[1][gs], "1");
+  EXPECT_EQ(t[2][gs], "2");
+  EXPECT_EQ(t[3][gs], "1");
+}
+
 TEST(OffPolicyTrainer, TheLearnerSeesScaledRewardsAndMetricsStayUnscaled) {
   TempDir tmp("scale");
   std::vector<std::vector<std::vector<std::string>>> t;

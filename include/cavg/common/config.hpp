@@ -134,6 +134,7 @@ struct TrainConfig {
   double tau = 0.005;
   double exploration_std = 0.2;
   int warm_start_steps = 1000;
+  int update_every_steps = 1;  ///< off-policy: one gradient step every N env steps
 };
 
 struct EvalConfig {

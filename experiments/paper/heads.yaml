@@ -3,7 +3,7 @@ name: heads
 scenarios:
   ring:
     config: ../ring-v0.yaml
-    set: {traffic.penetration: 0.4, traffic.max_agents: 22}
+    set: {traffic.penetration: 0.4, traffic.max_agents: 9}
 methods: [marl_cavg]
 seeds: 10
 set:

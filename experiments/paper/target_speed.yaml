@@ -6,7 +6,7 @@ name: target-speed
 scenarios:
   ring:
     config: ../ring-v0.yaml
-    set: {traffic.penetration: 0.4, traffic.max_agents: 22, env.target_speed_mps: 5.555555555555555}
+    set: {traffic.penetration: 0.4, traffic.max_agents: 9, env.target_speed_mps: 5.555555555555555}
 methods: [ddpg, ppo, maddpg, mappo, marl_cavg]
 seeds: 10
 set:

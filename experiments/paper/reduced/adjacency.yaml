@@ -1,13 +1,13 @@
-# REDUCED version of ../adjacency.yaml (3 seeds, 4 training episodes; budget in ../README.md).
+# REDUCED version of ../adjacency.yaml (3 seeds, 15 training episodes; budget in ../README.md).
 name: adjacency-reduced
 scenarios:
   ring:
     config: ../../ring-v0.yaml
-    set: {traffic.penetration: 0.4, traffic.max_agents: 22}
+    set: {traffic.penetration: 0.4, traffic.max_agents: 9}
 methods: [marl_cavg]
 seeds: 3
 set:
-  train.episodes: 4
+  train.episodes: 15
   eval.episodes: 1
 sweep:
   key: graph.adjacency

@@ -1,4 +1,4 @@
-# REDUCED version of ../tables.yaml (3 seeds, 4 training episodes, 1 evaluation episode; the
+# REDUCED version of ../tables.yaml (3 seeds, 15 training episodes, 1 evaluation episode; the
 # budget is worked out in ../README.md). The paper's three tables: 6 methods x ring, figure eight,
 # merge.   cavg sweep --config experiments/paper/reduced/tables.yaml --out sweeps/reduced-tables
 #   cavg report --sweep sweeps/tables --out reports/tables
@@ -15,5 +15,6 @@ scenarios:
 methods: [idm, ddpg, ppo, maddpg, mappo, marl_cavg]
 seeds: 3
 set:
-  train.episodes: 4
+  train.episodes: 15
+  train.update_every_steps: 10   # DDPG/MADDPG: a gradient step every 10 env steps (budget)
   eval.episodes: 1

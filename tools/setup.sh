@@ -9,6 +9,7 @@ packages=(
   sumo sumo-tools                 # SUMO 1.15: sumo, netconvert, libsumo (libsumocpp.so + headers)
   libeigen3-dev libyaml-cpp-dev libspdlog-dev libgtest-dev
   python3 python3-matplotlib      # plots of `cavg report` (tools/plot_report.py)
+  libopenmpi-dev openmpi-bin      # optional MPI data-parallel training (`mpirun -np K cavg train`)
 )
 
 missing=()

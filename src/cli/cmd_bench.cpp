@@ -102,8 +102,9 @@ double two_rank_train_figure(const std::string& work, std::string& why) {
   char buf[4096];
   for (std::size_t n; (n = std::fread(buf, 1, sizeof(buf), pipe)) > 0;) text.append(buf, n);
   const int status = pclose(pipe);
-  const std::string key = "{\"train_mpi\":";
-  const std::string::size_type at = text.rfind(key);
+  // The child's JSON: {"train_mpi": {flat object}} (possibly pretty-printed).
+  const std::string::size_type key = text.rfind("\"train_mpi\"");
+  const std::string::size_type at = key == std::string::npos ? key : text.find('{', key);
   const std::string::size_type end = at == std::string::npos ? at : text.find('}', at);
   if (status != 0 || end == std::string::npos) {
     const std::string first_line = text.substr(0, text.find('\n'));
@@ -112,8 +113,7 @@ double two_rank_train_figure(const std::string& work, std::string& why) {
   }
   std::map<std::string, double> num;
   std::map<std::string, std::string> str;
-  read_json_scalars(text.substr(at + key.size(), end + 1 - at - key.size()), "train-mpi", num,
-                    str);
+  read_json_scalars(text.substr(at, end + 1 - at), "train-mpi", num, str);
   if (num["ranks"] != 2 || !(num["env_steps_per_s"] > 0)) {
     why = "unexpected output of the 2-rank run";
     return -1;

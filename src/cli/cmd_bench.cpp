@@ -65,12 +65,16 @@ int bench_train_group(const Args& a) {
                   .set("train_mpi", JsonObject()
                                         .set("ranks", static_cast<long long>(r.ranks))
                                         .set("env_steps", static_cast<long long>(r.env_steps))
-                                        .set("env_steps_per_s", r.env_steps_per_s))
+                                        .set("env_steps_per_s", r.env_steps_per_s)
+                                        .set("collective_s", r.collective_s)
+                                        .set("update_s", r.update_s))
                   .dump()
                   .c_str());
   } else {
-    std::printf("training (marl_cavg, ring-v2) with %d ranks: %.0f env steps/s incl. updates\n",
-                r.ranks, r.env_steps_per_s);
+    std::printf(
+        "training (marl_cavg, ring-v2) with %d ranks: %.0f env steps/s incl. updates; per rank: "
+        "update %.2f s, of which collectives %.2f s\n",
+        r.ranks, r.env_steps_per_s, r.update_s, r.collective_s);
   }
   return 0;
 }

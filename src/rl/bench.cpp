@@ -11,12 +11,46 @@
 
 namespace cavg::rl {
 
+namespace {
+
+// Forwards to another reducer and accumulates the wall time spent in its collectives (waiting
+// for the slowest worker included).
+class TimedReducer : public GradientReducer {
+ public:
+  explicit TimedReducer(GradientReducer& inner) : inner_(inner) {}
+  int rank() const override { return inner_.rank(); }
+  int size() const override { return inner_.size(); }
+  void sum(std::vector<double>& values) override {
+    const auto t0 = std::chrono::steady_clock::now();
+    inner_.sum(values);
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  void broadcast(std::string& bytes) override {
+    const auto t0 = std::chrono::steady_clock::now();
+    inner_.broadcast(bytes);
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  std::vector<std::string> all_gather(const std::string& bytes) override {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<std::string> out = inner_.all_gather(bytes);
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return out;
+  }
+  double seconds = 0.0;
+
+ private:
+  GradientReducer& inner_;
+};
+
+}  // namespace
+
 TrainBenchResult bench_training(const Config& cfg, env::MultiAgentEnv& env,
                                 const TrainBenchSettings& settings) {
   GradientReducer single_process;
   GradientReducer& group = settings.reducer ? *settings.reducer : single_process;
+  TimedReducer timed(group);
   OnPolicyRunner runner(cfg, env, group.rank());
-  if (settings.reducer) runner.learner().set_reducer(settings.reducer);
+  if (settings.reducer) runner.learner().set_reducer(&timed);
   TrainBenchResult r;
   const int per_update = std::max(1, cfg.train.episodes_per_update);
   group.all_gather(std::string());  // start the clocks together
@@ -26,6 +60,7 @@ TrainBenchResult bench_training(const Config& cfg, env::MultiAgentEnv& env,
     runner.update(k + 1);
   }
   r.total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.collective_s = timed.seconds;
   r.updates = settings.updates;
   r.env_steps = runner.steps;
   r.samples = runner.samples;
@@ -34,21 +69,23 @@ TrainBenchResult bench_training(const Config& cfg, env::MultiAgentEnv& env,
   r.update_s = runner.update_s;
   if (group.size() > 1) {
     const int k = group.size();
-    // [steps, samples, sim_s, inference_s, update_s, total_s of worker 0..k-1]
-    std::vector<double> v(5 + k, 0.0);
+    // [steps, samples, sim_s, inference_s, update_s, collective_s, total_s of worker 0..k-1]
+    std::vector<double> v(6 + k, 0.0);
     v[0] = static_cast<double>(r.env_steps);
     v[1] = static_cast<double>(r.samples);
     v[2] = r.sim_s;
     v[3] = r.inference_s;
     v[4] = r.update_s;
-    v[5 + group.rank()] = r.total_s;
+    v[5] = r.collective_s;
+    v[6 + group.rank()] = r.total_s;
     group.sum(v);
     r.env_steps = static_cast<std::int64_t>(v[0]);
     r.samples = static_cast<std::int64_t>(v[1]);
     r.sim_s = v[2] / k;
     r.inference_s = v[3] / k;
     r.update_s = v[4] / k;
-    r.total_s = *std::max_element(v.begin() + 5, v.end());
+    r.collective_s = v[5] / k;
+    r.total_s = *std::max_element(v.begin() + 6, v.end());
   }
   r.ranks = group.size();
   r.env_steps_per_s = r.total_s > 0 ? static_cast<double>(r.env_steps) / r.total_s : 0.0;

@@ -241,6 +241,13 @@ void OffPolicyLearner::soft_update_targets() {
 OffPolicyStats OffPolicyLearner::update(const ReplayBatch& batch) {
   OffPolicyStats s;
   s.critic_loss = critic_loss_grad(batch, &s);
+  if (reducer_) {  // data-parallel: the workers' averaged gradient and statistics
+    std::vector<double> st = {s.critic_loss, s.q_mean, s.target_mean};
+    average_gradients(*reducer_, critic_store_, st, true);
+    s.critic_loss = st[0];
+    s.q_mean = st[1];
+    s.target_mean = st[2];
+  }
   require_finite(s.critic_loss, "critic loss");
   s.critic_grad_norm = settings_.max_grad_norm > 0
                            ? critic_store_.clip_grad_norm(settings_.max_grad_norm)
@@ -249,6 +256,11 @@ OffPolicyStats OffPolicyLearner::update(const ReplayBatch& batch) {
   critic_adam_->step();
 
   s.actor_loss = actor_loss_grad(batch);
+  if (reducer_) {
+    std::vector<double> st = {s.actor_loss};
+    average_gradients(*reducer_, actor_store_, st, true);
+    s.actor_loss = st[0];
+  }
   require_finite(s.actor_loss, "actor loss");
   s.actor_grad_norm = settings_.max_grad_norm > 0
                           ? actor_store_.clip_grad_norm(settings_.max_grad_norm)

@@ -25,6 +25,7 @@ struct TrainBenchResult {
   double sim_s = 0.0;            ///< inside env.reset() and env.step()
   double inference_s = 0.0;      ///< act() and the next-state critic pass
   double update_s = 0.0;         ///< GAE and the PPO update
+  double collective_s = 0.0;     ///< inside the reducer's collectives during updates (part of update_s)
   double env_steps_per_s = 0.0;  ///< env_steps / total_s (including updates)
   int ranks = 1;                 ///< worker processes
 };

@@ -37,6 +37,7 @@
 #include "cavg/nn/layers.hpp"
 #include "cavg/nn/param_store.hpp"
 #include "cavg/nn/trunks.hpp"
+#include "cavg/rl/grad_reducer.hpp"
 #include "cavg/rl/replay.hpp"
 #include "cavg/rl/trainer.hpp"
 #include "cavg/run/episodes.hpp"
@@ -133,6 +134,12 @@ class OffPolicyLearner {
   /// One full step (see the file comment). RuntimeError when a loss or gradient norm is not
   /// finite (then no parameter has been changed by the failing network's step).
   OffPolicyStats update(const ReplayBatch& batch);
+  /// Data-parallel hook (not owned; nullptr = single process, the default): update() becomes a
+  /// collective in which the critic's and then the actor's gradients (and the step's loss, q_mean
+  /// and target_mean) are averaged over the workers before clipping and the Adam step, so
+  /// workers starting from equal parameters stay bit-identical. (train_off_policy does not use it
+  /// yet: its gradient steps happen at env steps, which differ between workers' episodes.)
+  void set_reducer(GradientReducer* reducer) { reducer_ = reducer; }
 
   const OffPolicySettings& settings() const { return settings_; }
   OffPolicyActor& actor() { return *actor_; }
@@ -159,6 +166,7 @@ class OffPolicyLearner {
   void build_bundle(nn::ParamStore& bundle, bool copy_values) const;
 
   OffPolicySettings settings_;
+  GradientReducer* reducer_ = nullptr;
   nn::ParamStore actor_store_, critic_store_, actor_targ_store_, critic_targ_store_;
   std::unique_ptr<OffPolicyActor> actor_, actor_targ_;
   std::unique_ptr<CentralCritic> critic_, critic_targ_;

@@ -30,7 +30,8 @@ int average_gradients(GradientReducer& reducer, nn::ParamStore& params, std::vec
     return 0;
   }
   const double inv = 1.0 / workers;
-  for (std::size_t i = 0; i < n_stats; ++i) stats[i] = buf[1 + i] * inv;  // exact for one worker (x * 1.0)
+  for (std::size_t i = 0; i < n_stats; ++i)
+    stats[i] = buf[1 + i] * inv;  // exact for one worker (x * 1.0)
   std::size_t off = 1 + n_stats;
   for (std::size_t i = 0; i < params.size(); ++i) {
     nn::Mat& g = params.at(i).grad;
@@ -81,7 +82,8 @@ void broadcast_parameters(GradientReducer& reducer, nn::ParamStore& params, nn::
   }
   if (adam) {
     std::int64_t t = 0;
-    if (off + sizeof(t) > bytes.size()) throw std::invalid_argument("broadcast_parameters: short state");
+    if (off + sizeof(t) > bytes.size())
+      throw std::invalid_argument("broadcast_parameters: short state");
     std::memcpy(&t, bytes.data() + off, sizeof(t));
     off += sizeof(t);
     std::vector<nn::Mat> m, v;

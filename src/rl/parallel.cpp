@@ -43,8 +43,7 @@ ParallelSession::ParallelSession() {
     int already = 0;
     MPI_Initialized(&already);
     if (!already) {
-      if (MPI_Init(nullptr, nullptr) != MPI_SUCCESS)
-        throw std::runtime_error("MPI_Init failed");
+      if (MPI_Init(nullptr, nullptr) != MPI_SUCCESS) throw std::runtime_error("MPI_Init failed");
       initialised_mpi_ = true;
     }
     reducer_ = std::make_unique<MpiReducer>(MPI_COMM_WORLD);

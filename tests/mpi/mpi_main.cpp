@@ -1,8 +1,9 @@
 // main() of test_mpi: MPI around GoogleTest; the exit code is non-zero when any rank failed.
 #include <gtest/gtest.h>
-#include "cavg/rl/mpi_reducer.hpp"  // mpi.h (C API)
 
 #include <cstdio>
+
+#include "cavg/rl/mpi_reducer.hpp"  // mpi.h (C API)
 
 namespace {
 int world_rank() {

@@ -96,8 +96,7 @@ struct RunOutcome {
 
 // Trains `cfg` into `out` as a member of `reducer`'s group (nullptr: single process).
 RunOutcome run(const Config& cfg, cavg::env::SumoMultiAgentEnv& env, const std::string& out,
-               MpiReducer* reducer, bool resume = false,
-               std::function<bool()> stop = nullptr) {
+               MpiReducer* reducer, bool resume = false, std::function<bool()> stop = nullptr) {
   RunOutcome o;
   cavg::rl::TrainOptions opt;
   opt.out_dir = out;
@@ -125,8 +124,8 @@ class MpiTrain : public ::testing::Test {
     ASSERT_EQ(size, 2) << "run this binary under mpirun -np 2";
     rank_ = world_rank();
     world_ = std::make_unique<MpiReducer>(MPI_COMM_WORLD);
-    base_ = shared_dir(::testing::UnitTest::GetInstance()->current_test_info()->name(),
-                       MPI_COMM_WORLD);
+    base_ =
+        shared_dir(::testing::UnitTest::GetInstance()->current_test_info()->name(), MPI_COMM_WORLD);
     cfg_ = smoke(3);
     env_ = std::make_unique<cavg::env::SumoMultiAgentEnv>(
         cfg_, base_ + "/network_rank" + std::to_string(rank_));
@@ -174,9 +173,9 @@ TEST_F(MpiTrain, TwoRanksHoldBitIdenticalParametersAfterEveryUpdate) {
     std::set<std::string> distinct;
     for (std::size_t i = 1; i < seeds.size(); ++i) {
       distinct.insert(seeds[i][3]);
-      const std::uint64_t expected = cavg::derive_seed(
-          cfg_.seed, cavg::SeedStream::kTrainEpisodes, std::stoull(seeds[i][2]),
-          std::stoull(seeds[i][1]));
+      const std::uint64_t expected =
+          cavg::derive_seed(cfg_.seed, cavg::SeedStream::kTrainEpisodes, std::stoull(seeds[i][2]),
+                            std::stoull(seeds[i][1]));
       EXPECT_EQ(seeds[i][3], std::to_string(expected));
     }
     EXPECT_EQ(distinct.size(), 6u);

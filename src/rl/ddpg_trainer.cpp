@@ -1,5 +1,3 @@
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12 false positive inside Eigen
-
 // The off-policy training loop (ddpg, maddpg): one metrics row and one update per episode.
 //
 // Checkpoint (checkpoints/latest.ckpt, one nn checkpoint via OffPolicyLearner::save): online and

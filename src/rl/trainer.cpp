@@ -1,5 +1,3 @@
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12 false positive inside Eigen
-
 #include "cavg/rl/trainer.hpp"
 
 #include <charconv>

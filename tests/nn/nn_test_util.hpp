@@ -7,8 +7,6 @@
 // truncation error is far below rtol).
 #pragma once
 
-// GCC 12.2 false positive in Eigen's AVX-512 kernels (see src/nn/*.cpp).
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
 #include <gtest/gtest.h>
 

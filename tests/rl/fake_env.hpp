@@ -5,7 +5,6 @@
 // weights depending on the target difference, so neighbour counts vary.
 #pragma once
 
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
 #include <algorithm>
 #include <cmath>

@@ -5,7 +5,6 @@
 // double; an analytic entry a passes against the numeric n when |a - n| <= 2e-3 + 3e-2 max(|a|,|n|)
 // (float rounding of the loss, ~1e-6, over 2 eps gives ~5e-4 of noise). Ratios are kept at least
 // 0.04 away from the clip boundaries so that no step crosses a kink of the surrogate.
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
 #include "cavg/rl/ppo.hpp"
 

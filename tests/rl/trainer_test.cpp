@@ -1,6 +1,5 @@
 // The trainer end to end on the fake env: a tiny learning problem, determinism, stop-and-resume
 // equality, truncation of rows after the last checkpoint, bad inputs and non-finite losses.
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
 #include "cavg/rl/trainer.hpp"
 

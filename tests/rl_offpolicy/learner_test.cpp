@@ -1,7 +1,6 @@
 // Off-policy building blocks: Polyak target update on hand-made values, the replay ring
 // (wrap-around, masking, seeded sampling, serialisation), critic and actor gradients against
 // finite differences with absent agents, and the checkpoint bundle round trip.
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
 #include <gtest/gtest.h>
 

@@ -5,7 +5,6 @@
 // Applied actions of alive slots are recorded for the exploration tests.
 #pragma once
 
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
 #include <algorithm>
 #include <cmath>

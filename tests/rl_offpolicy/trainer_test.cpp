@@ -1,7 +1,6 @@
 // The off-policy trainer end to end on the fake env: a tiny seeded learning problem (the actor
 // moves to the targets), warm start and exploration noise, reproducible metrics.csv, stop-and-
 // resume equality (replay included), bad inputs, non-finite rewards, loading for evaluation.
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
 #include <gtest/gtest.h>
 

@@ -19,6 +19,7 @@
 #include "cavg/common/seeds.hpp"
 #include "cavg/nn/param_store.hpp"
 #include "cavg/rl/ddpg.hpp"
+#include "run_files.hpp"
 
 namespace cavg::rl {
 
@@ -26,12 +27,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr const char* kBlobMagic = "cavg-rl-offpolicy-state 1";
-
-std::string fmt(double v) {
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof(buf), v);
-  return std::string(buf, res.ptr);
-}
 
 struct RunState {
   int update = 0;
@@ -42,25 +37,11 @@ struct RunState {
   std::string replay;  // ReplayBuffer::serialize() image
 };
 
-std::string rng_state(const std::mt19937_64& rng) {
-  std::ostringstream os;
-  os << rng;
-  return os.str();
-}
-
-void set_rng_state(std::mt19937_64& rng, const std::string& state, const std::string& file) {
-  std::istringstream is(state);
-  std::mt19937_64 tmp;
-  is >> tmp;
-  if (is.fail()) throw InputError(file + ": not an off-policy training checkpoint (bad RNG state)");
-  rng = tmp;
-}
-
 std::string encode_state(const RunState& s) {
   std::ostringstream os;
   os << kBlobMagic << "\nupdate " << s.update << "\nepisodes " << s.episodes << "\nenv_steps "
-     << s.env_steps << "\nwall_s " << fmt(s.wall_s) << "\nact_rng " << s.act_rng << "\nsample_rng "
-     << s.sample_rng << "\nreplay " << s.replay.size() << "\n";
+     << s.env_steps << "\nwall_s " << format_number(s.wall_s) << "\nact_rng " << s.act_rng
+     << "\nsample_rng " << s.sample_rng << "\nreplay " << s.replay.size() << "\n";
   return os.str() + s.replay;
 }
 
@@ -100,21 +81,6 @@ RunState decode_state(const std::string& blob, const std::string& file) {
   if (blob.size() - pos != replay_bytes) throw fail("replay buffer size mismatch");
   s.replay = blob.substr(pos);
   return s;
-}
-
-std::vector<std::string> split_lines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::string::size_type pos = 0;
-  while (pos < text.size()) {
-    const std::string::size_type nl = text.find('\n', pos);
-    if (nl == std::string::npos) {
-      lines.push_back(text.substr(pos));
-      break;
-    }
-    lines.push_back(text.substr(pos, nl - pos));
-    pos = nl + 1;
-  }
-  return lines;
 }
 
 void validate_train_config(const Config& cfg) {
@@ -162,37 +128,18 @@ TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
   RunState state;
   std::string metrics_text = header + "\n";
   if (options.resume) {
-    if (!is_directory(out)) {
-      throw InputError("--resume " + out + ": not a run directory (it does not exist)");
-    }
-    if (!path_exists(metrics_file)) {
-      throw InputError(metrics_file + ": missing; --resume needs a training run directory");
-    }
-    const std::vector<std::string> lines = split_lines(read_text_file(metrics_file));
-    if (lines.empty() || lines[0] != header) {
-      throw InputError(metrics_file + ": not the metrics of a " +
-                       std::string(to_string(cfg.method.name)) + " training run (header differs)");
-    }
-    if (!path_exists(ckpt_file)) {
-      throw InputError(ckpt_file + ": missing; --resume needs a checkpoint");
-    }
+    const std::vector<std::string> lines =
+        read_resume_metrics(out, metrics_file, ckpt_file, header, cfg.method.name);
     // Nothing in out_dir is modified before the resume inputs are validated.
     const std::string blob = learner.load(ckpt_file);
     state = decode_state(blob, ckpt_file);
-    if (static_cast<int>(lines.size()) - 1 < state.update) {
-      throw InputError(metrics_file + ": holds " + std::to_string(lines.size() - 1) +
-                       " rows but the checkpoint " + ckpt_file + " is at update " +
-                       std::to_string(state.update));
-    }
     replay.deserialize(state.replay, ckpt_file);
     state.replay.clear();
     set_rng_state(act_rng, state.act_rng, ckpt_file);
     set_rng_state(sample_rng, state.sample_rng, ckpt_file);
-    for (int i = 1; i <= state.update; ++i) metrics_text += lines[i] + "\n";
-  } else if (path_exists(metrics_file) || path_exists(ckpt_file)) {
-    throw InputError(out +
-                     ": already holds a training run (metrics.csv or checkpoint); use "
-                     "--resume or another --out");
+    metrics_text = kept_metrics(lines, state.update, metrics_file, ckpt_file);
+  } else {
+    refuse_existing_run(out, metrics_file, ckpt_file);
   }
   make_dirs(path_join(out, "checkpoints"));
   write_file_atomic(metrics_file, metrics_text);
@@ -287,16 +234,16 @@ TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
     const int k = result.updates;
 
     std::string row = std::to_string(k) + "," + std::to_string(result.episodes) + "," +
-                      std::to_string(result.env_steps) + "," + fmt(wall_now()) + "," +
-                      fmt(m.return_sum) + "," + fmt(m.velocity_mean_mps) + "," +
-                      fmt(m.accel_abs_mean_mps2) + "," + std::to_string(m.collisions);
+                      std::to_string(result.env_steps) + "," + format_number(wall_now()) + "," +
+                      format_number(m.return_sum) + "," + format_number(m.velocity_mean_mps) + "," +
+                      format_number(m.accel_abs_mean_mps2) + "," + std::to_string(m.collisions);
     for (double v : {stats.critic_loss, stats.actor_loss, stats.q_mean, stats.target_mean,
                      stats.critic_grad_norm, stats.actor_grad_norm}) {
-      row += "," + fmt(v);
+      row += "," + format_number(v);
     }
     row += "," + std::to_string(stats.grad_steps) + "," + std::to_string(replay.size()) + "," +
            (exploring ? "1" : "0");
-    row += "," + fmt(update_wall > 0 ? new_steps / update_wall : 0.0);
+    row += "," + format_number(update_wall > 0 ? new_steps / update_wall : 0.0);
     metrics_text += row + "\n";
     write_file_atomic(metrics_file, metrics_text);
     if (k % std::max(1, cfg.train.checkpoint_every) == 0 || k == result.total_updates) save();

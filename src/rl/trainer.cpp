@@ -11,6 +11,7 @@
 #include "cavg/common/files.hpp"
 #include "cavg/common/seeds.hpp"
 #include "cavg/nn/checkpoint.hpp"
+#include "run_files.hpp"
 #include "runner.hpp"
 
 namespace cavg::rl {
@@ -19,12 +20,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr const char* kBlobMagic = "cavg-rl-ppo-state 1";
-
-std::string fmt(double v) {
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof(buf), v);
-  return std::string(buf, res.ptr);
-}
 
 /// Counters and RNG states stored in the checkpoint blob. act_rng/mb_rng are worker 0's (the only
 /// ones of a single-process run); a data-parallel run adds "ranks K" and the states of workers
@@ -43,8 +38,8 @@ std::string encode_state(const RunState& s) {
   std::ostringstream os;
   os << kBlobMagic << "\n"
      << "update " << s.update << "\nepisodes " << s.episodes << "\nenv_steps " << s.env_steps
-     << "\nwall_s " << fmt(s.wall_s) << "\nact_rng " << s.act_rng << "\nmb_rng " << s.mb_rng
-     << "\n";
+     << "\nwall_s " << format_number(s.wall_s) << "\nact_rng " << s.act_rng << "\nmb_rng "
+     << s.mb_rng << "\n";
   if (s.ranks > 1) {
     os << "ranks " << s.ranks << "\n";
     for (int r = 1; r < s.ranks; ++r) {
@@ -95,36 +90,6 @@ RunState decode_state(const std::string& blob, const std::string& file) {
   return s;
 }
 
-std::string rng_state(const std::mt19937_64& rng) {
-  std::ostringstream os;
-  os << rng;
-  return os.str();
-}
-
-void set_rng_state(std::mt19937_64& rng, const std::string& state, const std::string& file) {
-  std::istringstream is(state);
-  std::mt19937_64 tmp;
-  is >> tmp;
-  if (is.fail()) throw InputError(file + ": not a PPO training checkpoint (bad RNG state)");
-  rng = tmp;
-}
-
-/// Splits text into lines (without the '\n'); a trailing partial line is kept.
-std::vector<std::string> split_lines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::string::size_type pos = 0;
-  while (pos < text.size()) {
-    const std::string::size_type nl = text.find('\n', pos);
-    if (nl == std::string::npos) {
-      lines.push_back(text.substr(pos));
-      break;
-    }
-    lines.push_back(text.substr(pos, nl - pos));
-    pos = nl + 1;
-  }
-  return lines;
-}
-
 // Episode metrics of one worker's update, as bytes for all_gather (exact, same binary on every
 // worker): the env step count, then the EpisodeMetrics structs.
 static_assert(std::is_trivially_copyable_v<run::EpisodeMetrics>);
@@ -132,7 +97,8 @@ static_assert(std::is_trivially_copyable_v<run::EpisodeMetrics>);
 std::string pack_episodes(std::int64_t steps, const std::vector<run::EpisodeMetrics>& eps) {
   std::string out(sizeof(steps) + eps.size() * sizeof(run::EpisodeMetrics), '\0');
   std::memcpy(out.data(), &steps, sizeof(steps));
-  if (!eps.empty()) std::memcpy(out.data() + sizeof(steps), eps.data(), eps.size() * sizeof(eps[0]));
+  if (!eps.empty())
+    std::memcpy(out.data() + sizeof(steps), eps.data(), eps.size() * sizeof(eps[0]));
   return out;
 }
 
@@ -147,8 +113,8 @@ std::int64_t unpack_episodes(const std::string& in, std::vector<run::EpisodeMetr
 }
 
 std::string seeds_row(int update, int rank, int episode, std::uint64_t seed) {
-  return std::to_string(update) + "," + std::to_string(rank) + "," + std::to_string(episode) +
-         "," + std::to_string(seed) + "\n";
+  return std::to_string(update) + "," + std::to_string(rank) + "," + std::to_string(episode) + "," +
+         std::to_string(seed) + "\n";
 }
 
 }  // namespace
@@ -194,20 +160,8 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
   RunState state;
   std::string metrics_text = header + "\n";
   if (options.resume && writer) {
-    if (!is_directory(out)) {
-      throw InputError("--resume " + out + ": not a run directory (it does not exist)");
-    }
-    if (!path_exists(metrics_file)) {
-      throw InputError(metrics_file + ": missing; --resume needs a training run directory");
-    }
-    const std::vector<std::string> lines = split_lines(read_text_file(metrics_file));
-    if (lines.empty() || lines[0] != header) {
-      throw InputError(metrics_file + ": not the metrics of a " +
-                       std::string(to_string(cfg.method.name)) + " training run (header differs)");
-    }
-    if (!path_exists(ckpt_file)) {
-      throw InputError(ckpt_file + ": missing; --resume needs a checkpoint");
-    }
+    const std::vector<std::string> lines =
+        read_resume_metrics(out, metrics_file, ckpt_file, header, cfg.method.name);
     const std::string blob =
         nn::load_checkpoint(ckpt_file, policy.params(), &runner.learner().adam(), arch);
     state = decode_state(blob, ckpt_file);
@@ -216,14 +170,7 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
                        " process(es); resume it with the same number (this run has " +
                        std::to_string(ranks) + ")");
     }
-    // Complete data rows (a row is complete when its line ended with '\n': every line but a
-    // possibly partial last one; the file is written atomically, so all are complete).
-    if (static_cast<int>(lines.size()) - 1 < state.update) {
-      throw InputError(metrics_file + ": holds " + std::to_string(lines.size() - 1) +
-                       " rows but the checkpoint " + ckpt_file + " is at update " +
-                       std::to_string(state.update));
-    }
-    for (int i = 1; i <= state.update; ++i) metrics_text += lines[i] + "\n";
+    metrics_text = kept_metrics(lines, state.update, metrics_file, ckpt_file);
   }
   if (options.resume) {
     if (ranks > 1) {  // worker 0 validated and loaded; the others receive its state
@@ -236,10 +183,8 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
                   ckpt_file);
     set_rng_state(runner.learner().rng(), rank == 0 ? state.mb_rng : state.rank_mb_rngs[rank - 1],
                   ckpt_file);
-  } else if (writer && (path_exists(metrics_file) || path_exists(ckpt_file))) {
-    throw InputError(out +
-                     ": already holds a training run (metrics.csv or checkpoint); use "
-                     "--resume or another --out");
+  } else if (writer) {
+    refuse_existing_run(out, metrics_file, ckpt_file);
   }
 
   TrainResult result;
@@ -256,10 +201,10 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
     const int count = std::min(per_update, cfg.train.episodes - first);
     for (int r = 0; r < ranks; ++r) {
       for (int e = first; e < first + count; ++e) {
-        seeds_text += seeds_row(k, r, e,
-                                derive_seed(cfg.seed, SeedStream::kTrainEpisodes,
-                                            static_cast<std::uint64_t>(e),
-                                            static_cast<std::uint64_t>(r)));
+        seeds_text +=
+            seeds_row(k, r, e,
+                      derive_seed(cfg.seed, SeedStream::kTrainEpisodes,
+                                  static_cast<std::uint64_t>(e), static_cast<std::uint64_t>(r)));
       }
     }
   };
@@ -325,7 +270,8 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
     // Every worker's episodes, in rank order.
     all_eps.clear();
     std::int64_t new_steps = 0;
-    for (const std::string& part : group.all_gather(pack_episodes(runner.steps - steps_before, eps)))
+    for (const std::string& part :
+         group.all_gather(pack_episodes(runner.steps - steps_before, eps)))
       new_steps += unpack_episodes(part, all_eps);
     const double update_wall = std::chrono::duration<double>(Clock::now() - t0).count();
     if (ranks > 1) {  // invariant: the workers hold the same parameters
@@ -348,12 +294,13 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
     result.last_return_mean = sum.return_mean;
 
     std::string row = std::to_string(k) + "," + std::to_string(result.episodes) + "," +
-                      std::to_string(result.env_steps) + "," + fmt(wall_now()) + "," +
-                      fmt(sum.return_mean) + "," + fmt(sum.velocity_mean_mps) + "," +
-                      fmt(sum.accel_abs_mean_mps2) + "," + std::to_string(sum.collisions);
-    for (double v : stats.values()) row += "," + fmt(v);
-    row += "," + fmt(policy.log_std_mean());
-    row += "," + fmt(update_wall > 0 ? new_steps / update_wall : 0.0);
+                      std::to_string(result.env_steps) + "," + format_number(wall_now()) + "," +
+                      format_number(sum.return_mean) + "," + format_number(sum.velocity_mean_mps) +
+                      "," + format_number(sum.accel_abs_mean_mps2) + "," +
+                      std::to_string(sum.collisions);
+    for (double v : stats.values()) row += "," + format_number(v);
+    row += "," + format_number(policy.log_std_mean());
+    row += "," + format_number(update_wall > 0 ? new_steps / update_wall : 0.0);
     metrics_text += row + "\n";
     for (std::size_t i = 0; i < all_eps.size(); ++i) {  // the seeds the workers used
       seeds_text += seeds_row(k, static_cast<int>(i) / count, first + static_cast<int>(i) % count,

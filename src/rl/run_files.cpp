@@ -1,0 +1,84 @@
+#include "run_files.hpp"
+
+#include <charconv>
+#include <sstream>
+
+#include "cavg/common/error.hpp"
+#include "cavg/common/files.hpp"
+
+namespace cavg::rl {
+
+std::string format_number(double v) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof(buf), v);
+  return std::string(buf, res.ptr);
+}
+
+std::string rng_state(const std::mt19937_64& rng) {
+  std::ostringstream os;
+  os << rng;
+  return os.str();
+}
+
+void set_rng_state(std::mt19937_64& rng, const std::string& state, const std::string& file) {
+  std::istringstream is(state);
+  std::mt19937_64 tmp;
+  is >> tmp;
+  if (is.fail())
+    throw InputError(file + ": not a training checkpoint of this method (bad RNG state)");
+  rng = tmp;
+}
+
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::string::size_type pos = 0;
+  while (pos < text.size()) {
+    const std::string::size_type nl = text.find('\n', pos);
+    if (nl == std::string::npos) {
+      lines.push_back(text.substr(pos));
+      break;
+    }
+    lines.push_back(text.substr(pos, nl - pos));
+    pos = nl + 1;
+  }
+  return lines;
+}
+
+std::vector<std::string> read_resume_metrics(const std::string& out,
+                                             const std::string& metrics_file,
+                                             const std::string& ckpt_file,
+                                             const std::string& header, MethodName method) {
+  if (!is_directory(out))
+    throw InputError("--resume " + out + ": not a run directory (it does not exist)");
+  if (!path_exists(metrics_file))
+    throw InputError(metrics_file + ": missing; --resume needs a training run directory");
+  std::vector<std::string> lines = split_lines(read_text_file(metrics_file));
+  if (lines.empty() || lines[0] != header)
+    throw InputError(metrics_file + ": not the metrics of a " + std::string(to_string(method)) +
+                     " training run (header differs)");
+  if (!path_exists(ckpt_file))
+    throw InputError(ckpt_file + ": missing; --resume needs a checkpoint");
+  return lines;
+}
+
+std::string kept_metrics(const std::vector<std::string>& lines, int update,
+                         const std::string& metrics_file, const std::string& ckpt_file) {
+  // Every line is a complete row: metrics.csv is written atomically.
+  if (static_cast<int>(lines.size()) - 1 < update)
+    throw InputError(metrics_file + ": holds " + std::to_string(lines.size() - 1) +
+                     " rows but the checkpoint " + ckpt_file + " is at update " +
+                     std::to_string(update));
+  std::string text = lines[0] + "\n";
+  for (int i = 1; i <= update; ++i) text += lines[i] + "\n";
+  return text;
+}
+
+void refuse_existing_run(const std::string& out, const std::string& metrics_file,
+                         const std::string& ckpt_file) {
+  if (path_exists(metrics_file) || path_exists(ckpt_file))
+    throw InputError(out +
+                     ": already holds a training run (metrics.csv or checkpoint); use --resume or "
+                     "another --out");
+}
+
+}  // namespace cavg::rl

@@ -132,3 +132,64 @@ TEST(Config, SyntaxErrorNamesLine) {
   const std::string e = error_of("env: {horizon: 3\nseed: [");
   EXPECT_NE(e.find("YAML syntax error"), std::string::npos) << e;
 }
+
+TEST(Config, EveryInterfaceKeyTakesAnOverride) {
+  // The keys interface.md promises, each with a valid value.
+  const std::vector<std::pair<std::string, std::string>> keys = {
+      {"seed", "9"},
+      {"scenario.name", "figure_eight"},
+      {"scenario.ring.length_m", "[220, 270]"},
+      {"scenario.figure_eight.radius_m", "35"},
+      {"scenario.figure_eight.lanes", "2"},
+      {"scenario.merge.inflow_vph", "1500"},
+      {"scenario.merge.ramp_inflow_vph", "200"},
+      {"traffic.vehicles", "20"},
+      {"traffic.penetration", "0.5"},
+      {"human.noise_std", "0.1"},
+      {"env.horizon", "77"},
+      {"env.warmup_steps", "5"},
+      {"env.sim_step_s", "0.2"},
+      {"env.target_speed_mps", "5.5"},
+      {"graph.scan_scale_m", "30"},
+      {"graph.max_neighbors", "3"},
+      {"graph.adjacency", "velocity"},
+      {"graph.length_scale_m", "6"},
+      {"model.heads", "4"},
+      {"method.name", "mappo"},
+      {"train.episodes", "12"},
+      {"eval.episodes", "2"},
+      {"eval.automation_on_s", "3"},
+  };
+  std::vector<std::string> over;
+  for (const auto& [k, v] : keys) over.push_back(k + "=" + v);
+  const Config c = parse_config("", "t", over);
+  EXPECT_EQ(c.seed, 9u);
+  EXPECT_EQ(c.scenario.name, cavg::ScenarioName::kFigureEight);
+  EXPECT_DOUBLE_EQ(c.scenario.ring.length_max_m, 270);
+  EXPECT_DOUBLE_EQ(c.scenario.figure_eight.radius_m, 35);
+  EXPECT_EQ(c.scenario.figure_eight.lanes, 2);
+  EXPECT_DOUBLE_EQ(c.scenario.merge.inflow_vph, 1500);
+  EXPECT_DOUBLE_EQ(c.scenario.merge.ramp_inflow_vph, 200);
+  EXPECT_EQ(c.traffic.vehicles, 20);
+  EXPECT_DOUBLE_EQ(c.traffic.penetration, 0.5);
+  EXPECT_DOUBLE_EQ(c.human.noise_std, 0.1);
+  EXPECT_EQ(c.env.horizon, 77);
+  EXPECT_EQ(c.env.warmup_steps, 5);
+  EXPECT_DOUBLE_EQ(c.env.sim_step_s, 0.2);
+  EXPECT_DOUBLE_EQ(c.env.target_speed_mps, 5.5);
+  EXPECT_DOUBLE_EQ(c.graph.scan_scale_m, 30);
+  EXPECT_EQ(c.graph.max_neighbors, 3);
+  EXPECT_EQ(c.graph.adjacency, cavg::AdjacencyMode::kVelocity);
+  EXPECT_DOUBLE_EQ(c.graph.length_scale_m, 6);
+  EXPECT_EQ(c.model.heads, 4);
+  EXPECT_EQ(c.method.name, cavg::MethodName::kMappo);
+  EXPECT_EQ(c.train.episodes, 12);
+  EXPECT_EQ(c.eval.episodes, 2);
+  EXPECT_DOUBLE_EQ(c.eval.automation_on_s, 3);
+  // And each of them is validated: a bad value names the key.
+  for (const auto& [k, v] : keys) {
+    if (k == "scenario.name" || k == "method.name" || k == "graph.adjacency") continue;
+    const std::string e = error_of("", {k + "=not-a-number"});
+    EXPECT_NE(e.find("'" + k + "'"), std::string::npos) << k << ": " << e;
+  }
+}

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "cavg/common/json.hpp"
+#include "../support/metrics_csv.hpp"
 #include "cli_util.hpp"
 
 using namespace cavg_test;
@@ -25,29 +26,6 @@ namespace {
 
 const char* kMetricsPrefix =
     "update,episodes,env_steps,wall_s,return_mean,velocity_mean_mps,accel_abs_mean_mps2,collisions";
-
-std::vector<std::vector<std::string>> read_csv(const std::string& path) {
-  std::vector<std::vector<std::string>> rows;
-  std::ifstream in(path);
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-    rows.push_back(cells);
-  }
-  return rows;
-}
-
-// metrics.csv without its timing columns (wall_s, env_steps_per_s).
-std::vector<std::vector<std::string>> metrics_without_timing(const std::string& run) {
-  auto rows = read_csv(run + "/metrics.csv");
-  std::vector<int> drop;
-  for (size_t i = 0; i < rows[0].size(); ++i)
-    if (rows[0][i] == "wall_s" || rows[0][i] == "env_steps_per_s") drop.push_back(i);
-  for (auto& r : rows)
-    for (auto it = drop.rbegin(); it != drop.rend(); ++it) r.erase(r.begin() + *it);
-  return rows;
-}
 
 std::string smoke() { return repo("experiments/smoke.yaml"); }
 

@@ -23,7 +23,11 @@
 #include "cavg/env/sumo_env.hpp"
 #include "cavg/rl/mpi_reducer.hpp"
 #include "cavg/rl/trainer.hpp"
+#include "../support/metrics_csv.hpp"
 
+
+using cavg_test::metrics_without_timing;
+using cavg_test::read_csv;
 namespace fs = std::filesystem;
 using cavg::Config;
 using cavg::rl::MpiReducer;
@@ -52,30 +56,6 @@ std::string shared_dir(const std::string& tag, MPI_Comm comm) {
   if (r == 0) fs::remove_all(d);
   MPI_Barrier(comm);
   return d;
-}
-
-std::vector<std::vector<std::string>> read_csv(const std::string& path) {
-  std::vector<std::vector<std::string>> rows;
-  std::ifstream in(path);
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-    rows.push_back(cells);
-  }
-  return rows;
-}
-
-// metrics.csv without the timing columns wall_s and env_steps_per_s.
-std::vector<std::vector<std::string>> metrics_without_timing(const std::string& run) {
-  auto rows = read_csv(run + "/metrics.csv");
-  if (rows.empty()) return rows;
-  std::vector<int> drop;
-  for (size_t i = 0; i < rows[0].size(); ++i)
-    if (rows[0][i] == "wall_s" || rows[0][i] == "env_steps_per_s") drop.push_back(i);
-  for (auto& r : rows)
-    for (auto it = drop.rbegin(); it != drop.rend(); ++it) r.erase(r.begin() + *it);
-  return rows;
 }
 
 // Every parameter value's bytes, in store order.

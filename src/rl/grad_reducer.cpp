@@ -3,6 +3,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "cavg/common/error.hpp"
 #include "cavg/common/seeds.hpp"
 
 namespace cavg::rl {
@@ -113,6 +114,25 @@ std::uint64_t parameter_hash(const nn::ParamStore& params) {
     }
   }
   return h;
+}
+
+void require_identical_parameters(GradientReducer& reducer,
+                                  const std::vector<const nn::ParamStore*>& stores,
+                                  const std::string& where) {
+  if (reducer.size() == 1) return;
+  std::string mine;
+  for (const nn::ParamStore* p : stores) {
+    const std::uint64_t h = parameter_hash(*p);
+    mine.append(reinterpret_cast<const char*>(&h), sizeof(h));
+  }
+  const std::vector<std::string> all = reducer.all_gather(mine);
+  for (std::size_t r = 0; r < all.size(); ++r) {
+    if (all[r] != mine) {
+      throw RuntimeError(where + ": the workers' parameters differ after the gradient averaging "
+                         "(worker " + std::to_string(r) + " against worker " +
+                         std::to_string(reducer.rank()) + ")");
+    }
+  }
 }
 
 }  // namespace cavg::rl

@@ -3,6 +3,7 @@
 
 #ifdef CAVG_HAVE_MPI
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace cavg::rl {
@@ -62,6 +63,54 @@ std::vector<std::string> MpiReducer::all_gather(const std::string& bytes) {
   out.reserve(size_);
   for (int r = 0; r < size_; ++r) out.push_back(all.substr(offsets[r], sizes[r]));
   return out;
+}
+
+namespace {
+// Point-to-point transfer of one byte string of any size, in pieces MPI's int counts can hold.
+constexpr long long kPiece = 1LL << 30;
+
+void send_bytes(const std::string& bytes, int dest, MPI_Comm comm) {
+  long long n = static_cast<long long>(bytes.size());
+  check(MPI_Send(&n, 1, MPI_LONG_LONG, dest, 0, comm), "MPI_Send");
+  for (long long off = 0; off < n; off += kPiece) {
+    const int len = static_cast<int>(std::min(kPiece, n - off));
+    check(MPI_Send(bytes.data() + off, len, MPI_BYTE, dest, 1, comm), "MPI_Send");
+  }
+}
+
+std::string recv_bytes(int source, MPI_Comm comm) {
+  long long n = 0;
+  check(MPI_Recv(&n, 1, MPI_LONG_LONG, source, 0, comm, MPI_STATUS_IGNORE), "MPI_Recv");
+  std::string bytes(static_cast<std::size_t>(n), '\0');
+  for (long long off = 0; off < n; off += kPiece) {
+    const int len = static_cast<int>(std::min(kPiece, n - off));
+    check(MPI_Recv(bytes.data() + off, len, MPI_BYTE, source, 1, comm, MPI_STATUS_IGNORE),
+          "MPI_Recv");
+  }
+  return bytes;
+}
+}  // namespace
+
+std::vector<std::string> MpiReducer::gather(const std::string& bytes) {
+  if (size_ == 1) return {bytes};
+  if (rank_ != 0) {
+    send_bytes(bytes, 0, comm_);
+    return {};
+  }
+  std::vector<std::string> out;
+  out.reserve(size_);
+  out.push_back(bytes);
+  for (int r = 1; r < size_; ++r) out.push_back(recv_bytes(r, comm_));
+  return out;
+}
+
+std::string MpiReducer::scatter(const std::vector<std::string>& parts) {
+  if (size_ == 1) return parts.empty() ? std::string() : parts[0];
+  if (rank_ != 0) return recv_bytes(0, comm_);
+  if (static_cast<int>(parts.size()) != size_)
+    throw std::invalid_argument("MpiReducer::scatter: one part per rank expected");
+  for (int r = 1; r < size_; ++r) send_bytes(parts[r], r, comm_);
+  return parts[0];
 }
 
 }  // namespace cavg::rl

@@ -1,6 +1,8 @@
 #include "run_files.hpp"
 
 #include <charconv>
+#include <cstring>
+#include <type_traits>
 #include <sstream>
 
 #include "cavg/common/error.hpp"
@@ -79,6 +81,31 @@ void refuse_existing_run(const std::string& out, const std::string& metrics_file
     throw InputError(out +
                      ": already holds a training run (metrics.csv or checkpoint); use --resume or "
                      "another --out");
+}
+
+static_assert(std::is_trivially_copyable_v<run::EpisodeMetrics>);
+
+std::string pack_episodes(std::int64_t steps, const std::vector<run::EpisodeMetrics>& eps) {
+  std::string out(sizeof(steps) + eps.size() * sizeof(run::EpisodeMetrics), '\0');
+  std::memcpy(out.data(), &steps, sizeof(steps));
+  if (!eps.empty())
+    std::memcpy(out.data() + sizeof(steps), eps.data(), eps.size() * sizeof(eps[0]));
+  return out;
+}
+
+std::int64_t unpack_episodes(const std::string& in, std::vector<run::EpisodeMetrics>& eps) {
+  std::int64_t steps = 0;
+  std::memcpy(&steps, in.data(), sizeof(steps));
+  const std::size_t n = (in.size() - sizeof(steps)) / sizeof(run::EpisodeMetrics);
+  const std::size_t old = eps.size();
+  eps.resize(old + n);
+  if (n > 0) std::memcpy(eps.data() + old, in.data() + sizeof(steps), n * sizeof(eps[0]));
+  return steps;
+}
+
+std::string seeds_row(int update, int rank, int episode, std::uint64_t seed) {
+  return std::to_string(update) + "," + std::to_string(rank) + "," + std::to_string(episode) + "," +
+         std::to_string(seed) + "\n";
 }
 
 }  // namespace cavg::rl

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "cavg/common/config.hpp"
+#include "cavg/run/episodes.hpp"
 
 namespace cavg::rl {
 
@@ -36,5 +37,14 @@ std::string kept_metrics(const std::vector<std::string>& lines, int update,
 /// A fresh run refuses a directory that already holds a training run (InputError).
 void refuse_existing_run(const std::string& out, const std::string& metrics_file,
                          const std::string& ckpt_file);
+
+/// One worker's episodes of an update as bytes for GradientReducer::all_gather (exact; the same
+/// binary runs on every worker): `steps` (its env steps), then the EpisodeMetrics structs.
+std::string pack_episodes(std::int64_t steps, const std::vector<run::EpisodeMetrics>& eps);
+/// Appends the episodes of a pack_episodes() string to `eps` and returns its step count.
+std::int64_t unpack_episodes(const std::string& in, std::vector<run::EpisodeMetrics>& eps);
+
+/// A seeds.csv row "update,rank,episode,seed\n".
+std::string seeds_row(int update, int rank, int episode, std::uint64_t seed);
 
 }  // namespace cavg::rl

@@ -5,7 +5,6 @@
 #include <cstring>
 #include <memory>
 #include <sstream>
-#include <type_traits>
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
@@ -88,33 +87,6 @@ RunState decode_state(const std::string& blob, const std::string& file) {
     }
   }
   return s;
-}
-
-// Episode metrics of one worker's update, as bytes for all_gather (exact, same binary on every
-// worker): the env step count, then the EpisodeMetrics structs.
-static_assert(std::is_trivially_copyable_v<run::EpisodeMetrics>);
-
-std::string pack_episodes(std::int64_t steps, const std::vector<run::EpisodeMetrics>& eps) {
-  std::string out(sizeof(steps) + eps.size() * sizeof(run::EpisodeMetrics), '\0');
-  std::memcpy(out.data(), &steps, sizeof(steps));
-  if (!eps.empty())
-    std::memcpy(out.data() + sizeof(steps), eps.data(), eps.size() * sizeof(eps[0]));
-  return out;
-}
-
-std::int64_t unpack_episodes(const std::string& in, std::vector<run::EpisodeMetrics>& eps) {
-  std::int64_t steps = 0;
-  std::memcpy(&steps, in.data(), sizeof(steps));
-  const std::size_t n = (in.size() - sizeof(steps)) / sizeof(run::EpisodeMetrics);
-  const std::size_t old = eps.size();
-  eps.resize(old + n);
-  if (n > 0) std::memcpy(eps.data() + old, in.data() + sizeof(steps), n * sizeof(eps[0]));
-  return steps;
-}
-
-std::string seeds_row(int update, int rank, int episode, std::uint64_t seed) {
-  return std::to_string(update) + "," + std::to_string(rank) + "," + std::to_string(episode) + "," +
-         std::to_string(seed) + "\n";
 }
 
 }  // namespace
@@ -274,17 +246,8 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
          group.all_gather(pack_episodes(runner.steps - steps_before, eps)))
       new_steps += unpack_episodes(part, all_eps);
     const double update_wall = std::chrono::duration<double>(Clock::now() - t0).count();
-    if (ranks > 1) {  // invariant: the workers hold the same parameters
-      const std::uint64_t h = parameter_hash(policy.params());
-      std::string mine(sizeof(h), '\0');
-      std::memcpy(mine.data(), &h, sizeof(h));
-      for (const std::string& other : group.all_gather(mine)) {
-        if (other != mine) {
-          throw RuntimeError("update " + std::to_string(k) +
-                             ": the workers' parameters differ after the gradient averaging");
-        }
-      }
-    }
+    // Invariant: the workers hold the same parameters.
+    require_identical_parameters(group, {&policy.params()}, "update " + std::to_string(k));
     if (options.after_update) options.after_update(k, policy.params());
 
     result.updates = k;

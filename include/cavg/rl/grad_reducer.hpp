@@ -33,6 +33,13 @@ class GradientReducer {
   virtual void broadcast(std::string& bytes) { (void)bytes; }
   /// Every worker's `bytes`, in rank order, on every worker.
   virtual std::vector<std::string> all_gather(const std::string& bytes) { return {bytes}; }
+  /// Every worker's `bytes`, in rank order, on worker 0 only (an empty vector elsewhere). Any
+  /// sizes, also beyond 2 GiB in total (for the replay buffers of an off-policy checkpoint).
+  virtual std::vector<std::string> gather(const std::string& bytes) { return {bytes}; }
+  /// Worker r receives parts[r] of worker 0's `parts` (size() entries there; ignored elsewhere).
+  virtual std::string scatter(const std::vector<std::string>& parts) {
+    return parts.empty() ? std::string() : parts[0];
+  }
 };
 
 /// Averages the gradients of `params` over the workers that `participate` (a worker with no
@@ -51,5 +58,11 @@ void broadcast_parameters(GradientReducer& reducer, nn::ParamStore& params, nn::
 /// 64-bit hash of every parameter value's bits, in store order (equal parameters <=> equal hash
 /// up to collisions); for checking that the workers hold identical parameters.
 std::uint64_t parameter_hash(const nn::ParamStore& params);
+
+/// Collective check of the data-parallel invariant: throws RuntimeError("<where>: the workers'
+/// parameters differ ...") on every worker unless all workers hold bit-identical `stores`.
+void require_identical_parameters(GradientReducer& reducer,
+                                  const std::vector<const nn::ParamStore*>& stores,
+                                  const std::string& where);
 
 }  // namespace cavg::rl

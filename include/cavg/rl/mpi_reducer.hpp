@@ -29,6 +29,8 @@ class MpiReducer : public GradientReducer {
   void sum(std::vector<double>& values) override;
   void broadcast(std::string& bytes) override;
   std::vector<std::string> all_gather(const std::string& bytes) override;
+  std::vector<std::string> gather(const std::string& bytes) override;
+  std::string scatter(const std::vector<std::string>& parts) override;
 
  private:
   MPI_Comm comm_;

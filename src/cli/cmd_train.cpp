@@ -149,11 +149,6 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
   if (cfg.method.name == MethodName::kIdm)
     throw ConfigError(cfg.source, "method.name", "idm does not train; use cavg simulate");
-  if (group.size() > 1 && rl::is_off_policy_method(cfg.method.name))
-    throw ConfigError(cfg.source, "method.name",
-                      std::string(to_string(cfg.method.name)) +
-                          " trains in one process only; data-parallel (mpirun -np > 1) training "
-                          "supports marl_cavg, mappo and ppo");
   // Every rank has checked the run directory above before rank 0 writes into it.
   group.reducer().all_gather(std::string());
 

@@ -236,12 +236,14 @@ void OffPolicyLearner::soft_update_targets() {
   critic_targ_store_.lerp_values_from(critic_store_, tau);
 }
 
-OffPolicyStats OffPolicyLearner::update(const ReplayBatch& batch) {
+OffPolicyStats OffPolicyLearner::update(const ReplayBatch& batch, bool participate) {
   OffPolicyStats s;
-  s.critic_loss = critic_loss_grad(batch, &s);
-  if (reducer_) {  // data-parallel: the workers' averaged gradient and statistics
+  if (!reducer_ && !participate) return s;  // a single process without data: no step
+  if (participate) s.critic_loss = critic_loss_grad(batch, &s);
+  if (reducer_) {  // data-parallel: the participating workers' averaged gradient and statistics
     std::vector<double> st = {s.critic_loss, s.q_mean, s.target_mean};
-    average_gradients(*reducer_, critic_store_, st, true);
+    // The same count on every worker, so either all of them step or none does.
+    if (average_gradients(*reducer_, critic_store_, st, participate) == 0) return OffPolicyStats{};
     s.critic_loss = st[0];
     s.q_mean = st[1];
     s.target_mean = st[2];
@@ -253,10 +255,10 @@ OffPolicyStats OffPolicyLearner::update(const ReplayBatch& batch) {
   require_finite(s.critic_grad_norm, "critic gradient");
   critic_adam_->step();
 
-  s.actor_loss = actor_loss_grad(batch);
+  if (participate) s.actor_loss = actor_loss_grad(batch);
   if (reducer_) {
     std::vector<double> st = {s.actor_loss};
-    average_gradients(*reducer_, actor_store_, st, true);
+    average_gradients(*reducer_, actor_store_, st, participate);
     s.actor_loss = st[0];
   }
   require_finite(s.actor_loss, "actor loss");

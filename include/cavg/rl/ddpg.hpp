@@ -132,13 +132,17 @@ class OffPolicyLearner {
   /// target <- (1 - tau) target + tau online, for actor and critic.
   void soft_update_targets();
   /// One full step (see the file comment). RuntimeError when a loss or gradient norm is not
-  /// finite (then no parameter has been changed by the failing network's step).
-  OffPolicyStats update(const ReplayBatch& batch);
+  /// finite (then no parameter has been changed by the failing network's step). With a reducer
+  /// it is a collective: a worker whose replay cannot fill a batch yet passes participate =
+  /// false (its `batch` is not read) and applies the others' mean gradient; when no worker
+  /// participates nobody steps and grad_steps is 0. Without a reducer, participate = false is a
+  /// no-op returning grad_steps 0.
+  OffPolicyStats update(const ReplayBatch& batch, bool participate = true);
   /// Data-parallel hook (not owned; nullptr = single process, the default): update() becomes a
   /// collective in which the critic's and then the actor's gradients (and the step's loss, q_mean
   /// and target_mean) are averaged over the workers before clipping and the Adam step, so
-  /// workers starting from equal parameters stay bit-identical. (train_off_policy does not use it
-  /// yet: its gradient steps happen at env steps, which differ between workers' episodes.)
+  /// workers starting from equal parameters stay bit-identical (train_off_policy with
+  /// TrainOptions::reducer).
   void set_reducer(GradientReducer* reducer) { reducer_ = reducer; }
 
   const OffPolicySettings& settings() const { return settings_; }
@@ -183,13 +187,29 @@ std::string off_policy_metrics_header();
 /// episode e (0-based) uses seed derive_seed(cfg.seed, kTrainEpisodes, e); at every env step the
 /// transition is stored and, once train.warm_start_steps env steps have been taken in the run and
 /// the replay holds >= train.batch_size transitions, one gradient step is made on a uniform
-/// replay batch. The replay (and so the critic) sees reward * train.reward_scale; metrics.csv
-/// reports the unscaled env reward. Warm-start steps take uniform random actions in the bounds. Seeds: parameters
-/// kInit, actions/noise kPolicy, replay sampling kMinibatch. Run directory and resume exactly as
-/// train() (trainer.hpp); the checkpoint also holds the target networks, both Adam states, the
-/// RNG states and the whole replay buffer, so a resumed run equals an uninterrupted one.
+/// replay batch every train.update_every_steps env steps. The replay (and so the critic) sees
+/// reward * train.reward_scale; metrics.csv reports the unscaled env reward. Warm-start steps
+/// take uniform random actions in the bounds. Seeds: parameters kInit, actions/noise kPolicy,
+/// replay sampling kMinibatch. Run directory and resume exactly as train() (trainer.hpp); the
+/// checkpoint also holds the target networks, both Adam states, the RNG states and the whole
+/// replay buffer, so a resumed run equals an uninterrupted one. seeds.csv records every
+/// episode's seed.
+///
+/// Data-parallel (options.reducer with K workers, all calling together): update k is a round in
+/// which every worker r runs its own episode k-1 (seed derive_seed(cfg.seed, kTrainEpisodes,
+/// k-1, r)) into its own replay (actions kPolicy and sampling kMinibatch streams of rank r). The
+/// workers step in lockstep: a worker whose episode ended early (collision) waits for the round's
+/// longest episode. The warm start and the gradient-step schedule count these lockstep steps, so
+/// every worker makes the same gradient steps, each averaging the gradients of the workers whose
+/// replay fills a batch (OffPolicyLearner::update); the four networks stay bit-identical, checked
+/// after every round. metrics.csv rows cover all workers' episodes (episodes and env_steps are
+/// totals, replay_size is summed over the workers). Worker 0 writes the run directory; the
+/// checkpoint holds every worker's RNG states and replay. K = 1 equals the reducer-less run.
+/// options.after_update is called after every update with the actor, the critic, the target
+/// actor and the target critic, in that order.
 /// Errors: ConfigError for other methods or a bad train.batch_size/tau; InputError for resume
-/// problems (as train()); RuntimeError on a non-finite reward, loss or gradient.
+/// problems (as train(), including a checkpoint of another worker count); RuntimeError on a
+/// non-finite reward, loss or gradient.
 TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions& options);
 
 /// Loads <run_dir>/checkpoints/latest.ckpt of a ddpg/maddpg run and returns the deterministic

@@ -1,6 +1,7 @@
 // cavg bench: the performance figures, each comparison measured within one run.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -24,10 +25,13 @@ const char* kBenchUsage =
     "         bare libsumo step of the same network under SUMO's own IDM, their ratio, steps/s\n"
     "  nn     forward+backward of the CAVG actor-critic at minibatch 4096: samples/s, GFLOP/s,\n"
     "         beside a plain Eigen float GEMM measured in the same run\n"
-    "  train  MARL-CAVG training throughput on ring-v2 in env steps/s including updates, split\n"
-    "         into simulation, inference and update time; in builds with MPI also the same\n"
-    "         figure with 2 ranks (a child `mpirun -np 2 cavg bench --only train-mpi`) and the\n"
-    "         speed-up of 2 ranks over 1\n"
+    "  train  MARL-CAVG training throughput on ring-v2 and on merge-v2 (2 updates of one\n"
+    "         episode each) in env steps/s including updates, with the time per env step split\n"
+    "         into simulation (inside libsumo: step, getters, setters), env (the env's own code:\n"
+    "         observations, adjacency, reward, human IDM), inference, update, reset (episode\n"
+    "         start and warm-up) and other (rollout bookkeeping), naming the largest; in builds\n"
+    "         with MPI also the ring-v2 figure with 2 ranks (a child `mpirun -np 2 cavg bench\n"
+    "         --only train-mpi`) and the speed-up of 2 ranks over 1\n"
     "  train-mpi  the training figure of this process group; run it under mpirun (rank 0\n"
     "         prints the group's env steps/s, every rank collecting its own episodes)\n"
     "Generated networks go to --out DIR (default: a temporary directory).\n";
@@ -38,6 +42,54 @@ Config train_bench_config() {
       "scenario: {name: ring}\ntraffic: {penetration: 0.77}\nmethod: {name: marl_cavg}\n"
       "env: {horizon: 1000, warmup_steps: 100}\ntrain: {episodes_per_update: 1}\n",
       "bench:ring-v2");
+}
+
+// The merge training benchmark's config: MARL-CAVG on merge-v2 (experiments/merge-v2.yaml:
+// highway 2000 veh/h, 25 % CAVs, 24 agent slots), its 1200-step warm-up and 600-step horizon, one
+// episode per update.
+Config merge_train_bench_config() {
+  return parse_config(
+      "scenario: {name: merge, merge: {inflow_vph: 2000, ramp_inflow_vph: 100}}\n"
+      "traffic: {penetration: 0.25, max_agents: 24}\nmethod: {name: marl_cavg}\n"
+      "env: {horizon: 600, warmup_steps: 1200, action_min_mps2: -1.5, action_max_mps2: 1.5}\n"
+      "train: {episodes_per_update: 1}\n",
+      "bench:merge-v2");
+}
+
+// Runs the training benchmark of one scenario, prints its line (unless json) and returns its
+// JSON object (the per-env-step breakdown in microseconds).
+JsonObject bench_train_scenario(const Config& cfg, const std::string& name,
+                                const std::string& work, bool json, rl::TrainBenchResult& r) {
+  {  // the env (and its SUMO) closes before anything else starts a simulation
+    env::SumoMultiAgentEnv e(cfg, work);
+    rl::TrainBenchSettings ts;
+    ts.updates = 2;
+    r = rl::bench_training(cfg, e, ts);
+  }
+  const double per = r.env_steps > 0 ? 1e6 / r.env_steps : 0;
+  const double other_s =
+      std::max(0.0, r.total_s - r.sim_s - r.inference_s - r.update_s);
+  const char* largest = rl::largest_cost(r);
+  if (!json)
+    std::printf(
+        "training (marl_cavg, %s): %.0f env steps/s incl. updates; per env step: simulation "
+        "%.1f us, env %.1f us, inference %.1f us, update %.1f us, reset %.1f us, other %.1f us; "
+        "largest: %s\n",
+        name.c_str(), r.env_steps_per_s, r.sumo_s * per, r.env_s * per, r.inference_s * per,
+        r.update_s * per, r.reset_s * per, other_s * per, largest);
+  return JsonObject()
+      .set("scenario", name)
+      .set("updates", r.updates)
+      .set("env_steps", static_cast<long long>(r.env_steps))
+      .set("env_steps_per_s", r.env_steps_per_s)
+      .set("sim_us_per_step", r.sim_s * per)
+      .set("inference_us_per_step", r.inference_s * per)
+      .set("update_us_per_step", r.update_s * per)
+      .set("simulation_us_per_step", r.sumo_s * per)
+      .set("env_us_per_step", r.env_s * per)
+      .set("reset_us_per_step", r.reset_s * per)
+      .set("other_us_per_step", other_s * per)
+      .set("largest", largest);
 }
 
 // --only train-mpi: the training benchmark on every rank of this process group.
@@ -178,27 +230,9 @@ int cmd_bench(int argc, char** argv) {
           r.gemm_gflops, r.ratio);
   }
   if (all || a.only == "train") {
-    const Config cfg = train_bench_config();
-    rl::TrainBenchResult r;
-    {  // the env (and its SUMO) closes before the 2-rank child starts
-      env::SumoMultiAgentEnv e(cfg, path_join(work, "train"));
-      rl::TrainBenchSettings ts;
-      ts.updates = 2;
-      r = rl::bench_training(cfg, e, ts);
-    }
-    const double per = r.env_steps > 0 ? 1e6 / r.env_steps : 0;
-    j.set("train", JsonObject()
-                       .set("updates", r.updates)
-                       .set("env_steps", static_cast<long long>(r.env_steps))
-                       .set("env_steps_per_s", r.env_steps_per_s)
-                       .set("sim_us_per_step", r.sim_s * per)
-                       .set("inference_us_per_step", r.inference_s * per)
-                       .set("update_us_per_step", r.update_s * per));
-    if (!a.json)
-      std::printf(
-          "training (marl_cavg, ring-v2): %.0f env steps/s incl. updates; per env step: "
-          "simulation %.1f us, inference %.1f us, update %.1f us\n",
-          r.env_steps_per_s, r.sim_s * per, r.inference_s * per, r.update_s * per);
+    rl::TrainBenchResult r, merge;
+    j.set("train", bench_train_scenario(train_bench_config(), "ring-v2", path_join(work, "train"),
+                                        a.json, r));
     if (rl::mpi_built() && !rl::launched_by_mpi()) {
       // The 2-rank figure, measured right after the 1-rank one (same config and updates; each
       // rank collects its own episode per update, so 2 ranks take twice the env steps).
@@ -220,6 +254,8 @@ int cmd_bench(int argc, char** argv) {
         std::printf("training with 2 MPI ranks: not measured (%s)\n", why.c_str());
       }
     }
+    j.set("train_merge", bench_train_scenario(merge_train_bench_config(), "merge-v2",
+                                              path_join(work, "train_merge"), a.json, merge));
   }
   if (a.json) std::fputs(j.dump().c_str(), stdout);
   if (a.out.empty()) std::filesystem::remove_all(work);

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <iterator>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -42,6 +44,17 @@ class TimedReducer : public GradientReducer {
 
 }  // namespace
 
+const char* largest_cost(const TrainBenchResult& r) {
+  const std::pair<const char*, double> parts[] = {{"simulation", r.sumo_s},
+                                                  {"env", r.env_s},
+                                                  {"inference", r.inference_s},
+                                                  {"update", r.update_s},
+                                                  {"reset", r.reset_s}};
+  const auto* best = std::max_element(std::begin(parts), std::end(parts),
+                                      [](const auto& a, const auto& b) { return a.second < b.second; });
+  return best->first;
+}
+
 TrainBenchResult bench_training(const Config& cfg, env::MultiAgentEnv& env,
                                 const TrainBenchSettings& settings) {
   GradientReducer single_process;
@@ -50,6 +63,7 @@ TrainBenchResult bench_training(const Config& cfg, env::MultiAgentEnv& env,
   OnPolicyRunner runner(cfg, env, group.rank());
   if (settings.reducer) runner.learner().set_reducer(&timed);
   TrainBenchResult r;
+  env.set_sim_timing(true);
   const int per_update = std::max(1, cfg.train.episodes_per_update);
   group.all_gather(std::string());  // start the clocks together
   const auto t0 = std::chrono::steady_clock::now();
@@ -58,24 +72,31 @@ TrainBenchResult bench_training(const Config& cfg, env::MultiAgentEnv& env,
     runner.update(k + 1);
   }
   r.total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  env.set_sim_timing(false);
   r.collective_s = timed.seconds;
   r.updates = settings.updates;
   r.env_steps = runner.steps;
   r.samples = runner.samples;
   r.sim_s = runner.sim_s;
+  r.reset_s = runner.reset_s;
+  r.sumo_s = runner.sumo_s;
   r.inference_s = runner.inference_s;
   r.update_s = runner.update_s;
   if (group.size() > 1) {
     const int k = group.size();
-    // [steps, samples, sim_s, inference_s, update_s, collective_s, total_s of worker 0..k-1]
-    std::vector<double> v(6 + k, 0.0);
+    // [steps, samples, sim_s, inference_s, update_s, collective_s, reset_s, sumo_s,
+    //  total_s of worker 0..k-1]
+    constexpr int kFixed = 8;
+    std::vector<double> v(kFixed + k, 0.0);
     v[0] = static_cast<double>(r.env_steps);
     v[1] = static_cast<double>(r.samples);
     v[2] = r.sim_s;
     v[3] = r.inference_s;
     v[4] = r.update_s;
     v[5] = r.collective_s;
-    v[6 + group.rank()] = r.total_s;
+    v[6] = r.reset_s;
+    v[7] = r.sumo_s;
+    v[kFixed + group.rank()] = r.total_s;
     group.sum(v);
     r.env_steps = static_cast<std::int64_t>(v[0]);
     r.samples = static_cast<std::int64_t>(v[1]);
@@ -83,8 +104,11 @@ TrainBenchResult bench_training(const Config& cfg, env::MultiAgentEnv& env,
     r.inference_s = v[3] / k;
     r.update_s = v[4] / k;
     r.collective_s = v[5] / k;
-    r.total_s = *std::max_element(v.begin() + 6, v.end());
+    r.reset_s = v[6] / k;
+    r.sumo_s = v[7] / k;
+    r.total_s = *std::max_element(v.begin() + kFixed, v.end());
   }
+  r.env_s = std::max(0.0, r.sim_s - r.reset_s - r.sumo_s);
   r.ranks = group.size();
   r.env_steps_per_s = r.total_s > 0 ? static_cast<double>(r.env_steps) / r.total_s : 0.0;
   return r;

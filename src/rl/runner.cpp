@@ -45,7 +45,9 @@ std::vector<run::EpisodeMetrics> OnPolicyRunner::collect(int first_episode, int 
                                             static_cast<std::uint64_t>(rank_));
     Clock::time_point t0 = Clock::now();
     cur_ = env_.reset(seed);
-    sim_s += seconds_since(t0);
+    const double reset_time = seconds_since(t0);
+    sim_s += reset_time;
+    reset_s += reset_time;
     acc.begin(seed);
     int ep_steps = 0;
     for (;;) {
@@ -57,9 +59,11 @@ std::vector<run::EpisodeMetrics> OnPolicyRunner::collect(int first_episode, int 
       const int frame = buffer_->add(cur_, act_, umask_);
       // The sample is clipped to the bounds before it is applied; the buffer keeps it unclipped.
       applied_ = act_.actions.cwiseMax(dims.action_min).cwiseMin(dims.action_max);
+      const double busy0 = env_.sim_busy_s();
       t0 = Clock::now();
       const env::EnvOutput& nx = env_.step(applied_);
       sim_s += seconds_since(t0);
+      sumo_s += env_.sim_busy_s() - busy0;
       acc.add(nx);
       ++ep_steps;
       ++steps;

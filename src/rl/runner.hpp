@@ -38,8 +38,11 @@ class OnPolicyRunner {
   int rank() const { return rank_; }
   const RolloutBuffer& buffer() const { return *buffer_; }
 
-  // Cumulative timing (s) and counts since construction.
-  double sim_s = 0, inference_s = 0, update_s = 0;
+  // Cumulative timing (s) and counts since construction. sim_s: inside env.reset() and
+  // env.step(); reset_s: the env.reset() part of it (warm-up included); sumo_s: inside the traffic
+  // simulator's calls during env.step() (env.sim_busy_s(), 0 unless the env's sim timing is on),
+  // so env.step()'s own code took sim_s - reset_s - sumo_s.
+  double sim_s = 0, reset_s = 0, sumo_s = 0, inference_s = 0, update_s = 0;
   std::int64_t steps = 0, samples = 0;
 
  private:

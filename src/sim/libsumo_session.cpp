@@ -4,6 +4,7 @@
 #include <libsumo/libsumo.h>
 
 #include <atomic>
+#include <chrono>
 
 #include "cavg/common/error.hpp"
 
@@ -21,14 +22,32 @@ double safe_time() {
   }
 }
 
+// Adds the wall time of its scope to *sink (nullptr: timing off, no clock reads).
+class CallTimer {
+ public:
+  explicit CallTimer(double* sink)
+      : sink_(sink), t0_(sink ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{}) {}
+  ~CallTimer() {
+    if (sink_) *sink_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  }
+  CallTimer(const CallTimer&) = delete;
+  CallTimer& operator=(const CallTimer&) = delete;
+
+ private:
+  double* sink_;
+  std::chrono::steady_clock::time_point t0_;
+};
+
 [[noreturn]] void rethrow(const libsumo::TraCIException& e, const std::string& vehicle_id) {
   throw SumoError(e.what(), safe_time(), vehicle_id);
 }
 
 }  // namespace
 
-// Wraps one libsumo call: TraCIException -> SumoError(time, vehicle id).
+// Wraps one libsumo call: TraCIException -> SumoError(time, vehicle id); its wall time goes to
+// busy_s_ while timing is on.
 #define CAVG_SUMO_CALL(vehicle_id, ...)           \
+  const CallTimer call_timer(timing_ ? &busy_s_ : nullptr); \
   try {                                           \
     __VA_ARGS__;                                  \
   } catch (const libsumo::TraCIException& e) {    \
@@ -57,6 +76,7 @@ bool LibsumoSession::session_alive() { return g_session_alive.load(); }
 void LibsumoSession::start(const std::vector<std::string>& args) {
   if (args.empty()) throw RuntimeError("LibsumoSession::start: empty argument list");
   static const std::string kNone;
+  const CallTimer call_timer(timing_ ? &busy_s_ : nullptr);
   try {
     if (running_) {
       // Simulation::load restarts libsumo in-process with a new argument list.
@@ -87,6 +107,7 @@ void LibsumoSession::close() {
 
 void LibsumoSession::step() {
   static const std::string kNone;
+  const CallTimer call_timer(timing_ ? &busy_s_ : nullptr);
   try {
     libsumo::Simulation::step();
   } catch (const libsumo::TraCIException& e) {
@@ -96,7 +117,11 @@ void LibsumoSession::step() {
   }
 }
 
-double LibsumoSession::time_s() const { return running_ ? safe_time() : 0.0; }
+double LibsumoSession::time_s() const {
+  if (!running_) return 0.0;
+  const CallTimer call_timer(timing_ ? &busy_s_ : nullptr);
+  return safe_time();
+}
 
 void LibsumoSession::add_vehicle(const VehicleInsert& v) {
   CAVG_SUMO_CALL(v.id, libsumo::Vehicle::add(v.id, v.route_id, v.type_id, "now", v.depart_lane,

@@ -85,6 +85,13 @@ class MultiAgentEnv {
   /// false: CAVs drive with the human model (IDM baseline, before eval.automation_on_s) and the
   /// actions are ignored; true: CAVs obey the actions. Default true.
   virtual void set_cav_control(bool enabled) = 0;
+  /// Benchmarks: turns on (off by default) the measurement of sim_busy_s(). Envs without a
+  /// traffic simulator ignore it.
+  virtual void set_sim_timing(bool enabled) { (void)enabled; }
+  /// Wall time (s) spent inside the traffic simulator's calls (SUMO's step and its getters and
+  /// setters) while timing was on, since construction; the rest of reset()/step() is the env's
+  /// own code. 0 when not measured.
+  virtual double sim_busy_s() const { return 0.0; }
 };
 
 }  // namespace cavg::env

@@ -89,6 +89,8 @@ class SumoMultiAgentEnv final : public MultiAgentEnv {
   /// Default: true unless method.name is idm.
   void set_cav_control(bool enabled) override { cav_control_ = enabled; }
   bool cav_control() const { return cav_control_; }
+  void set_sim_timing(bool enabled) override { sim_->set_timing(enabled); }
+  double sim_busy_s() const override { return sim_->busy_s(); }
 
   /// The network of the current episode.
   double network_length_m() const { return layout_.total_length_m; }

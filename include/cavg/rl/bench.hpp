@@ -23,6 +23,11 @@ struct TrainBenchResult {
   std::int64_t samples = 0;      ///< alive agent samples (units) collected
   double total_s = 0.0;          ///< wall time of rollouts and updates
   double sim_s = 0.0;            ///< inside env.reset() and env.step()
+  double reset_s = 0.0;          ///< inside env.reset() (warm-up included; part of sim_s)
+  double sumo_s = 0.0;           ///< "simulation": inside the traffic simulator's calls during
+                                 ///< env.step() (SUMO's step, getters, setters; part of sim_s)
+  double env_s = 0.0;            ///< "env": env.step()'s own code (observations, adjacency,
+                                 ///< reward, human IDM) = sim_s - reset_s - sumo_s
   double inference_s = 0.0;      ///< act() and the next-state critic pass
   double update_s = 0.0;         ///< GAE and the PPO update
   double collective_s = 0.0;     ///< inside the reducer's collectives during updates (part of update_s)
@@ -30,6 +35,11 @@ struct TrainBenchResult {
   int ranks = 1;                 ///< worker processes
 };
 
+/// The largest of the per-step costs simulation (sumo_s), env (env_s), inference, update and
+/// reset: "simulation", "env", "inference", "update" or "reset".
+const char* largest_cost(const TrainBenchResult& r);
+
+/// Turns on the env's simulator timing (MultiAgentEnv::set_sim_timing) for the run and off after.
 /// With a reducer of K workers: env_steps and samples are summed over the workers, total_s is the
 /// slowest worker's, sim/inference/update seconds are the workers' means, env_steps_per_s is the
 /// group's (summed steps / total_s); every worker gets the same result. ranks = K.

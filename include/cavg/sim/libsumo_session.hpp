@@ -29,6 +29,9 @@ class LibsumoSession final : public TrafficSim {
   double time_s() const override;
   const std::string& version() const override { return version_; }
   const std::vector<std::string>& args() const override { return args_; }
+  /// Timing brackets every libsumo call with two steady_clock reads (about 20-40 ns each).
+  void set_timing(bool enabled) override { timing_ = enabled; }
+  double busy_s() const override { return busy_s_; }
 
   void add_vehicle(const VehicleInsert& v) override;
   double speed_mps(const std::string& id) override;
@@ -54,6 +57,8 @@ class LibsumoSession final : public TrafficSim {
 
  private:
   bool running_ = false;
+  bool timing_ = false;
+  mutable double busy_s_ = 0.0;  ///< also accumulated by the const time_s()
   std::string version_;
   std::vector<std::string> args_;
 };

@@ -37,6 +37,14 @@ class TrafficSim {
   /// The exact argument list of the last start().
   virtual const std::vector<std::string>& args() const = 0;
 
+  // --- timing (benchmarks) ------------------------------------------------------------------
+  /// Turns on or off the accumulation of busy_s() (off by default, so the calls cost no clock
+  /// reads). Implementations that do not measure ignore it.
+  virtual void set_timing(bool enabled) { (void)enabled; }
+  /// Wall time (s) spent inside the simulator's calls (every call of this interface, step()
+  /// included) while timing was on, since construction; 0 when not measured.
+  virtual double busy_s() const { return 0.0; }
+
   // --- vehicles -----------------------------------------------------------------------------
   virtual void add_vehicle(const VehicleInsert& v) = 0;
   virtual double speed_mps(const std::string& id) = 0;

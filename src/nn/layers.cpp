@@ -30,6 +30,28 @@ void gemm_rows(Dst& dst, const Lhs& lhs, const Rhs& rhs, bool accumulate) {
   }
 }
 
+// dst = lhs * rhs + bias (bias: 1 x cols, broadcast over the rows), panel by panel. The bias is
+// written first and the product accumulated onto it: Eigen's `dst = lhs * rhs` would zero dst
+// before accumulating and the bias would be a third pass over it. Eigen's kernel adds each
+// depth block's sum to dst in one rounding, so while the depth fits one block (kc >= 152 floats
+// on AVX-512, more on narrower ISAs; the layers here have depth <= 128) the result is
+// bit-identical to (lhs * rhs) + bias. A single output column is a matrix-vector product that
+// accumulates into dst column by column, so it keeps the separate bias pass.
+template <typename Dst, typename Lhs, typename Rhs>
+void gemm_rows_bias(Dst& dst, const Lhs& lhs, const Rhs& rhs, const Mat& bias) {
+  if (dst.cols() == 1) {
+    gemm_rows(dst, lhs, rhs, false);
+    dst.array() += bias(0, 0);
+    return;
+  }
+  const Eigen::Index n = lhs.rows();
+  for (Eigen::Index r0 = 0; r0 < n; r0 += kPanelRows) {
+    const Eigen::Index m = std::min(kPanelRows, n - r0);
+    dst.middleRows(r0, m).rowwise() = bias.row(0);
+    dst.middleRows(r0, m).noalias() += lhs.middleRows(r0, m) * rhs;
+  }
+}
+
 // grad += a^T b, with a (N x p) and b (N x q) split along the batch dimension N.
 template <typename A, typename B>
 void gemm_at_b_acc(Mat& grad, const A& a, const B& b) {
@@ -115,12 +137,16 @@ Linear::Linear(ParamStore& store, const std::string& name, int in_dim, int out_d
   init_weight(*w_, in_dim, init_gain, rng);
 }
 
+void Linear::bind_params(ParamStore& store) {
+  w_ = &store.same_as(*w_);
+  b_ = &store.same_as(*b_);
+}
+
 const Mat& Linear::forward(const Eigen::Ref<const Mat>& x) {
   eigen_assert(x.cols() == in_dim_);
   x_ = x;
   y_.resize(x.rows(), out_dim_);
-  gemm_rows(y_, x_, w_->value, false);
-  y_.rowwise() += b_->value.row(0);
+  gemm_rows_bias(y_, x_, w_->value, b_->value);
   return y_;
 }
 
@@ -161,6 +187,11 @@ GraphConv::GraphConv(ParamStore& store, const std::string& name, int in_dim, int
   init_weight(*w_, 2 * in_dim, 1.0f, rng);
 }
 
+void GraphConv::bind_params(ParamStore& store) {
+  w_ = &store.same_as(*w_);
+  b_ = &store.same_as(*b_);
+}
+
 const Mat& GraphConv::forward(const Eigen::Ref<const Mat>& h, const Eigen::Ref<const MatI>& nbr_idx,
                               const Eigen::Ref<const Mat>& nbr_w) {
   const Eigen::Index n = h.rows(), kk = nbr_idx.cols(), d = in_dim_;
@@ -193,8 +224,7 @@ const Mat& GraphConv::forward(const Eigen::Ref<const Mat>& h, const Eigen::Ref<c
     for (Eigen::Index t = 0; t < d; ++t) zi[d + t] = zi[t] * inv;
   }
   out_.resize(n, out_dim_);
-  gemm_rows(out_, z_, w_->value, false);
-  out_.rowwise() += b_->value.row(0);
+  gemm_rows_bias(out_, z_, w_->value, b_->value);
   apply_activation(act_, out_, out_);
   zero_absent_rows(out_, present_);
   return out_;
@@ -369,6 +399,12 @@ void attention_rows_backward(Eigen::Index hd_dyn, Eigen::Index nh, const RowMatI
 
 }  // namespace
 
+void MultiHeadAttention::bind_params(ParamStore& store) {
+  wqkv_ = &store.same_as(*wqkv_);
+  wo_ = &store.same_as(*wo_);
+  bo_ = &store.same_as(*bo_);
+}
+
 const Mat& MultiHeadAttention::forward(const Eigen::Ref<const Mat>& h,
                                        const Eigen::Ref<const MatI>& nbr_idx) {
   const Eigen::Index n = h.rows(), kk = nbr_idx.cols();
@@ -390,8 +426,7 @@ const Mat& MultiHeadAttention::forward(const Eigen::Ref<const Mat>& h,
     default: attention_rows_forward<0>(hd, nh, idx_, present_, qkv_, phi_, o_); break;
   }
   out_.resize(n, out_dim_);
-  gemm_rows(out_, o_, wo_->value, false);
-  out_.rowwise() += bo_->value.row(0);
+  gemm_rows_bias(out_, o_, wo_->value, bo_->value);
   zero_absent_rows(out_, present_);
   return out_;
 }

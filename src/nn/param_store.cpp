@@ -35,6 +35,14 @@ Param& ParamStore::get(const std::string& name) {
   throw std::out_of_range("ParamStore::get: no parameter named '" + name + "'");
 }
 
+Param& ParamStore::same_as(const Param& p) {
+  if (!contains(p.name)) throw std::invalid_argument("ParamStore::same_as: no parameter '" + p.name + "'");
+  Param& q = get(p.name);
+  if (q.value.rows() != p.value.rows() || q.value.cols() != p.value.cols())
+    throw std::invalid_argument("ParamStore::same_as: parameter '" + p.name + "' has another shape");
+  return q;
+}
+
 const Param& ParamStore::get(const std::string& name) const {
   return const_cast<ParamStore*>(this)->get(name);
 }

@@ -79,6 +79,13 @@ void CavgTrunk::backward(const Eigen::Ref<const Mat>& d_out) {
   enc0_.backward(d_e0_, /*need_dx=*/false);
 }
 
+void CavgTrunk::bind_params(ParamStore& store) {
+  enc0_.bind_params(store);
+  enc1_.bind_params(store);
+  gcn_.bind_params(store);
+  if (att_) att_->bind_params(store);
+}
+
 std::string CavgTrunk::architecture() const {
   const CavgTrunkSettings& s = settings_;
   return "cavg_trunk(obs=" + std::to_string(s.obs_dim) + ",enc=" +
@@ -134,6 +141,10 @@ const Mat& MlpTrunk::backward(const Eigen::Ref<const Mat>& d_out, bool need_dx) 
     activation_backward(settings_.activation, act_out_[l - 1], dx, d_);
   }
   return d_;  // unreachable: layers >= 1
+}
+
+void MlpTrunk::bind_params(ParamStore& store) {
+  for (Linear& l : lin_) l.bind_params(store);
 }
 
 std::string MlpTrunk::architecture() const {

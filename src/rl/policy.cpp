@@ -47,47 +47,49 @@ class MultiAgentBase : public ActorCritic {
   nn::ParamStore& params() override { return store_; }
   float log_std_mean() const override { return pi_->log_std().mean(); }
 
+  using ActorCritic::values;
+
   void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result) override {
     const int n = dims_.max_agents;
-    load_frame(out);
-    const Mat& h = actor_forward();
-    const Mat& mean = pi_->forward(h);
+    load_frame(FrameInputs::of(out));
+    const Mat& h = actor_forward(kFrame);
+    const Mat& mean = pi_frame_->forward(h);
     act_.resize(n, 1);
     if (rng != nullptr) {
-      pi_->sample(*rng, act_);
+      pi_frame_->sample(*rng, act_);
     } else {
       act_ = mean;
     }
-    lp_.resize(n, 1);
-    pi_->log_prob(act_, lp_);
-    const Mat& v = critic_forward();
+    lp_frame_.resize(n, 1);
+    pi_frame_->log_prob(act_, lp_frame_);
+    const Mat& v = critic_forward(kFrame);
     result.actions = act_.col(0);
     result.log_prob.resize(n);
     result.value.resize(n);
     for (int i = 0; i < n; ++i) {
       const bool alive = out.alive(i) > 0.5f;
-      result.log_prob(i) = alive ? lp_(i, 0) : 0.0f;
+      result.log_prob(i) = alive ? lp_frame_(i, 0) : 0.0f;
       result.value(i) = alive ? v(i, 0) : 0.0f;
     }
   }
 
-  void values(const env::EnvOutput& out, VectorXf& value) override {
-    load_frame(out);
-    const Mat& v = critic_forward();
+  void values(const FrameInputs& in, VectorXf& value) override {
+    load_frame(in);
+    const Mat& v = critic_forward(kFrame);
     value.resize(dims_.max_agents);
-    for (int i = 0; i < dims_.max_agents; ++i) value(i) = out.alive(i) > 0.5f ? v(i, 0) : 0.0f;
+    for (int i = 0; i < dims_.max_agents; ++i) value(i) = (*in.alive)(i) > 0.5f ? v(i, 0) : 0.0f;
   }
 
   void evaluate(const FrameBatch& b, EvalOutput& result) override {
     const Eigen::Index n = b.obs.rows();
     load_batch(b);
-    const Mat& h = actor_forward();
+    const Mat& h = actor_forward(kBatch);
     pi_->forward(h);
     lp_.resize(n, 1);
     pi_->log_prob(b.actions, lp_);
     result.log_prob = lp_.col(0);
     result.entropy.setConstant(n, pi_->entropy());
-    const Mat& v = critic_forward();
+    const Mat& v = critic_forward(kBatch);
     result.value = v.col(0);
   }
 
@@ -103,20 +105,23 @@ class MultiAgentBase : public ActorCritic {
   }
 
  protected:
+  /// Which layer objects run: the minibatch ones (evaluate/backward) or the single-frame ones
+  /// (act/values), which share the parameters but keep their own buffers.
+  enum Pass { kBatch = 0, kFrame = 1 };
   /// Fills the per-row inputs from one env frame.
-  virtual void load_frame(const env::EnvOutput& out) = 0;
+  virtual void load_frame(const FrameInputs& in) = 0;
   virtual void load_batch(const FrameBatch& b) = 0;
-  virtual const Mat& actor_forward() = 0;
+  virtual const Mat& actor_forward(Pass pass) = 0;
   virtual void actor_backward(const Mat& dx) = 0;
   /// Critic trunk + value head forward on the loaded inputs.
-  virtual const Mat& critic_forward() = 0;
+  virtual const Mat& critic_forward(Pass pass) = 0;
   virtual void critic_backward(const Mat& dx) = 0;
 
   env::EnvDims dims_;
   nn::ParamStore store_;
-  std::unique_ptr<nn::GaussianHead> pi_;
-  std::unique_ptr<nn::ValueHead> vhead_;
-  Mat act_, lp_, d_lp_, d_v_;
+  std::unique_ptr<nn::GaussianHead> pi_, pi_frame_;
+  std::unique_ptr<nn::ValueHead> vhead_, vhead_frame_;
+  Mat act_, lp_, lp_frame_, d_lp_, d_v_;
 };
 
 class CavgPolicy final : public MultiAgentBase {
@@ -136,6 +141,20 @@ class CavgPolicy final : public MultiAgentBase {
                                              head_settings(cfg, dims, 1), rng);
     critic_ = std::make_unique<nn::CavgTrunk>(store_, "critic", ts, rng);
     vhead_ = std::make_unique<nn::ValueHead>(store_, "critic.v", critic_->out_dim(), rng);
+    // The single-frame copies: built in a scratch store (their initial values are discarded),
+    // then bound to the parameters above.
+    nn::ParamStore scratch;
+    std::mt19937_64 scratch_rng(0);
+    actor_frame_ = std::make_unique<nn::CavgTrunk>(scratch, "actor", ts, scratch_rng);
+    pi_frame_ = std::make_unique<nn::GaussianHead>(scratch, "actor.pi", actor_->out_dim(),
+                                                   head_settings(cfg, dims, 1), scratch_rng);
+    critic_frame_ = std::make_unique<nn::CavgTrunk>(scratch, "critic", ts, scratch_rng);
+    vhead_frame_ =
+        std::make_unique<nn::ValueHead>(scratch, "critic.v", critic_->out_dim(), scratch_rng);
+    actor_frame_->bind_params(store_);
+    pi_frame_->bind_params(store_);
+    critic_frame_->bind_params(store_);
+    vhead_frame_->bind_params(store_);
   }
   std::string architecture() const override {
     // The CAVG parameters do not depend on the number of agents, neighbour slots or action
@@ -145,13 +164,13 @@ class CavgPolicy final : public MultiAgentBase {
   }
 
  protected:
-  void load_frame(const env::EnvOutput& out) override {
+  void load_frame(const FrameInputs& in) override {
     const int n = dims_.max_agents, k = dims_.neighbor_slots();
     obs_.resize(n, dims_.obs_dim);
-    obs_ = out.obs;
+    obs_ = *in.obs;
     idx_.resize(n, k);
     w_.resize(n, k);
-    slots_to_rows(out.alive, out.nbr_idx, out.nbr_w, 0, idx_, w_);
+    slots_to_rows(*in.alive, *in.nbr_idx, *in.nbr_w, 0, idx_, w_);
     src_obs_ = &obs_;
     src_idx_ = &idx_;
     src_w_ = &w_;
@@ -161,15 +180,20 @@ class CavgPolicy final : public MultiAgentBase {
     src_idx_ = &b.nbr_idx;
     src_w_ = &b.nbr_w;
   }
-  const Mat& actor_forward() override { return actor_->forward(*src_obs_, *src_idx_, *src_w_); }
+  const Mat& actor_forward(Pass pass) override {
+    nn::CavgTrunk& t = pass == kFrame ? *actor_frame_ : *actor_;
+    return t.forward(*src_obs_, *src_idx_, *src_w_);
+  }
   void actor_backward(const Mat& dx) override { actor_->backward(dx); }
-  const Mat& critic_forward() override {
+  const Mat& critic_forward(Pass pass) override {
+    if (pass == kFrame)
+      return vhead_frame_->forward(critic_frame_->forward(*src_obs_, *src_idx_, *src_w_));
     return vhead_->forward(critic_->forward(*src_obs_, *src_idx_, *src_w_));
   }
   void critic_backward(const Mat& dx) override { critic_->backward(dx); }
 
  private:
-  std::unique_ptr<nn::CavgTrunk> actor_, critic_;
+  std::unique_ptr<nn::CavgTrunk> actor_, critic_, actor_frame_, critic_frame_;
   Mat obs_, w_;
   MatI idx_;
   const Mat* src_obs_ = nullptr;
@@ -193,6 +217,19 @@ class MappoPolicy final : public MultiAgentBase {
     cs.in_dim = dims.obs_dim + dims.central_obs_dim();
     critic_ = std::make_unique<nn::MlpTrunk>(store_, "critic", cs, rng);
     vhead_ = std::make_unique<nn::ValueHead>(store_, "critic.v", critic_->out_dim(), rng);
+    // Single-frame copies bound to the same parameters (as in CavgPolicy).
+    nn::ParamStore scratch;
+    std::mt19937_64 scratch_rng(0);
+    actor_frame_ = std::make_unique<nn::MlpTrunk>(scratch, "actor", as, scratch_rng);
+    pi_frame_ = std::make_unique<nn::GaussianHead>(scratch, "actor.pi", actor_->out_dim(),
+                                                   head_settings(cfg, dims, 1), scratch_rng);
+    critic_frame_ = std::make_unique<nn::MlpTrunk>(scratch, "critic", cs, scratch_rng);
+    vhead_frame_ =
+        std::make_unique<nn::ValueHead>(scratch, "critic.v", critic_->out_dim(), scratch_rng);
+    actor_frame_->bind_params(store_);
+    pi_frame_->bind_params(store_);
+    critic_frame_->bind_params(store_);
+    vhead_frame_->bind_params(store_);
   }
   std::string architecture() const override {
     return dims_string("mappo", dims_) + "|actor:" + actor_->architecture() +
@@ -200,13 +237,13 @@ class MappoPolicy final : public MultiAgentBase {
   }
 
  protected:
-  void load_frame(const env::EnvOutput& out) override {
+  void load_frame(const FrameInputs& in) override {
     const int n = dims_.max_agents, od = dims_.obs_dim, cd = dims_.central_obs_dim();
     obs_.resize(n, od);
-    obs_ = out.obs;
-    cin_.resize(n, od + cd);
-    cin_.leftCols(od) = obs_;
-    for (int i = 0; i < n; ++i) cin_.block(i, od, 1, cd) = out.central_obs.row(0);
+    obs_ = *in.obs;
+    cin_frame_.resize(n, od + cd);
+    cin_frame_.leftCols(od) = obs_;
+    for (int i = 0; i < n; ++i) cin_frame_.block(i, od, 1, cd) = in.central_obs->row(0);
     src_obs_ = &obs_;
   }
   void load_batch(const FrameBatch& b) override {
@@ -217,14 +254,19 @@ class MappoPolicy final : public MultiAgentBase {
     for (int i = 0; i < n; ++i) cin_.block(i, od, 1, cd) = b.central_obs.row(i / a);
     src_obs_ = &b.obs;
   }
-  const Mat& actor_forward() override { return actor_->forward(*src_obs_); }
+  const Mat& actor_forward(Pass pass) override {
+    return (pass == kFrame ? *actor_frame_ : *actor_).forward(*src_obs_);
+  }
   void actor_backward(const Mat& dx) override { actor_->backward(dx, false); }
-  const Mat& critic_forward() override { return vhead_->forward(critic_->forward(cin_)); }
+  const Mat& critic_forward(Pass pass) override {
+    if (pass == kFrame) return vhead_frame_->forward(critic_frame_->forward(cin_frame_));
+    return vhead_->forward(critic_->forward(cin_));
+  }
   void critic_backward(const Mat& dx) override { critic_->backward(dx, false); }
 
  private:
-  std::unique_ptr<nn::MlpTrunk> actor_, critic_;
-  Mat obs_, cin_;
+  std::unique_ptr<nn::MlpTrunk> actor_, critic_, actor_frame_, critic_frame_;
+  Mat obs_, cin_, cin_frame_;
   const Mat* src_obs_ = nullptr;
 };
 
@@ -277,9 +319,11 @@ class CentralPolicy final : public ActorCritic {
     result.value(0) = v(0, 0);
   }
 
-  void values(const env::EnvOutput& out, VectorXf& value) override {
+  using ActorCritic::values;
+
+  void values(const FrameInputs& in, VectorXf& value) override {
     x_.resize(1, dims_.central_obs_dim());
-    x_ = out.central_obs;
+    x_ = *in.central_obs;
     const Mat& v = vhead_->forward(critic_->forward(x_));
     value.resize(1);
     value(0) = v(0, 0);

@@ -75,12 +75,14 @@ std::vector<run::EpisodeMetrics> OnPolicyRunner::collect(int first_episode, int 
         nv_.setZero();
       } else {
         // V(s_(t+1)) with the graph of s_t held fixed: agents present at both steps only.
+        // A view: s_(t+1)'s observations with s_t's graph, nothing copied but the alive mask.
         t0 = Clock::now();
-        next_in_ = nx;
-        next_in_.alive = cur_.alive.cwiseProduct(nx.alive);
-        next_in_.nbr_idx = cur_.nbr_idx;
-        next_in_.nbr_w = cur_.nbr_w;
-        policy_->values(next_in_, nv_);
+        next_alive_ = cur_.alive.cwiseProduct(nx.alive);
+        FrameInputs next_in = FrameInputs::of(nx);
+        next_in.alive = &next_alive_;
+        next_in.nbr_idx = &cur_.nbr_idx;
+        next_in.nbr_w = &cur_.nbr_w;
+        policy_->values(next_in, nv_);
         inference_s += seconds_since(t0);
       }
       buffer_->set_outcome(frame, nx.reward * static_cast<float>(cfg_.train.reward_scale), end, nv_, next_mask_);

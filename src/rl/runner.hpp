@@ -53,9 +53,9 @@ class OnPolicyRunner {
   std::unique_ptr<PpoLearner> learner_;
   std::unique_ptr<RolloutBuffer> buffer_;
   std::mt19937_64 act_rng_;
-  env::EnvOutput cur_, next_in_;
+  env::EnvOutput cur_;
   ActOutput act_;
-  Eigen::VectorXf applied_, umask_, next_mask_, nv_;
+  Eigen::VectorXf applied_, umask_, next_mask_, nv_, next_alive_;
 };
 
 }  // namespace cavg::rl

@@ -46,6 +46,11 @@ class GaussianHead {
   /// Adds d(loss)/d(log_std) (1 x action_dim) to the log_std gradient.
   void add_log_std_grad(const Eigen::Ref<const RowVec>& d_log_std);
   int action_dim() const { return settings_.action_dim; }
+  /// Re-points the head at the same-named parameters of `store` (see Linear::bind_params).
+  void bind_params(ParamStore& store) {
+    lin_.bind_params(store);
+    log_std_ = &store.same_as(*log_std_);
+  }
 
  private:
   GaussianHeadSettings settings_;
@@ -66,6 +71,8 @@ class ValueHead {
   const Mat& backward(const Eigen::Ref<const Mat>& dv, bool need_dx = true) {
     return lin_.backward(dv, need_dx);
   }
+  /// Re-points the head at the same-named parameters of `store` (see Linear::bind_params).
+  void bind_params(ParamStore& store) { lin_.bind_params(store); }
 
  private:
   Linear lin_;

@@ -40,6 +40,10 @@ class Linear {
   int out_dim() const { return out_dim_; }
   Param& weight() { return *w_; }
   Param& bias() { return *b_; }
+  /// Re-points the layer at the same-named parameters of `store` (same shapes, else
+  /// std::invalid_argument): a second layer object with its own buffers (e.g. for single-frame
+  /// inference beside minibatch training) then shares the parameters of the first.
+  void bind_params(ParamStore& store);
 
  private:
   int in_dim_, out_dim_;
@@ -77,6 +81,10 @@ class GraphConv {
   const Mat& backward(const Eigen::Ref<const Mat>& dy, bool need_dh = true);
   int in_dim() const { return in_dim_; }
   int out_dim() const { return out_dim_; }
+  /// Re-points the layer at the same-named parameters of `store` (same shapes, else
+  /// std::invalid_argument): a second layer object with its own buffers (e.g. for single-frame
+  /// inference beside minibatch training) then shares the parameters of the first.
+  void bind_params(ParamStore& store);
 
  private:
   int in_dim_, out_dim_;
@@ -113,6 +121,10 @@ class MultiHeadAttention {
   int in_dim() const { return in_dim_; }
   int out_dim() const { return out_dim_; }
   int heads() const { return heads_; }
+  /// Re-points the layer at the same-named parameters of `store` (same shapes, else
+  /// std::invalid_argument): a second layer object with its own buffers (e.g. for single-frame
+  /// inference beside minibatch training) then shares the parameters of the first.
+  void bind_params(ParamStore& store);
 
  private:
   int in_dim_, model_dim_, heads_, head_dim_, out_dim_;

@@ -34,6 +34,10 @@ class ParamStore {
   Param& get(const std::string& name);
   const Param& get(const std::string& name) const;
   bool contains(const std::string& name) const;
+  /// The parameter of this store with the name and shape of `p` (a parameter of another store
+  /// with the same layout); std::invalid_argument when it is missing or shaped differently. Used
+  /// by the layers' bind_params().
+  Param& same_as(const Param& p);
 
   std::size_t size() const { return params_.size(); }
   Param& at(std::size_t i) { return *params_[i]; }

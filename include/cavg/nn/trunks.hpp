@@ -40,6 +40,8 @@ class CavgTrunk {
   std::string architecture() const;
   /// GEMM FLOPs of one forward+backward per sample (2 m n k per product, m = 1).
   double gemm_flops_per_sample() const;
+  /// Re-points every layer at the same-named parameters of `store` (see Linear::bind_params).
+  void bind_params(ParamStore& store);
 
  private:
   CavgTrunkSettings settings_;
@@ -69,6 +71,8 @@ class MlpTrunk {
   const Mat& backward(const Eigen::Ref<const Mat>& d_out, bool need_dx = false);
   int out_dim() const { return settings_.hidden; }
   std::string architecture() const;
+  /// Re-points every layer at the same-named parameters of `store` (see Linear::bind_params).
+  void bind_params(ParamStore& store);
 
  private:
   MlpTrunkSettings settings_;

@@ -36,6 +36,20 @@ struct FrameBatch {
   void resize(const env::EnvDims& dims, int frames);
 };
 
+/// Non-owning view of the inputs of one frame that a policy reads (shapes as in env::EnvOutput).
+/// Lets a caller combine parts of different outputs (e.g. the observations of s_(t+1) with the
+/// graph of s_t) without copying them.
+struct FrameInputs {
+  const env::RowMatXf* obs = nullptr;          ///< (max_agents x obs_dim)
+  const env::RowMatXf* central_obs = nullptr;  ///< (1 x central_obs_dim)
+  const Eigen::VectorXf* alive = nullptr;      ///< (max_agents)
+  const env::RowMatXi* nbr_idx = nullptr;      ///< (max_agents x K) agent slots
+  const env::RowMatXf* nbr_w = nullptr;        ///< (max_agents x K)
+  static FrameInputs of(const env::EnvOutput& out) {
+    return {&out.obs, &out.central_obs, &out.alive, &out.nbr_idx, &out.nbr_w};
+  }
+};
+
 /// Result of act() for one frame.
 struct ActOutput {
   Eigen::VectorXf actions;   ///< (max_agents) unclipped sample, or the mean when deterministic
@@ -51,7 +65,9 @@ struct EvalOutput {
 };
 
 /// Shared-parameter actor-critic. One ParamStore holds actor and critic (one optimiser, one loss).
-/// Not thread-safe: forward/backward reuse internal buffers.
+/// Not thread-safe: forward/backward reuse internal buffers. The multi-agent policies run act()
+/// and values() (one frame) on their own layer objects bound to the same parameters, so the
+/// minibatch-sized buffers of evaluate()/backward() are never resized by the rollout in between.
 class ActorCritic {
  public:
   virtual ~ActorCritic() = default;
@@ -65,7 +81,11 @@ class ActorCritic {
   /// action of their (zero) observation; the env ignores them. out.nbr_idx holds agent slots.
   virtual void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result) = 0;
   /// Critic values only (units_per_frame) of one env output (graph taken from out.nbr_idx/nbr_w).
-  virtual void values(const env::EnvOutput& out, Eigen::VectorXf& value) = 0;
+  void values(const env::EnvOutput& out, Eigen::VectorXf& value) {
+    values(FrameInputs::of(out), value);
+  }
+  /// The same on a view of one frame's inputs (every pointer set).
+  virtual void values(const FrameInputs& in, Eigen::VectorXf& value) = 0;
   /// Forward of actor and critic over a minibatch (caches for backward()).
   virtual void evaluate(const FrameBatch& batch, EvalOutput& result) = 0;
   /// Backward of the last evaluate(): d(loss)/d(log_prob), d(loss)/d(value), d(loss)/d(entropy),

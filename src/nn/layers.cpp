@@ -290,7 +290,7 @@ namespace {
 template <int HD>
 void attention_rows_forward(Eigen::Index hd_dyn, Eigen::Index nh, const RowMatI& idx,
                             const Eigen::VectorXf& present, const RowMat& qkv, RowMat& phi_m,
-                            RowMat& o_m) {
+                            RowMat& o_m, float* mx, float* sum) {
   const Eigen::Index hd = HD > 0 ? HD : hd_dyn;
   const Eigen::Index a = nh * hd, row = 3 * a, kk = idx.cols(), n = idx.rows();
   const float scale = 1.0f / std::sqrt(static_cast<float>(hd));
@@ -309,22 +309,32 @@ void attention_rows_forward(Eigen::Index hd_dyn, Eigen::Index nh, const RowMatI&
         phi[k * nh + hh] = s * scale;
       }
     }
+    // Softmax over the valid slots of each head, slots outer and heads inner (phi's heads are
+    // contiguous per slot, so the max, sum and scaling loops run over contiguous memory; each
+    // head still sums its slots in ascending order).
     for (Eigen::Index hh = 0; hh < nh; ++hh) {
-      float mx = -std::numeric_limits<float>::infinity();
-      for (Eigen::Index k = 0; k < kk; ++k) {
-        if (slots[k] >= 0) mx = std::max(mx, phi[k * nh + hh]);
+      mx[hh] = -std::numeric_limits<float>::infinity();
+      sum[hh] = 0.0f;
+    }
+    for (Eigen::Index k = 0; k < kk; ++k) {
+      if (slots[k] < 0) continue;
+      const float* pk = phi + k * nh;
+      for (Eigen::Index hh = 0; hh < nh; ++hh) mx[hh] = std::max(mx[hh], pk[hh]);
+    }
+    for (Eigen::Index k = 0; k < kk; ++k) {
+      if (slots[k] < 0) continue;
+      float* pk = phi + k * nh;
+      for (Eigen::Index hh = 0; hh < nh; ++hh) {
+        const float e = std::exp(pk[hh] - mx[hh]);
+        pk[hh] = e;
+        sum[hh] += e;
       }
-      float sum = 0.0f;
-      for (Eigen::Index k = 0; k < kk; ++k) {
-        if (slots[k] < 0) continue;
-        const float e = std::exp(phi[k * nh + hh] - mx);
-        phi[k * nh + hh] = e;
-        sum += e;
-      }
-      const float inv = 1.0f / sum;
-      for (Eigen::Index k = 0; k < kk; ++k) {
-        if (slots[k] >= 0) phi[k * nh + hh] *= inv;
-      }
+    }
+    for (Eigen::Index hh = 0; hh < nh; ++hh) sum[hh] = 1.0f / sum[hh];
+    for (Eigen::Index k = 0; k < kk; ++k) {
+      if (slots[k] < 0) continue;
+      float* pk = phi + k * nh;
+      for (Eigen::Index hh = 0; hh < nh; ++hh) pk[hh] *= sum[hh];
     }
     float* oi = o_m.data() + i * a;
     for (Eigen::Index k = 0; k < kk; ++k) {
@@ -340,11 +350,12 @@ void attention_rows_forward(Eigen::Index hd_dyn, Eigen::Index nh, const RowMatI&
 }
 
 // Backward of attention_rows_forward: from dO (N x a) to dQKV (N x 3a, zeroed by the caller).
-// `ds` is scratch of kk * nh floats.
+// `ds` is scratch of kk * nh floats, `c` of nh floats.
 template <int HD>
 void attention_rows_backward(Eigen::Index hd_dyn, Eigen::Index nh, const RowMatI& idx,
                              const Eigen::VectorXf& present, const RowMat& qkv,
-                             const RowMat& phi_m, const RowMat& do_m, RowMat& dqkv, float* ds) {
+                             const RowMat& phi_m, const RowMat& do_m, RowMat& dqkv, float* ds,
+                             float* c) {
   const Eigen::Index hd = HD > 0 ? HD : hd_dyn;
   const Eigen::Index a = nh * hd, row = 3 * a, kk = idx.cols(), n = idx.rows();
   const float scale = 1.0f / std::sqrt(static_cast<float>(hd));
@@ -371,15 +382,20 @@ void attention_rows_backward(Eigen::Index hd_dyn, Eigen::Index nh, const RowMatI
         ds[k * nh + hh] = s;
       }
     }
-    // Softmax backward: d(score) = phi (d(phi) - sum phi d(phi)), times the 1/sqrt(d) scale.
-    for (Eigen::Index hh = 0; hh < nh; ++hh) {
-      float c = 0.0f;
-      for (Eigen::Index k = 0; k < kk; ++k) {
-        if (slots[k] >= 0) c += phi[k * nh + hh] * ds[k * nh + hh];
-      }
-      for (Eigen::Index k = 0; k < kk; ++k) {
-        if (slots[k] >= 0) ds[k * nh + hh] = scale * phi[k * nh + hh] * (ds[k * nh + hh] - c);
-      }
+    // Softmax backward: d(score) = phi (d(phi) - sum phi d(phi)), times the 1/sqrt(d) scale
+    // (slots outer, heads inner, as in the forward; each head sums its slots in order).
+    for (Eigen::Index hh = 0; hh < nh; ++hh) c[hh] = 0.0f;
+    for (Eigen::Index k = 0; k < kk; ++k) {
+      if (slots[k] < 0) continue;
+      const float* pk = phi + k * nh;
+      const float* dk = ds + k * nh;
+      for (Eigen::Index hh = 0; hh < nh; ++hh) c[hh] += pk[hh] * dk[hh];
+    }
+    for (Eigen::Index k = 0; k < kk; ++k) {
+      if (slots[k] < 0) continue;
+      const float* pk = phi + k * nh;
+      float* dk = ds + k * nh;
+      for (Eigen::Index hh = 0; hh < nh; ++hh) dk[hh] = scale * pk[hh] * (dk[hh] - c[hh]);
     }
     for (Eigen::Index k = 0; k < kk; ++k) {
       const int j = slots[k];
@@ -418,12 +434,15 @@ const Mat& MultiHeadAttention::forward(const Eigen::Ref<const Mat>& h,
   gemm_rows(qkv_, h_, wqkv_->value, false);
   phi_.setZero(n, kk * nh);
   o_.setZero(n, a);
+  softmax_scratch_.resize(2 * nh);  // per-row max, then sum, of each head
+  float* mx = softmax_scratch_.data();
+  float* sum = softmax_scratch_.data() + nh;
   switch (hd) {
-    case 4: attention_rows_forward<4>(hd, nh, idx_, present_, qkv_, phi_, o_); break;
-    case 8: attention_rows_forward<8>(hd, nh, idx_, present_, qkv_, phi_, o_); break;
-    case 16: attention_rows_forward<16>(hd, nh, idx_, present_, qkv_, phi_, o_); break;
-    case 32: attention_rows_forward<32>(hd, nh, idx_, present_, qkv_, phi_, o_); break;
-    default: attention_rows_forward<0>(hd, nh, idx_, present_, qkv_, phi_, o_); break;
+    case 4: attention_rows_forward<4>(hd, nh, idx_, present_, qkv_, phi_, o_, mx, sum); break;
+    case 8: attention_rows_forward<8>(hd, nh, idx_, present_, qkv_, phi_, o_, mx, sum); break;
+    case 16: attention_rows_forward<16>(hd, nh, idx_, present_, qkv_, phi_, o_, mx, sum); break;
+    case 32: attention_rows_forward<32>(hd, nh, idx_, present_, qkv_, phi_, o_, mx, sum); break;
+    default: attention_rows_forward<0>(hd, nh, idx_, present_, qkv_, phi_, o_, mx, sum); break;
   }
   out_.resize(n, out_dim_);
   gemm_rows_bias(out_, o_, wo_->value, bo_->value);
@@ -442,14 +461,15 @@ const Mat& MultiHeadAttention::backward(const Eigen::Ref<const Mat>& dy, bool ne
   do_.resize(n, a);
   gemm_rows(do_, dy_, wo_->value.transpose(), false);
   dqkv_.setZero(n, 3 * a);
-  ds_.resize(kk * nh);
+  ds_.resize(kk * nh + nh);
   float* ds = ds_.data();
+  float* c = ds_.data() + kk * nh;
   switch (hd) {
-    case 4: attention_rows_backward<4>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds); break;
-    case 8: attention_rows_backward<8>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds); break;
-    case 16: attention_rows_backward<16>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds); break;
-    case 32: attention_rows_backward<32>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds); break;
-    default: attention_rows_backward<0>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds); break;
+    case 4: attention_rows_backward<4>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds, c); break;
+    case 8: attention_rows_backward<8>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds, c); break;
+    case 16: attention_rows_backward<16>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds, c); break;
+    case 32: attention_rows_backward<32>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds, c); break;
+    default: attention_rows_backward<0>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds, c); break;
   }
   gemm_at_b_acc(wqkv_->grad, h_, dqkv_);
   if (need_dh) {

@@ -136,7 +136,8 @@ class MultiHeadAttention {
   Mat h_;
   RowMat qkv_, phi_, o_, do_, dqkv_;
   Mat out_, dy_, dh_;
-  Eigen::VectorXf ds_;  // (K * heads) per-row scratch
+  Eigen::VectorXf ds_;  // ((K + 1) * heads) per-row scratch of backward
+  Eigen::VectorXf softmax_scratch_;  // (2 * heads) per-row scratch of forward
 };
 
 }  // namespace cavg::nn

@@ -1,5 +1,6 @@
 #include "cavg/nn/trunks.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 
@@ -39,10 +40,79 @@ CavgTrunk::CavgTrunk(ParamStore& store, const std::string& prefix,
 const Mat& CavgTrunk::forward(const Eigen::Ref<const Mat>& obs,
                               const Eigen::Ref<const MatI>& nbr_idx,
                               const Eigen::Ref<const Mat>& nbr_w) {
-  const Eigen::Index n = obs.rows();
-  if (nbr_idx.rows() != n || nbr_w.rows() != n) {
+  const Eigen::Index n = obs.rows(), kk = nbr_idx.cols();
+  if (nbr_idx.rows() != n || nbr_w.rows() != n || nbr_w.cols() != kk) {
     throw std::invalid_argument("CavgTrunk::forward: obs and graph inputs have different rows");
   }
+  // Absent rows (dead agent slots, padding frames) output zeros and pass no gradient, so the
+  // layers run on the present rows only, packed into a compact batch with remapped indices.
+  compact_ = false;
+  rows_.clear();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (nbr_idx(i, 0) >= 0) rows_.push_back(static_cast<int>(i));
+  }
+  const Eigen::Index np = static_cast<Eigen::Index>(rows_.size());
+  if (np < n) {
+    pos_.assign(n, -1);
+    for (Eigen::Index c = 0; c < np; ++c) pos_[rows_[c]] = static_cast<int>(c);
+    // Exactly equivalent only when every present row's slot 0 names a present row (the self
+    // slot; otherwise the full batch runs) and every index is in range (else the layers report it).
+    bool ok = true;
+    for (Eigen::Index i = 0; i < n && ok; ++i) {
+      for (Eigen::Index k = 0; k < kk && ok; ++k) ok = nbr_idx(i, k) >= -1 && nbr_idx(i, k) < n;
+    }
+    for (Eigen::Index c = 0; c < np && ok; ++c) ok = pos_[nbr_idx(rows_[c], 0)] >= 0;
+    compact_ = ok;
+  }
+  if (!compact_) return forward_rows(obs, nbr_idx, nbr_w);
+  // Minibatches pad the compact batch to a multiple of 128 rows (absent rows), so that its size,
+  // and that of the layers' buffers, changes less often from one minibatch to the next. The size
+  // depends on this batch only: the rounding of the products depends on where a row falls in
+  // its panel, and a result must not depend on earlier batches (resume equals uninterrupted).
+  const Eigen::Index quantum = n >= 1024 ? 128 : 1;
+  const Eigen::Index cap =
+      std::max<Eigen::Index>(1, std::min(n, (np + quantum - 1) / quantum * quantum));
+  if (cobs_.rows() != cap || cobs_.cols() != obs.cols() || cidx_.cols() != kk) {
+    cobs_.resize(cap, obs.cols());
+    cidx_.resize(cap, kk);
+    cw_.resize(cap, kk);
+  }
+  for (Eigen::Index c = 0; c < np; ++c) {
+    const Eigen::Index i = rows_[c];
+    cobs_.row(c) = obs.row(i);
+    for (Eigen::Index k = 0; k < kk; ++k) {
+      const int j = nbr_idx(i, k);
+      const int cj = j >= 0 ? pos_[j] : -1;
+      cidx_(c, k) = cj;
+      cw_(c, k) = cj >= 0 ? nbr_w(i, k) : 0.0f;
+    }
+  }
+  cobs_.bottomRows(cap - np).setZero();
+  cidx_.bottomRows(cap - np).setConstant(-1);
+  cw_.bottomRows(cap - np).setZero();
+  const Mat& packed = forward_rows(cobs_, cidx_, cw_);
+  full_out_.setZero(n, out_dim_);
+  for (Eigen::Index c = 0; c < np; ++c) full_out_.row(rows_[c]) = packed.row(c);
+  return full_out_;
+}
+
+void CavgTrunk::backward(const Eigen::Ref<const Mat>& d_out) {
+  if (!compact_) {
+    backward_rows(d_out);
+    return;
+  }
+  eigen_assert(d_out.rows() == full_out_.rows() && d_out.cols() == out_dim_);
+  const Eigen::Index np = static_cast<Eigen::Index>(rows_.size());
+  cd_out_.resize(cobs_.rows(), out_dim_);
+  for (Eigen::Index c = 0; c < np; ++c) cd_out_.row(c) = d_out.row(rows_[c]);
+  cd_out_.bottomRows(cd_out_.rows() - np).setZero();
+  backward_rows(cd_out_);
+}
+
+const Mat& CavgTrunk::forward_rows(const Eigen::Ref<const Mat>& obs,
+                                   const Eigen::Ref<const MatI>& nbr_idx,
+                                   const Eigen::Ref<const Mat>& nbr_w) {
+  const Eigen::Index n = obs.rows();
   present_.resize(n);
   for (Eigen::Index i = 0; i < n; ++i) present_(i) = nbr_idx(i, 0) >= 0 ? 1.0f : 0.0f;
   e0_.resize(n, settings_.encoder_hidden);
@@ -60,7 +130,7 @@ const Mat& CavgTrunk::forward(const Eigen::Ref<const Mat>& obs,
   return out_;
 }
 
-void CavgTrunk::backward(const Eigen::Ref<const Mat>& d_out) {
+void CavgTrunk::backward_rows(const Eigen::Ref<const Mat>& d_out) {
   const Eigen::Index n = out_.rows();
   const int eo = settings_.encoder_out, go = settings_.gcn_out;
   eigen_assert(d_out.rows() == n && d_out.cols() == out_dim_);

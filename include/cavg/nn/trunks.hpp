@@ -23,7 +23,10 @@ struct CavgTrunkSettings {
 
 /// obs -> encoder MLP (ReLU) -> e; GraphConv(e) -> g; attention(g) -> s (when heads > 0);
 /// out = concat(e, g, s) (N x out_dim()). Absent rows (nbr_idx(i, 0) < 0): e is zeroed, so the
-/// whole output row is zero and neither the row nor its gradient reaches other rows.
+/// whole output row is zero and neither the row nor its gradient reaches other rows. When some
+/// rows are absent the layers run on the present rows only (packed in order, indices remapped):
+/// the same outputs, and parameter gradients that differ from a full-batch pass at most in
+/// rounding (the zero contributions of absent rows are no longer summed).
 /// Parameter names start with "<prefix>.": enc0, enc1, gcn, att.
 class CavgTrunk {
  public:
@@ -44,6 +47,11 @@ class CavgTrunk {
   void bind_params(ParamStore& store);
 
  private:
+  /// The layers on every row of the given batch (absent rows computed and zeroed).
+  const Mat& forward_rows(const Eigen::Ref<const Mat>& obs, const Eigen::Ref<const MatI>& nbr_idx,
+                          const Eigen::Ref<const Mat>& nbr_w);
+  void backward_rows(const Eigen::Ref<const Mat>& d_out);
+
   CavgTrunkSettings settings_;
   int out_dim_;
   Linear enc0_, enc1_;
@@ -51,6 +59,13 @@ class CavgTrunk {
   std::unique_ptr<MultiHeadAttention> att_;
   Eigen::VectorXf present_;
   Mat e0_, e1_, out_, d_e1_, d_e0_, d_g_;
+  // Compaction of the last forward (when some rows were absent): present rows in order, row ->
+  // packed index (-1 absent), the packed inputs (grow-only capacity), the scattered output and
+  // the packed output gradient.
+  bool compact_ = false;
+  std::vector<int> rows_, pos_;
+  Mat cobs_, cw_, full_out_, cd_out_;
+  MatI cidx_;
 };
 
 struct MlpTrunkSettings {

@@ -52,7 +52,10 @@ const Mat& CavgTrunk::forward(const Eigen::Ref<const Mat>& obs,
     if (nbr_idx(i, 0) >= 0) rows_.push_back(static_cast<int>(i));
   }
   const Eigen::Index np = static_cast<Eigen::Index>(rows_.size());
-  if (np < n) {
+  // Packing and scattering cost a pass over the batch; measured on the 4096-row bench batch with
+  // 5 % absent rows it was slower than running them, so it is done only when at least a quarter
+  // of the rows are absent (merge-v2: about two thirds).
+  if (4 * np <= 3 * n) {
     pos_.assign(n, -1);
     for (Eigen::Index c = 0; c < np; ++c) pos_[rows_[c]] = static_cast<int>(c);
     // Exactly equivalent only when every present row's slot 0 names a present row (the self

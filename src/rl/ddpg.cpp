@@ -98,6 +98,11 @@ const Mat& OffPolicyActor::forward(const Eigen::Ref<const Mat>& obs,
   return u_;
 }
 
+void OffPolicyActor::bind_params(nn::ParamStore& store) {
+  trunk_.bind_params(store);
+  out_.bind_params(store);
+}
+
 void OffPolicyActor::backward(const Eigen::Ref<const Mat>& du) {
   const int b = static_cast<int>(du.rows()), a = agents_;
   if (kind_ == OffPolicyKind::kDdpg) {
@@ -180,6 +185,8 @@ OffPolicyLearner::OffPolicyLearner(const OffPolicySettings& settings, std::uint6
   std::mt19937_64 unused(0);  // target initial values are copied below
   actor_targ_ = std::make_unique<OffPolicyActor>(actor_targ_store_, "actor", settings, unused);
   critic_targ_ = std::make_unique<CentralCritic>(critic_targ_store_, "critic", settings, unused);
+  act_actor_ = std::make_unique<OffPolicyActor>(act_scratch_store_, "actor", settings, unused);
+  act_actor_->bind_params(actor_store_);
   actor_targ_store_.copy_values_from(actor_store_);
   critic_targ_store_.copy_values_from(critic_store_);
   nn::AdamSettings adam;
@@ -196,7 +203,7 @@ void OffPolicyLearner::act(const env::EnvOutput& out, Eigen::VectorXf& u) {
     obs1_.block(0, i * d, 1, d) = out.obs.row(i);
     alive1_(0, i) = out.alive(i) >= 0.5f ? 1.0f : 0.0f;
   }
-  const Mat& um = actor_->forward(obs1_, alive1_);
+  const Mat& um = act_actor_->forward(obs1_, alive1_);
   u = um.row(0).transpose();
 }
 

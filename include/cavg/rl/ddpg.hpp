@@ -76,6 +76,8 @@ class OffPolicyActor {
   const nn::Mat& forward(const Eigen::Ref<const nn::Mat>& obs, const Eigen::Ref<const nn::Mat>& alive);
   /// du = dL/du (B x A) at the last forward; adds parameter gradients (dead slots contribute 0).
   void backward(const Eigen::Ref<const nn::Mat>& du);
+  /// Re-points the actor at the same-named parameters of `store` (nn::Linear::bind_params).
+  void bind_params(nn::ParamStore& store);
 
  private:
   OffPolicyKind kind_;
@@ -173,6 +175,10 @@ class OffPolicyLearner {
   GradientReducer* reducer_ = nullptr;
   nn::ParamStore actor_store_, critic_store_, actor_targ_store_, critic_targ_store_;
   std::unique_ptr<OffPolicyActor> actor_, actor_targ_;
+  // act()'s single-frame actor: the online actor's parameters, its own buffers, so that the
+  // batch-sized buffers of actor_ are not shrunk and re-grown (page faults) at every env step.
+  nn::ParamStore act_scratch_store_;
+  std::unique_ptr<OffPolicyActor> act_actor_;
   std::unique_ptr<CentralCritic> critic_, critic_targ_;
   std::unique_ptr<nn::Adam> actor_adam_, critic_adam_;
   nn::Mat obs1_, alive1_, target_, dq_;

@@ -117,6 +117,26 @@ class MultiAgentBase : public ActorCritic {
   virtual const Mat& critic_forward(Pass pass) = 0;
   virtual void critic_backward(const Mat& dx) = 0;
 
+  /// Builds the single-frame copies of the actor and critic trunks and heads in a scratch store
+  /// (their initial values are discarded) and binds them to the parameters in store_.
+  template <class Trunk, class Settings>
+  void make_frame_copies(const Config& cfg, const Settings& actor_settings,
+                         const Settings& critic_settings, std::unique_ptr<Trunk>& actor_frame,
+                         std::unique_ptr<Trunk>& critic_frame) {
+    nn::ParamStore scratch;
+    std::mt19937_64 scratch_rng(0);
+    actor_frame = std::make_unique<Trunk>(scratch, "actor", actor_settings, scratch_rng);
+    pi_frame_ = std::make_unique<nn::GaussianHead>(scratch, "actor.pi", actor_frame->out_dim(),
+                                                   head_settings(cfg, dims_, 1), scratch_rng);
+    critic_frame = std::make_unique<Trunk>(scratch, "critic", critic_settings, scratch_rng);
+    vhead_frame_ = std::make_unique<nn::ValueHead>(scratch, "critic.v", critic_frame->out_dim(),
+                                                   scratch_rng);
+    actor_frame->bind_params(store_);
+    pi_frame_->bind_params(store_);
+    critic_frame->bind_params(store_);
+    vhead_frame_->bind_params(store_);
+  }
+
   env::EnvDims dims_;
   nn::ParamStore store_;
   std::unique_ptr<nn::GaussianHead> pi_, pi_frame_;
@@ -141,20 +161,7 @@ class CavgPolicy final : public MultiAgentBase {
                                              head_settings(cfg, dims, 1), rng);
     critic_ = std::make_unique<nn::CavgTrunk>(store_, "critic", ts, rng);
     vhead_ = std::make_unique<nn::ValueHead>(store_, "critic.v", critic_->out_dim(), rng);
-    // The single-frame copies: built in a scratch store (their initial values are discarded),
-    // then bound to the parameters above.
-    nn::ParamStore scratch;
-    std::mt19937_64 scratch_rng(0);
-    actor_frame_ = std::make_unique<nn::CavgTrunk>(scratch, "actor", ts, scratch_rng);
-    pi_frame_ = std::make_unique<nn::GaussianHead>(scratch, "actor.pi", actor_->out_dim(),
-                                                   head_settings(cfg, dims, 1), scratch_rng);
-    critic_frame_ = std::make_unique<nn::CavgTrunk>(scratch, "critic", ts, scratch_rng);
-    vhead_frame_ =
-        std::make_unique<nn::ValueHead>(scratch, "critic.v", critic_->out_dim(), scratch_rng);
-    actor_frame_->bind_params(store_);
-    pi_frame_->bind_params(store_);
-    critic_frame_->bind_params(store_);
-    vhead_frame_->bind_params(store_);
+    make_frame_copies(cfg, ts, ts, actor_frame_, critic_frame_);
   }
   std::string architecture() const override {
     // The CAVG parameters do not depend on the number of agents, neighbour slots or action
@@ -217,19 +224,7 @@ class MappoPolicy final : public MultiAgentBase {
     cs.in_dim = dims.obs_dim + dims.central_obs_dim();
     critic_ = std::make_unique<nn::MlpTrunk>(store_, "critic", cs, rng);
     vhead_ = std::make_unique<nn::ValueHead>(store_, "critic.v", critic_->out_dim(), rng);
-    // Single-frame copies bound to the same parameters (as in CavgPolicy).
-    nn::ParamStore scratch;
-    std::mt19937_64 scratch_rng(0);
-    actor_frame_ = std::make_unique<nn::MlpTrunk>(scratch, "actor", as, scratch_rng);
-    pi_frame_ = std::make_unique<nn::GaussianHead>(scratch, "actor.pi", actor_->out_dim(),
-                                                   head_settings(cfg, dims, 1), scratch_rng);
-    critic_frame_ = std::make_unique<nn::MlpTrunk>(scratch, "critic", cs, scratch_rng);
-    vhead_frame_ =
-        std::make_unique<nn::ValueHead>(scratch, "critic.v", critic_->out_dim(), scratch_rng);
-    actor_frame_->bind_params(store_);
-    pi_frame_->bind_params(store_);
-    critic_frame_->bind_params(store_);
-    vhead_frame_->bind_params(store_);
+    make_frame_copies(cfg, as, cs, actor_frame_, critic_frame_);
   }
   std::string architecture() const override {
     return dims_string("mappo", dims_) + "|actor:" + actor_->architecture() +

@@ -3,15 +3,9 @@
 
 #include <cstdio>
 
-#include "cavg/rl/mpi_reducer.hpp"  // mpi.h (C API)
+#include "mpi_test_util.hpp"
 
-namespace {
-int world_rank() {
-  int r = 0;
-  MPI_Comm_rank(MPI_COMM_WORLD, &r);
-  return r;
-}
-}  // namespace
+using cavg_test::world_rank;
 
 int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);

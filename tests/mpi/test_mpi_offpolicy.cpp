@@ -10,6 +10,7 @@
 
 #include "cavg/rl/ddpg.hpp"
 #include "cavg/rl/mpi_reducer.hpp"
+#include "mpi_test_util.hpp"
 
 using namespace cavg::rl;
 
@@ -47,18 +48,9 @@ ReplayBuffer random_replay(std::uint64_t seed) {
   return rb;
 }
 
-std::string bytes_of(cavg::nn::ParamStore& p) {
-  std::string out;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const auto& v = p.at(i).value;
-    out.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(float));
-  }
-  return out;
-}
-
 std::string all_bytes(OffPolicyLearner& l) {
-  return bytes_of(l.actor_params()) + bytes_of(l.critic_params()) +
-         bytes_of(l.target_actor_params()) + bytes_of(l.target_critic_params());
+  return cavg_test::param_bytes(l.actor_params()) + cavg_test::param_bytes(l.critic_params()) +
+         cavg_test::param_bytes(l.target_actor_params()) + cavg_test::param_bytes(l.target_critic_params());
 }
 
 // Five gradient steps on batches of 16 from this rank's replay; returns the parameters' bytes.

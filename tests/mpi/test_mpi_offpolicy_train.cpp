@@ -4,7 +4,6 @@
 // bit-identical. Also: the reducer's gather/scatter, the learner's non-participating worker,
 // reproducibility, a 1-rank group against the plain run, and stop on one rank then resume.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -18,6 +17,7 @@
 
 #include "../rl_offpolicy/offpolicy_fake_env.hpp"
 #include "../support/metrics_csv.hpp"
+#include "mpi_test_util.hpp"
 #include "cavg/common/error.hpp"
 #include "cavg/common/seeds.hpp"
 #include "cavg/rl/ddpg.hpp"
@@ -25,6 +25,10 @@
 #include "cavg/rl/trainer.hpp"
 
 using cavg_test::metrics_without_timing;
+using cavg_test::param_bytes;
+using cavg_test::read_text;
+using cavg_test::shared_dir;
+using cavg_test::world_rank;
 using cavg_test::read_csv;
 using namespace cavg::rl;
 using namespace cavg::rl::offtest;
@@ -33,38 +37,6 @@ using cavg::MethodName;
 namespace fs = std::filesystem;
 
 namespace {
-
-int world_rank() {
-  int r = 0;
-  MPI_Comm_rank(MPI_COMM_WORLD, &r);
-  return r;
-}
-
-std::string shared_dir(const std::string& tag) {
-  long long pid = ::getpid();
-  MPI_Bcast(&pid, 1, MPI_LONG_LONG, 0, MPI_COMM_WORLD);
-  const std::string d =
-      (fs::temp_directory_path() / ("cavg_mpi_off_" + tag + "_" + std::to_string(pid))).string();
-  if (world_rank() == 0) fs::remove_all(d);
-  MPI_Barrier(MPI_COMM_WORLD);
-  return d;
-}
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string param_bytes(const cavg::nn::ParamStore& p) {
-  std::string out;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const auto& v = p.at(i).value;
-    out.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(float));
-  }
-  return out;
-}
 
 struct Outcome {
   TrainResult result;
@@ -106,9 +78,8 @@ class MpiOffPolicy : public ::testing::TestWithParam<MethodName> {
     ASSERT_EQ(size, 2) << "run this binary under mpirun -np 2";
     rank_ = world_rank();
     world_ = std::make_unique<MpiReducer>(MPI_COMM_WORLD);
-    std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    for (char& c : name) c = (c == '/') ? '_' : c;
-    base_ = shared_dir(name);
+    base_ = shared_dir(std::string("off_") +
+                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
     cfg_ = small_config(GetParam());
     cfg_.train.episodes = 6;
     cfg_.train.replay_size = 40;

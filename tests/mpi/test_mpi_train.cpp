@@ -5,7 +5,6 @@
 // stop requested on one rank stops both, after which a resume equals the uninterrupted run.
 // Real SUMO with experiments/smoke.yaml (ring, 100-step horizon).
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstring>
@@ -24,9 +23,14 @@
 #include "cavg/rl/mpi_reducer.hpp"
 #include "cavg/rl/trainer.hpp"
 #include "../support/metrics_csv.hpp"
+#include "mpi_test_util.hpp"
 
 
 using cavg_test::metrics_without_timing;
+using cavg_test::param_bytes;
+using cavg_test::read_text;
+using cavg_test::shared_dir;
+using cavg_test::world_rank;
 using cavg_test::read_csv;
 namespace fs = std::filesystem;
 using cavg::Config;
@@ -34,38 +38,9 @@ using cavg::rl::MpiReducer;
 
 namespace {
 
-int world_rank() {
-  int r = 0;
-  MPI_Comm_rank(MPI_COMM_WORLD, &r);
-  return r;
-}
-
 Config smoke(int episodes) {
   return cavg::load_config(std::string(CAVG_SOURCE_DIR) + "/experiments/smoke.yaml",
                            {"train.episodes=" + std::to_string(episodes)});
-}
-
-// A directory name shared by the ranks of `comm` (rank 0's pid), created fresh by rank 0.
-std::string shared_dir(const std::string& tag, MPI_Comm comm) {
-  long long pid = ::getpid();
-  MPI_Bcast(&pid, 1, MPI_LONG_LONG, 0, comm);
-  const std::string d =
-      (fs::temp_directory_path() / ("cavg_mpi_" + tag + "_" + std::to_string(pid))).string();
-  int r = 0;
-  MPI_Comm_rank(comm, &r);
-  if (r == 0) fs::remove_all(d);
-  MPI_Barrier(comm);
-  return d;
-}
-
-// Every parameter value's bytes, in store order.
-std::string param_bytes(const cavg::nn::ParamStore& p) {
-  std::string out;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const auto& v = p.at(i).value;
-    out.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(float));
-  }
-  return out;
 }
 
 struct RunOutcome {
@@ -104,8 +79,7 @@ class MpiTrain : public ::testing::Test {
     ASSERT_EQ(size, 2) << "run this binary under mpirun -np 2";
     rank_ = world_rank();
     world_ = std::make_unique<MpiReducer>(MPI_COMM_WORLD);
-    base_ =
-        shared_dir(::testing::UnitTest::GetInstance()->current_test_info()->name(), MPI_COMM_WORLD);
+    base_ = shared_dir(::testing::UnitTest::GetInstance()->current_test_info()->name());
     cfg_ = smoke(3);
     env_ = std::make_unique<cavg::env::SumoMultiAgentEnv>(
         cfg_, base_ + "/network_rank" + std::to_string(rank_));
@@ -190,11 +164,7 @@ TEST_F(MpiTrain, OneRankGroupEqualsTheSingleProcessRun) {
     const RunOutcome plain = run(cfg_, *env_, tag + "_plain", nullptr);
     EXPECT_EQ(mpi.params_after, plain.params_after);
     EXPECT_EQ(metrics_without_timing(tag + "_mpi1"), metrics_without_timing(tag + "_plain"));
-    std::ifstream s1(tag + "_mpi1/seeds.csv"), s2(tag + "_plain/seeds.csv");
-    std::stringstream t1, t2;
-    t1 << s1.rdbuf();
-    t2 << s2.rdbuf();
-    EXPECT_EQ(t1.str(), t2.str());
+    EXPECT_EQ(read_text(tag + "_mpi1/seeds.csv"), read_text(tag + "_plain/seeds.csv"));
   }
   MPI_Comm_free(&self);
 }
@@ -215,10 +185,6 @@ TEST_F(MpiTrain, StopOnOneRankStopsBothAndResumeEqualsUninterrupted) {
   for (bool same : rest.identical_after) EXPECT_TRUE(same);
   if (rank_ == 0) {
     EXPECT_EQ(metrics_without_timing(base_ + "/split"), metrics_without_timing(base_ + "/full"));
-    std::ifstream s1(base_ + "/split/seeds.csv"), s2(base_ + "/full/seeds.csv");
-    std::stringstream t1, t2;
-    t1 << s1.rdbuf();
-    t2 << s2.rdbuf();
-    EXPECT_EQ(t1.str(), t2.str());
+    EXPECT_EQ(read_text(base_ + "/split/seeds.csv"), read_text(base_ + "/full/seeds.csv"));
   }
 }

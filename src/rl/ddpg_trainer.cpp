@@ -186,7 +186,6 @@ TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
   const std::string seeds_file = path_join(out, "seeds.csv");
   const std::string ckpt_file = checkpoint_path(out);
   const std::string header = off_policy_metrics_header();
-  const std::string seeds_header = "update,rank,episode,seed\n";
   const auto r64 = static_cast<std::uint64_t>(rank);
 
   OffPolicyLearner learner(settings, derive_seed(cfg.seed, SeedStream::kInit, 0));
@@ -216,7 +215,7 @@ TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
       std::vector<std::string> parts;
       if (writer) {
         for (const WorkerState& w : state.workers) parts.push_back(pack_worker(w));
-        state.workers.resize(1);
+        state.workers.clear();  // the parts hold them now
       }
       mine = unpack_worker(group.scatter(parts), ckpt_file);
       // The counters: worker 0's values, the others add zeros (exact).
@@ -253,15 +252,8 @@ TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
   std::int64_t sync_steps = state.sync_steps;
 
   // seeds.csv: the rows before a resume are regenerated from the seed derivation.
-  std::string seeds_text = seeds_header;
-  for (int k = 1; k <= state.update; ++k) {
-    for (int r = 0; r < ranks; ++r) {
-      seeds_text += seeds_row(k, r, k - 1,
-                              derive_seed(cfg.seed, SeedStream::kTrainEpisodes,
-                                          static_cast<std::uint64_t>(k - 1),
-                                          static_cast<std::uint64_t>(r)));
-    }
-  }
+  std::string seeds_text = regenerated_seeds_csv(cfg.seed, state.update, 1, cfg.train.episodes,
+                                                 ranks);
   if (writer) {
     make_dirs(path_join(out, "checkpoints"));
     write_file_atomic(metrics_file, metrics_text);
@@ -307,15 +299,11 @@ TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
   ReplayBatch batch;
   run::EpisodeAccumulator acc;
   std::vector<run::EpisodeMetrics> all_eps;
-  std::vector<double> flag(1);
+  std::vector<double> flag(1);  // the per-step "episode over" count, reused (no allocation)
 
   while (result.updates < result.total_updates) {
-    bool stop = options.stop_requested && options.stop_requested();
-    if (ranks > 1) {  // stop together, after the same update
-      flag[0] = stop ? 1.0 : 0.0;
-      group.sum(flag);
-      stop = flag[0] > 0.0;
-    }
+    // Stop together, after the same update.
+    const bool stop = any_worker(group, options.stop_requested && options.stop_requested());
     if (stop) {
       save();
       result.stopped = true;

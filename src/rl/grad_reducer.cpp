@@ -116,6 +116,13 @@ std::uint64_t parameter_hash(const nn::ParamStore& params) {
   return h;
 }
 
+bool any_worker(GradientReducer& reducer, bool flag) {
+  if (reducer.size() == 1) return flag;
+  std::vector<double> v = {flag ? 1.0 : 0.0};
+  reducer.sum(v);
+  return v[0] > 0.0;
+}
+
 void require_identical_parameters(GradientReducer& reducer,
                                   const std::vector<const nn::ParamStore*>& stores,
                                   const std::string& where) {

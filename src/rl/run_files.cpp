@@ -1,5 +1,6 @@
 #include "run_files.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cstring>
 #include <type_traits>
@@ -7,6 +8,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/common/seeds.hpp"
 
 namespace cavg::rl {
 
@@ -106,6 +108,23 @@ std::int64_t unpack_episodes(const std::string& in, std::vector<run::EpisodeMetr
 std::string seeds_row(int update, int rank, int episode, std::uint64_t seed) {
   return std::to_string(update) + "," + std::to_string(rank) + "," + std::to_string(episode) + "," +
          std::to_string(seed) + "\n";
+}
+
+std::string regenerated_seeds_csv(std::uint64_t run_seed, int updates, int per_update,
+                                  int total_episodes, int ranks) {
+  std::string text = "update,rank,episode,seed\n";
+  for (int k = 1; k <= updates; ++k) {
+    const int first = (k - 1) * per_update;
+    const int count = std::min(per_update, total_episodes - first);
+    for (int r = 0; r < ranks; ++r) {
+      for (int e = first; e < first + count; ++e) {
+        text += seeds_row(k, r, e,
+                          derive_seed(run_seed, SeedStream::kTrainEpisodes,
+                                      static_cast<std::uint64_t>(e), static_cast<std::uint64_t>(r)));
+      }
+    }
+  }
+  return text;
 }
 
 }  // namespace cavg::rl

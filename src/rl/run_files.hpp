@@ -47,4 +47,10 @@ std::int64_t unpack_episodes(const std::string& in, std::vector<run::EpisodeMetr
 /// A seeds.csv row "update,rank,episode,seed\n".
 std::string seeds_row(int update, int rank, int episode, std::uint64_t seed);
 
+/// seeds.csv up to and including update `updates` (header first), regenerated from the seed
+/// derivation rather than read back: update k holds episodes (k-1)*per_update .. (capped at
+/// total_episodes) of every rank r, with seed derive_seed(run_seed, kTrainEpisodes, e, r).
+std::string regenerated_seeds_csv(std::uint64_t run_seed, int updates, int per_update,
+                                  int total_episodes, int ranks);
+
 }  // namespace cavg::rl

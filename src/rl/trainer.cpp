@@ -121,7 +121,6 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
   const std::string seeds_file = path_join(out, "seeds.csv");
   const std::string ckpt_file = checkpoint_path(out);
   const std::string header = metrics_header();
-  const std::string seeds_header = "update,rank,episode,seed\n";
   const int per_update = cfg.train.episodes_per_update;
 
   OnPolicyRunner runner(cfg, env, rank);
@@ -167,20 +166,8 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
 
   // seeds.csv: the rows of the updates before a resume are regenerated from the seed derivation
   // (the same values the workers used) rather than read back.
-  std::string seeds_text = seeds_header;
-  auto add_seed_rows = [&](int k) {
-    const int first = (k - 1) * per_update;
-    const int count = std::min(per_update, cfg.train.episodes - first);
-    for (int r = 0; r < ranks; ++r) {
-      for (int e = first; e < first + count; ++e) {
-        seeds_text +=
-            seeds_row(k, r, e,
-                      derive_seed(cfg.seed, SeedStream::kTrainEpisodes,
-                                  static_cast<std::uint64_t>(e), static_cast<std::uint64_t>(r)));
-      }
-    }
-  };
-  for (int k = 1; k <= state.update; ++k) add_seed_rows(k);
+  std::string seeds_text =
+      regenerated_seeds_csv(cfg.seed, state.update, per_update, cfg.train.episodes, ranks);
   if (writer) {
     make_dirs(path_join(out, "checkpoints"));
     // On a resume the rows after the checkpoint are dropped.
@@ -220,12 +207,8 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
 
   std::vector<run::EpisodeMetrics> all_eps;
   while (result.updates < result.total_updates) {
-    bool stop = options.stop_requested && options.stop_requested();
-    if (ranks > 1) {  // stop together, after the same update
-      std::vector<double> flag = {stop ? 1.0 : 0.0};
-      group.sum(flag);
-      stop = flag[0] > 0.0;
-    }
+    // Stop together, after the same update.
+    const bool stop = any_worker(group, options.stop_requested && options.stop_requested());
     if (stop) {
       save();
       result.stopped = true;

@@ -59,6 +59,9 @@ void broadcast_parameters(GradientReducer& reducer, nn::ParamStore& params, nn::
 /// up to collisions); for checking that the workers hold identical parameters.
 std::uint64_t parameter_hash(const nn::ParamStore& params);
 
+/// Collective: true on every worker when `flag` is true on any of them (no collective for one).
+bool any_worker(GradientReducer& reducer, bool flag);
+
 /// Collective check of the data-parallel invariant: throws RuntimeError("<where>: the workers'
 /// parameters differ ...") on every worker unless all workers hold bit-identical `stores`.
 void require_identical_parameters(GradientReducer& reducer,

@@ -15,7 +15,7 @@ traffic:
   max_agents: 24
 env:
   horizon: 600
-  warmup_steps: 1200
+  warmup_steps: 3000   # 300 s: the waves of an empty road take about 5 min to build (scenarios.md section 7)
   sim_step_s: 0.1
   target_speed_mps: 8.333333333333334  # 30 km/h
   action_min_mps2: -1.5

@@ -51,6 +51,27 @@ const char* to_string(MethodName v) {
   }
   return "?";
 }
+const char* to_string(HumanController v) {
+  switch (v) {
+    case HumanController::kIdm: return "idm";
+    case HumanController::kSumo: return "sumo";
+  }
+  return "?";
+}
+const char* to_string(ActionMode v) {
+  switch (v) {
+    case ActionMode::kAccel: return "accel";
+    case ActionMode::kIdmResidual: return "idm_residual";
+  }
+  return "?";
+}
+const char* to_string(CarFollowModel v) {
+  switch (v) {
+    case CarFollowModel::kIdm: return "IDM";
+    case CarFollowModel::kKrauss: return "Krauss";
+  }
+  return "?";
+}
 
 namespace {
 
@@ -290,6 +311,8 @@ const Schema& schema() {
     s.add_int("traffic.max_agents", CAVG_REF(int, traffic.max_agents), 1, 1000, "agent slots");
     s.add_double("traffic.cav_min_gap_m", CAVG_REF(double, traffic.cav_min_gap_m), 0, 20,
                  "SUMO minGap of CAVs is at least this");
+    s.add_int("traffic.cav_speed_mode", CAVG_REF(int, traffic.cav_speed_mode), 0, 63,
+              "SUMO speed mode of policy-driven CAVs");
 
     s.add_double("human.v0_mps", CAVG_REF(double, human.v0_mps), 0.1, 100, "IDM v0");
     s.add_double("human.time_headway_s", CAVG_REF(double, human.time_headway_s), 0, 10, "IDM T");
@@ -303,6 +326,27 @@ const Schema& schema() {
                              {{"per_step", NoiseScaling::kPerStep},
                               {"sqrt_dt", NoiseScaling::kSqrtDt}},
                              "noise form");
+    s.add_enum<HumanController>("human.controller", CAVG_REF(HumanController, human.controller),
+                                {{"idm", HumanController::kIdm}, {"sumo", HumanController::kSumo}},
+                                "who drives vehicles no policy drives");
+    s.add_int("human.speed_mode", CAVG_REF(int, human.speed_mode), 0, 63,
+              "SUMO speed mode of vehicles no policy drives");
+    s.add_double("human.vtype.accel_mps2", CAVG_REF(double, human.vtype.accel_mps2), 0.01, 20,
+                 "SUMO vType accel");
+    s.add_double("human.vtype.decel_mps2", CAVG_REF(double, human.vtype.decel_mps2), 0.01, 20,
+                 "SUMO vType decel");
+    s.add_double("human.vtype.min_gap_m", CAVG_REF(double, human.vtype.min_gap_m), 0, 20,
+                 "SUMO vType minGap");
+    s.add_double("human.vtype.tau_s", CAVG_REF(double, human.vtype.tau_s), 0.01, 10,
+                 "SUMO vType tau");
+    s.add_double("human.vtype.speed_dev", CAVG_REF(double, human.vtype.speed_dev), 0, 1,
+                 "SUMO vType speedDev");
+    s.add_double("human.vtype.sigma", CAVG_REF(double, human.vtype.sigma), 0, 1,
+                 "SUMO vType sigma (Krauss)");
+    s.add_enum<CarFollowModel>("human.vtype.car_follow_model",
+                               CAVG_REF(CarFollowModel, human.vtype.car_follow_model),
+                               {{"IDM", CarFollowModel::kIdm}, {"Krauss", CarFollowModel::kKrauss}},
+                               "SUMO carFollowModel");
 
     s.add_int("env.horizon", CAVG_REF(int, env.horizon), 1, 1000000, "decision steps");
     s.add_int("env.warmup_steps", CAVG_REF(int, env.warmup_steps), 0, 1000000, "warm-up steps");
@@ -311,6 +355,10 @@ const Schema& schema() {
     s.add_double("env.target_speed_mps", CAVG_REF(double, env.target_speed_mps), 0, 100, "v_T");
     s.add_double("env.action_min_mps2", CAVG_REF(double, env.action_min_mps2), -20, 0, "a_dec");
     s.add_double("env.action_max_mps2", CAVG_REF(double, env.action_max_mps2), 0, 20, "a_acc");
+    s.add_enum<ActionMode>("env.action_mode", CAVG_REF(ActionMode, env.action_mode),
+                           {{"accel", ActionMode::kAccel},
+                            {"idm_residual", ActionMode::kIdmResidual}},
+                           "what a CAV's action means");
     s.add_double("env.w_v", CAVG_REF(double, env.w_v), 0, 1000, "speed weight");
     s.add_double("env.w_a", CAVG_REF(double, env.w_a), 0, 1000, "acceleration weight");
     s.add_double("env.w_h", CAVG_REF(double, env.w_h), 0, 1000, "headway weight");
@@ -351,7 +399,10 @@ const Schema& schema() {
     s.add_int("train.episodes_per_update", CAVG_REF(int, train.episodes_per_update), 1, 100000,
               "");
     s.add_int("train.epochs", CAVG_REF(int, train.epochs), 1, 1000, "");
-    s.add_int("train.minibatch", CAVG_REF(int, train.minibatch), 1, 10000000, "");
+    s.add_int("train.minibatch", CAVG_REF(int, train.minibatch), 1, 10000000,
+              "rows per minibatch when train.minibatches is 0");
+    s.add_int("train.minibatches", CAVG_REF(int, train.minibatches), 0, 100000,
+              "minibatches (Adam steps) per epoch; 0 = from train.minibatch");
     s.add_double("train.lr", CAVG_REF(double, train.lr), 0, 1, "");
     s.add_double("train.gamma", CAVG_REF(double, train.gamma), 0, 1, "");
     s.add_double("train.gae_lambda", CAVG_REF(double, train.gae_lambda), 0, 1, "");
@@ -368,6 +419,10 @@ const Schema& schema() {
     s.add_int("train.batch_size", CAVG_REF(int, train.batch_size), 1, 1000000, "");
     s.add_double("train.tau", CAVG_REF(double, train.tau), 0, 1, "");
     s.add_double("train.exploration_std", CAVG_REF(double, train.exploration_std), 0, 100, "");
+    s.add_double("train.noise_anticorrelation", CAVG_REF(double, train.noise_anticorrelation), 0,
+                 0.999, "rho of the training-time action noise");
+    s.add_bool("train.warm_start_uniform", CAVG_REF(bool, train.warm_start_uniform),
+               "off-policy warm start: uniform actions (else actor + noise)");
     s.add_int("train.warm_start_steps", CAVG_REF(int, train.warm_start_steps), 0, 100000000, "");
     s.add_int("train.update_every_steps", CAVG_REF(int, train.update_every_steps), 1, 1000000,
               "off-policy: env steps per gradient step");
@@ -404,6 +459,10 @@ void flatten(const YAML::Node& node, const std::string& prefix, const std::strin
   }
 }
 
+// Figure-eight calibration (scenarios.md section 7).
+constexpr double kEightHumanMinGapM = 2.5;
+constexpr int kEightHumanSpeedMode = 25;  // safe speed + right of way + brake hard at red
+
 // Scenario-dependent defaults for keys the user did not give.
 void apply_scenario_defaults(Config& c, const std::set<std::string>& given) {
   auto def = [&](const char* key, auto& field, auto value) {
@@ -419,6 +478,8 @@ void apply_scenario_defaults(Config& c, const std::set<std::string>& given) {
       def("env.action_max_mps2", c.env.action_max_mps2, 1.0);
       def("env.target_speed_mps", c.env.target_speed_mps, 30.0 / 3.6);
       def("env.w_v", c.env.w_v, 2.0);
+      // The ring keeps the vType that matched the analytic equilibrium (scenarios.md section 2).
+      def("human.vtype.min_gap_m", c.human.vtype.min_gap_m, 0.0);
       break;
     case ScenarioName::kFigureEight:
       def("traffic.vehicles", c.traffic.vehicles, 14);
@@ -429,16 +490,30 @@ void apply_scenario_defaults(Config& c, const std::set<std::string>& given) {
       def("env.action_max_mps2", c.env.action_max_mps2, 3.0);
       def("env.target_speed_mps", c.env.target_speed_mps, 25.0 / 3.6);
       def("env.w_v", c.env.w_v, 2.0);
+      // Calibrated against Flow's figure-eight benchmark (scenarios.md section 7).
+      def("human.vtype.min_gap_m", c.human.vtype.min_gap_m, kEightHumanMinGapM);
+      def("human.speed_mode", c.human.speed_mode, kEightHumanSpeedMode);
+      def("env.action_mode", c.env.action_mode, ActionMode::kIdmResidual);
       break;
     case ScenarioName::kMerge:
       def("traffic.penetration", c.traffic.penetration, 0.25);
       def("traffic.max_agents", c.traffic.max_agents, 24);
       def("env.horizon", c.env.horizon, 600);
-      def("env.warmup_steps", c.env.warmup_steps, 1200);
+      def("env.warmup_steps", c.env.warmup_steps, 3000);
       def("env.action_min_mps2", c.env.action_min_mps2, -1.5);
       def("env.action_max_mps2", c.env.action_max_mps2, 1.5);
       def("env.target_speed_mps", c.env.target_speed_mps, 30.0 / 3.6);
       def("env.w_v", c.env.w_v, 1.0);
+      // Flow's merge benchmark: SUMO's own car following with Flow's later vType, speed mode 9
+      // (scenarios.md section 7).
+      def("human.controller", c.human.controller, HumanController::kSumo);
+      def("human.speed_mode", c.human.speed_mode, 9);
+      def("traffic.cav_speed_mode", c.traffic.cav_speed_mode, 9);
+      def("human.vtype.accel_mps2", c.human.vtype.accel_mps2, 2.6);
+      def("human.vtype.decel_mps2", c.human.vtype.decel_mps2, 4.5);
+      def("human.vtype.min_gap_m", c.human.vtype.min_gap_m, 2.5);
+      def("human.vtype.speed_dev", c.human.vtype.speed_dev, 0.1);
+      def("env.action_mode", c.env.action_mode, ActionMode::kIdmResidual);
       break;
   }
   if (c.scenario.name != ScenarioName::kMerge && !given.count("traffic.max_agents")) {

@@ -137,7 +137,10 @@ void SumoMultiAgentEnv::init(const Config& cfg, const std::string& work_dir) {
   idm_ = sim::IdmParams::from(cfg.human);
   graph_params_ = GraphParams::from(cfg.graph, cfg.env.target_speed_mps);
   reward_params_ = RewardParams::from(cfg);
-  speed_mode_ = cfg.scenario.name == ScenarioName::kMerge ? 9 : 1;
+  human_speed_mode_ = cfg.human.speed_mode;
+  cav_speed_mode_ = cfg.traffic.cav_speed_mode;
+  sumo_humans_ = cfg.human.controller == HumanController::kSumo;
+  idm_residual_ = cfg.env.action_mode == ActionMode::kIdmResidual;
   multi_lane_ = (cfg.scenario.name == ScenarioName::kRing && cfg.scenario.ring.lanes > 1) ||
                 (cfg.scenario.name == ScenarioName::kFigureEight &&
                  cfg.scenario.figure_eight.lanes > 1) ||
@@ -391,23 +394,37 @@ const EnvOutput& SumoMultiAgentEnv::step(const Eigen::Ref<const Eigen::VectorXf>
 void SumoMultiAgentEnv::sim_step(const Eigen::Ref<const Eigen::VectorXf>* actions) {
   const bool policy = actions != nullptr && controlling_ && cav_control_;
   const double noise_std = sim::idm_noise_std(idm_, dt_s_);
+  bool any_sumo_driven = false;
   for (const int r : active_) {
     Veh& h = vehs_[r];
     h.commanded = false;
-    if (lanes_[h.lane_ref].internal) {
-      // Inside a junction SUMO drives (as in Flow): release any speed hold.
+    h.sumo_driven = false;
+    const bool policy_driven = policy && h.slot >= 0;
+    const int mode = policy_driven ? cav_speed_mode_ : human_speed_mode_;
+    if (mode != h.speed_mode) {
+      sim_->set_speed_mode(ids_[r], mode);
+      h.speed_mode = mode;
+    }
+    const bool internal = lanes_[h.lane_ref].internal;
+    if (internal || (sumo_humans_ && !policy_driven)) {
+      // Inside a junction SUMO drives (as in Flow), and everywhere it drives the vehicles of
+      // human.controller sumo: release any speed hold.
       if (h.speed_held) {
         sim_->set_speed(ids_[r], -1.0);
         h.speed_held = false;
       }
+      h.sumo_driven = !internal;
+      any_sumo_driven = any_sumo_driven || h.sumo_driven;
       continue;
     }
     double a;
-    if (policy && h.slot >= 0) {
-      a = std::clamp(static_cast<double>((*actions)[h.slot]), cfg_.env.action_min_mps2,
-                     cfg_.env.action_max_mps2);
+    const bool has_leader = h.leader >= 0;
+    if (policy_driven) {
+      a = static_cast<double>((*actions)[h.slot]);
+      if (idm_residual_)
+        a += sim::idm_accel(idm_, h.v, has_leader ? vehs_[h.leader].v : 0.0, h.gap, has_leader);
+      a = std::clamp(a, cfg_.env.action_min_mps2, cfg_.env.action_max_mps2);
     } else {
-      const bool has_leader = h.leader >= 0;
       a = sim::idm_accel(idm_, h.v, has_leader ? vehs_[h.leader].v : 0.0, h.gap, has_leader);
       if (noise_std > 0.0) a += noise_std * normal_(noise_rng_);
     }
@@ -432,6 +449,15 @@ void SumoMultiAgentEnv::sim_step(const Eigen::Ref<const Eigen::VectorXf>* action
     register_departed();
   }
   read_state();
+  if (any_sumo_driven) {
+    // The acceleration statistics of a vehicle SUMO drives are of its realised acceleration.
+    for (const int r : active_) {
+      Veh& h = vehs_[r];
+      if (!h.sumo_driven) continue;
+      h.a_cmd = (h.v - h.v_prev) / dt_s_;
+      h.commanded = true;
+    }
+  }
   if (controlling_) assign_new_slots();
 }
 
@@ -450,7 +476,8 @@ void SumoMultiAgentEnv::register_departed() {
     h.min_gap_m = sim_->type_min_gap_m(type_buf_);
     auto len = type_length_m_.find(type_buf_);
     h.length_m = len != type_length_m_.end() ? len->second : 5.0;
-    sim_->set_speed_mode(id, speed_mode_);
+    sim_->set_speed_mode(id, human_speed_mode_);
+    h.speed_mode = human_speed_mode_;
     if (h.cav && multi_lane_) sim_->set_lane_change_mode(id, 512);
     index_.insert(ids_, r);
     active_.push_back(r);

@@ -52,11 +52,15 @@ float GaussianHead::entropy() const {
          log_std_->value.sum();
 }
 
-void GaussianHead::sample(std::mt19937_64& rng, Eigen::Ref<Mat> actions) const {
+void GaussianHead::sample(std::mt19937_64& rng, Eigen::Ref<Mat> actions,
+                          TemporalNoise* noise) const {
   eigen_assert(actions.rows() == mean_.rows() && actions.cols() == mean_.cols());
+  const Eigen::Index ad = mean_.cols();
   for (Eigen::Index i = 0; i < mean_.rows(); ++i) {
-    for (Eigen::Index d = 0; d < mean_.cols(); ++d) {
-      actions(i, d) = mean_(i, d) + std::exp(log_std_->value(0, d)) * standard_normal(rng);
+    for (Eigen::Index d = 0; d < ad; ++d) {
+      const float z = noise != nullptr ? noise->next(rng, static_cast<std::size_t>(i * ad + d))
+                                       : standard_normal(rng);
+      actions(i, d) = mean_(i, d) + std::exp(log_std_->value(0, d)) * z;
     }
   }
 }

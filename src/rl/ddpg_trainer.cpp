@@ -21,6 +21,7 @@
 #include "cavg/common/files.hpp"
 #include "cavg/common/seeds.hpp"
 #include "cavg/nn/param_store.hpp"
+#include "cavg/nn/noise.hpp"
 #include "cavg/rl/ddpg.hpp"
 #include "run_files.hpp"
 
@@ -292,6 +293,7 @@ TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
   const float scale = 0.5f * (dims.action_max - dims.action_min);
   const float offset = 0.5f * (dims.action_max + dims.action_min);
   const float noise_std = static_cast<float>(cfg.train.exploration_std);
+  nn::TemporalNoise noise(cfg.train.noise_anticorrelation);
   const float reward_scale = static_cast<float>(cfg.train.reward_scale);  // learner's reward
   const double step_s = cfg.env.sim_step_s * cfg.env.sims_per_step;
   env::RowMatXf obs(a, dims.obs_dim);
@@ -317,6 +319,7 @@ TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
     const std::uint64_t seed =
         derive_seed(cfg.seed, SeedStream::kTrainEpisodes, static_cast<std::uint64_t>(e), r64);
     const env::EnvOutput* cur = &env.reset(seed);
+    noise.reset();
     acc.begin(seed);
     std::int64_t new_steps = 0;
     bool active = true;  // this worker's episode is still running
@@ -324,12 +327,15 @@ TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
       if (active) {
         obs = cur->obs;
         alive = cur->alive;
-        if (sync_steps < cfg.train.warm_start_steps) {
+        if (sync_steps < cfg.train.warm_start_steps && cfg.train.warm_start_uniform) {
           for (int i = 0; i < a; ++i) u(i) = 2.0f * nn::uniform01(act_rng) - 1.0f;
         } else {
+          // The warm start (unless uniform) already acts with the untrained actor, whose output
+          // is near the action centre, plus the exploration noise.
           learner.act(*cur, u);
           for (int i = 0; i < a; ++i) {
-            u(i) = std::clamp(u(i) + noise_std * nn::standard_normal(act_rng), -1.0f, 1.0f);
+            u(i) = std::clamp(u(i) + noise_std * noise.next(act_rng, static_cast<std::size_t>(i)),
+                              -1.0f, 1.0f);
           }
         }
         for (int i = 0; i < a; ++i) {

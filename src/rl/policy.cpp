@@ -56,7 +56,7 @@ class MultiAgentBase : public ActorCritic {
     const Mat& mean = pi_frame_->forward(h);
     act_.resize(n, 1);
     if (rng != nullptr) {
-      pi_frame_->sample(*rng, act_);
+      pi_frame_->sample(*rng, act_, &noise_);
     } else {
       act_ = mean;
     }
@@ -300,7 +300,7 @@ class CentralPolicy final : public ActorCritic {
     const Mat& mean = pi_->forward(actor_->forward(x_));
     act_.resize(1, a);
     if (rng != nullptr) {
-      pi_->sample(*rng, act_);
+      pi_->sample(*rng, act_, &noise_);
     } else {
       act_ = mean;
     }

@@ -12,6 +12,7 @@ PpoSettings ppo_settings_from_config(const Config& cfg, int rows_per_frame) {
   PpoSettings s;
   const TrainConfig& t = cfg.train;
   s.epochs = t.epochs;
+  s.minibatches = t.minibatches;
   s.minibatch_frames = std::max(1, static_cast<int>(std::lround(static_cast<double>(t.minibatch) /
                                                                 std::max(1, rows_per_frame))));
   s.clip = t.clip;
@@ -27,12 +28,14 @@ PpoSettings ppo_settings_from_config(const Config& cfg, int rows_per_frame) {
 
 std::vector<std::string> PpoStats::names() {
   return {"policy_loss", "value_loss",         "entropy",   "approx_kl",
-          "clip_frac",   "explained_variance", "grad_norm", "lr"};
+          "clip_frac",   "explained_variance", "grad_norm", "lr",
+          "adam_steps"};
 }
 
 std::vector<double> PpoStats::values() const {
   return {policy_loss, value_loss,         entropy,   approx_kl,
-          clip_frac,   explained_variance, grad_norm, lr};
+          clip_frac,   explained_variance, grad_norm, lr,
+          static_cast<double>(minibatches)};
 }
 
 PpoLoss ppo_loss(const Eigen::Ref<const Eigen::VectorXf>& log_prob,
@@ -213,7 +216,9 @@ PpoStats PpoLearner::update(RolloutBuffer& buffer, int update_index) {
   order_.resize(frames);
   // Minibatches of (nearly) equal size, padded with empty frames to exactly `per` frames, so that
   // every minibatch has the same row count and the layers never reallocate within an update.
-  int n_mb = (frames + settings_.minibatch_frames - 1) / settings_.minibatch_frames;
+  int n_mb = settings_.minibatches > 0
+                 ? std::min(frames, settings_.minibatches)
+                 : (frames + settings_.minibatch_frames - 1) / settings_.minibatch_frames;
   if (reducer_) {
     // Every worker runs the same number of minibatch steps (the most any worker needs; a worker
     // with fewer frames gets smaller minibatches), so the collectives pair up.

@@ -20,6 +20,7 @@ OnPolicyRunner::OnPolicyRunner(const Config& cfg, env::MultiAgentEnv& env, int r
       act_rng_(derive_seed(cfg.seed, SeedStream::kPolicy, 0, static_cast<std::uint64_t>(rank))) {
   const env::EnvDims& dims = env.dims();
   policy_ = make_policy(cfg, dims, derive_seed(cfg.seed, SeedStream::kInit, 0));
+  policy_->noise().set_rho(cfg.train.noise_anticorrelation);
   const int rows_per_frame = policy_->units_per_frame() == 1 ? 1 : dims.max_agents;
   learner_ = std::make_unique<PpoLearner>(*policy_, ppo_settings_from_config(cfg, rows_per_frame),
                                           derive_seed(cfg.seed, SeedStream::kMinibatch, 0,
@@ -45,6 +46,7 @@ std::vector<run::EpisodeMetrics> OnPolicyRunner::collect(int first_episode, int 
                                             static_cast<std::uint64_t>(rank_));
     Clock::time_point t0 = Clock::now();
     cur_ = env_.reset(seed);
+    policy_->noise().reset();
     const double reset_time = seconds_since(t0);
     sim_s += reset_time;
     reset_s += reset_time;

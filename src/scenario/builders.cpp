@@ -14,7 +14,6 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr int kArcPoints = 40;  // points of every curved edge shape, endpoints included
 constexpr double kVehicleLength_m = 5.0;
-constexpr double kDefaultMinGap_m = 2.5;  // SUMO's default, used off the ring
 
 void require(bool ok, const Config& cfg, const std::string& key, const std::string& msg) {
   if (!ok) throw ConfigError(cfg.source.empty() ? "config" : cfg.source, key, msg);
@@ -31,14 +30,17 @@ std::vector<Point> arc(double cx, double cy, double radius, double t0, double t1
   return pts;
 }
 
-std::vector<VehicleTypeSpec> make_vtypes(const Config& cfg, double min_gap_m,
-                                         double max_speed_mps) {
+std::vector<VehicleTypeSpec> make_vtypes(const Config& cfg, double max_speed_mps) {
+  const HumanVTypeConfig& vt = cfg.human.vtype;
   VehicleTypeSpec human;
   human.id = "human";
-  human.accel_mps2 = cfg.human.a_max_mps2;
-  human.decel_mps2 = cfg.human.b_mps2;
-  human.tau_s = cfg.human.time_headway_s;
-  human.min_gap_m = min_gap_m;
+  human.accel_mps2 = vt.accel_mps2;
+  human.decel_mps2 = vt.decel_mps2;
+  human.tau_s = vt.tau_s;
+  human.min_gap_m = vt.min_gap_m;
+  human.speed_dev = vt.speed_dev;
+  human.sigma = vt.sigma;
+  human.car_follow_model = to_string(vt.car_follow_model);
   human.length_m = kVehicleLength_m;
   human.max_speed_mps = max_speed_mps;
   human.color = "1,1,1";
@@ -47,7 +49,8 @@ std::vector<VehicleTypeSpec> make_vtypes(const Config& cfg, double min_gap_m,
   // SUMO's safe-speed filter keeps a CAV at least minGap behind its leader. With the ring's
   // minGap 0 a policy pressing forward ends up touching the leader within floating-point error
   // (a collision at gap -0.001 m), so CAVs keep a physical buffer of traffic.cav_min_gap_m.
-  cav.min_gap_m = std::max(min_gap_m, cfg.traffic.cav_min_gap_m);
+  cav.min_gap_m = std::max(vt.min_gap_m, cfg.traffic.cav_min_gap_m);
+  cav.speed_dev = 0.0;  // every CAV drives to the same speed limit
   cav.color = "1,0,0";
   return {human, cav};
 }
@@ -151,7 +154,7 @@ ScenarioSpec build_ring(const Config& cfg, double ring_length_m) {
     spec.route_edges.push_back(ids[i]);
   }
   spec.nominal_length_m = ring_length_m;
-  spec.vtypes = make_vtypes(cfg, 0.0, rc.speed_limit_mps);
+  spec.vtypes = make_vtypes(cfg, rc.speed_limit_mps);
   add_loop_routes(spec, spec.route_edges);
   place_vehicles(spec, cfg, rc.lanes, "scenario.ring.length_m");
   return spec;
@@ -207,7 +210,7 @@ ScenarioSpec build_figure_eight(const Config& cfg) {
   }
   spec.route_edges = {"bottom", "top", "upper_ring", "right", "left", "lower_ring"};
   spec.nominal_length_m = 4.0 * r + 2.0 * ring_len_m;
-  spec.vtypes = make_vtypes(cfg, kDefaultMinGap_m, fc.speed_limit_mps);
+  spec.vtypes = make_vtypes(cfg, fc.speed_limit_mps);
   add_loop_routes(spec, spec.route_edges);
   place_vehicles(spec, cfg, lanes, "scenario.figure_eight.radius_m");
   return spec;
@@ -259,7 +262,7 @@ ScenarioSpec build_merge(const Config& cfg) {
   spec.routes = {{"highway", {"inflow_highway", "left", "center"}},
                  {"ramp", {"inflow_merge", "bottom", "center"}}};
   spec.nominal_length_m = m.inflow_length_m + pre + m.postmerge_length_m;
-  spec.vtypes = make_vtypes(cfg, kDefaultMinGap_m, m.speed_limit_mps);
+  spec.vtypes = make_vtypes(cfg, m.speed_limit_mps);
 
   const double pr = cfg.traffic.penetration;
   auto flow = [](const char* id, const char* type, const char* route, double vph, double v0) {

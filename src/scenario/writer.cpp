@@ -135,6 +135,7 @@ std::string routes_xml(const ScenarioSpec& spec) {
          attr("maxSpeed", t.max_speed_mps) + attr("tau", t.tau_s) +
          attr("speedFactor", t.speed_factor) + attr("speedDev", t.speed_dev) +
          attr("carFollowModel", t.car_follow_model) + attr("laneChangeModel", t.lc_model);
+    if (t.car_follow_model == "Krauss") s += attr("sigma", t.sigma);
     if (!t.color.empty()) s += attr("color", t.color);
     s += "/>\n";
   }

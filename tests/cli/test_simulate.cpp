@@ -86,3 +86,21 @@ TEST(Simulate, SpacetimeThinningAndNetgen) {
                         "figure_eight.rou.xml", "figure_eight.sumocfg"})
     EXPECT_TRUE(fs::exists(net + "/" + f)) << f;
 }
+
+TEST(Simulate, MergeHumanOnlyWavesTravelUpstreamInTheSpacetimeCsv) {
+  // The calibrated merge-v2 (scenarios.md section 7), humans only, 180 s after the 300 s warm-up:
+  // tools/merge_waves.py cross-correlates the highway's speed at detectors 100 m apart and must
+  // find the downstream detector leading, i.e. waves travelling upstream at 1-15 m/s.
+  const std::string out = fresh_dir("sim_merge_waves");
+  const CliResult r = run_cavg("simulate --config " + repo("experiments/merge-v2.yaml") +
+                               " --out " + out + " --episodes 1 --set env.horizon=1800" +
+                               " --set seed=1001");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string cmd = "python3 " + repo("tools/merge_waves.py") + " " + out +
+                          "/spacetime.csv --check > " + out + "/waves.txt 2>&1";
+  const int status = std::system(cmd.c_str());
+  const std::string report = slurp(out + "/waves.txt");
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << report;
+  EXPECT_NE(report.find("waves: pairs"), std::string::npos) << report;
+  std::printf("%s", report.c_str());
+}

@@ -36,9 +36,54 @@ TEST(Config, DefaultsFollowTheScenario) {
   EXPECT_NEAR(eight.env.target_speed_mps, 25 / 3.6, 1e-12);
   const Config merge = parse_config("scenario: {name: merge}", "t");
   EXPECT_EQ(merge.env.horizon, 600);
-  EXPECT_EQ(merge.env.warmup_steps, 1200);
+  EXPECT_EQ(merge.env.warmup_steps, 3000);
   EXPECT_DOUBLE_EQ(merge.env.w_v, 1.0);
   EXPECT_DOUBLE_EQ(merge.traffic.penetration, 0.25);
+}
+
+// scenarios.md section 7: the human vTypes, speed modes and controller of each scenario, and the
+// action mode (method.md "Exploration in traffic"); every one a key that a given value beats.
+TEST(Config, CalibratedHumansAndActionModePerScenario) {
+  using cavg::ActionMode;
+  using cavg::HumanController;
+  const Config ring = parse_config("scenario: {name: ring}", "t");
+  EXPECT_EQ(ring.human.controller, HumanController::kIdm);
+  EXPECT_EQ(ring.human.speed_mode, 1);
+  EXPECT_EQ(ring.traffic.cav_speed_mode, 1);
+  EXPECT_DOUBLE_EQ(ring.human.vtype.min_gap_m, 0.0);
+  EXPECT_DOUBLE_EQ(ring.human.vtype.accel_mps2, 1.0);
+  EXPECT_DOUBLE_EQ(ring.human.vtype.decel_mps2, 1.5);
+  EXPECT_EQ(ring.env.action_mode, ActionMode::kAccel);
+  const Config eight = parse_config("scenario: {name: figure_eight}", "t");
+  EXPECT_EQ(eight.human.controller, HumanController::kIdm);
+  EXPECT_EQ(eight.human.speed_mode, 25);
+  EXPECT_EQ(eight.traffic.cav_speed_mode, 1);
+  EXPECT_DOUBLE_EQ(eight.human.vtype.min_gap_m, 2.5);
+  EXPECT_DOUBLE_EQ(eight.human.vtype.accel_mps2, 1.0);
+  EXPECT_EQ(eight.env.action_mode, ActionMode::kIdmResidual);
+  const Config merge = parse_config("scenario: {name: merge}", "t");
+  EXPECT_EQ(merge.human.controller, HumanController::kSumo);
+  EXPECT_EQ(merge.human.speed_mode, 9);
+  EXPECT_EQ(merge.traffic.cav_speed_mode, 9);
+  EXPECT_DOUBLE_EQ(merge.human.vtype.accel_mps2, 2.6);
+  EXPECT_DOUBLE_EQ(merge.human.vtype.decel_mps2, 4.5);
+  EXPECT_DOUBLE_EQ(merge.human.vtype.min_gap_m, 2.5);
+  EXPECT_DOUBLE_EQ(merge.human.vtype.speed_dev, 0.1);
+  EXPECT_EQ(merge.env.action_mode, ActionMode::kIdmResidual);
+  const Config given = parse_config(
+      "scenario: {name: merge}\nhuman: {controller: idm, vtype: {accel_mps2: 1.0}}\n"
+      "env: {action_mode: accel}\n",
+      "t");
+  EXPECT_EQ(given.human.controller, HumanController::kIdm);
+  EXPECT_DOUBLE_EQ(given.human.vtype.accel_mps2, 1.0);
+  EXPECT_DOUBLE_EQ(given.human.vtype.decel_mps2, 4.5);
+  EXPECT_EQ(given.env.action_mode, ActionMode::kAccel);
+  EXPECT_NE(error_of("human: {controller: flow}").find("human.controller"), std::string::npos);
+  EXPECT_NE(error_of("human: {vtype: {car_follow_model: W99}}").find("human.vtype.car_follow_model"),
+            std::string::npos);
+  EXPECT_NE(error_of("train: {noise_anticorrelation: 1.0}").find("train.noise_anticorrelation"),
+            std::string::npos);
+  EXPECT_NE(error_of("human: {speed_mode: 64}").find("human.speed_mode"), std::string::npos);
 }
 
 TEST(Config, GivenValuesBeatScenarioDefaults) {

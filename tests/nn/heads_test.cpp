@@ -119,5 +119,74 @@ TEST(ValueHead, GradientsMatchFiniteDifferences) {
   EXPECT_EQ(vf.forward(x).cols(), 1);
 }
 
+
+// method.md "Exploration in traffic": z_t = (e_t - rho e_(t-1)) / sqrt(1 + rho^2).
+TEST(TemporalNoise, IndependentDrawsAtRhoZeroBitForBit) {
+  std::mt19937_64 a(5), b(5);
+  TemporalNoise noise(0.0);
+  for (int t = 0; t < 100; ++t) EXPECT_EQ(noise.next(a, t % 3), standard_normal(b));
+}
+
+TEST(TemporalNoise, HandComputedSequenceAndReset) {
+  const double rho = 0.5;
+  std::mt19937_64 a(9), b(9);
+  TemporalNoise noise(rho);
+  const float inv = static_cast<float>(1.0 / std::sqrt(1.0 + rho * rho));
+  // Entries keep their own sequences: draws alternate between entries 0 and 1.
+  float prev[2] = {0.0f, 0.0f};
+  for (int t = 0; t < 10; ++t) {
+    const int k = t % 2;
+    const float e = standard_normal(b);
+    EXPECT_FLOAT_EQ(noise.next(a, k), (e - 0.5f * prev[k]) * inv) << t;
+    prev[k] = e;
+  }
+  noise.reset();  // a new episode starts from e_(-1) = 0
+  const float e = standard_normal(b);
+  EXPECT_FLOAT_EQ(noise.next(a, 0), e * inv);
+}
+
+TEST(TemporalNoise, UnitVarianceAndShrunkenDrift) {
+  // Per-step variance 1; the variance of the sum over n steps is
+  // ((1 - rho)^2 (n - 1) + 1) / (1 + rho^2) against n for independent draws.
+  const double rho = 0.9;
+  const int n = 100, reps = 4000;
+  std::mt19937_64 rng(11);
+  TemporalNoise noise(rho);
+  double var_step = 0.0, var_sum = 0.0;
+  for (int r = 0; r < reps; ++r) {
+    noise.reset();
+    double sum = 0.0;
+    for (int t = 0; t < n; ++t) {
+      const double z = noise.next(rng, 0);
+      if (t > 0) var_step += z * z / ((n - 1.0) * reps);
+      sum += z;
+    }
+    var_sum += sum * sum / reps;
+  }
+  const double expected_sum =
+      ((1 - rho) * (1 - rho) * (n - 1) + 1) / (1 + rho * rho);  // 1.10 vs n = 100
+  EXPECT_NEAR(var_step, 1.0, 0.02);
+  EXPECT_NEAR(var_sum, expected_sum, 0.1 * expected_sum);
+}
+
+TEST(GaussianHead, SampleWithNoiseProcessUsesItsDraws) {
+  std::mt19937_64 rng(1);
+  ParamStore store;
+  GaussianHeadSettings s;
+  s.action_dim = 1;
+  s.init_log_std = std::log(0.5f);
+  GaussianHead head(store, "pi", 2, s, rng);
+  std::mt19937_64 xr(4);
+  const Mat x = random_mat(3, 2, 1.0f, xr);
+  const Mat mean = head.forward(x);
+  std::mt19937_64 r1(3), r2(3);
+  TemporalNoise noise(0.7), ref(0.7);
+  Mat a(3, 1);
+  for (int step = 0; step < 4; ++step) {
+    head.sample(r1, a, &noise);
+    for (int i = 0; i < 3; ++i) EXPECT_FLOAT_EQ(a(i, 0), mean(i, 0) + 0.5f * ref.next(r2, i));
+  }
+}
+
 }  // namespace
 }  // namespace cavg::nn

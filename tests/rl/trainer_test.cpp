@@ -310,3 +310,56 @@ TEST(Bench, SplitsTimeIntoSimulationInferenceAndUpdate) {
 
 }  // namespace
 }  // namespace cavg::rl
+
+namespace cavg::rl {
+namespace {
+
+/// The adam_steps column of every metrics.csv row of `run`.
+std::vector<int> adam_steps(const std::string& run) {
+  std::istringstream is(read_text_file(run + "/metrics.csv"));
+  std::string line;
+  std::getline(is, line);
+  std::vector<std::string> head;
+  {
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) head.push_back(c);
+  }
+  const auto col = std::find(head.begin(), head.end(), "adam_steps") - head.begin();
+  std::vector<int> out;
+  while (std::getline(is, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
+    out.push_back(std::stoi(cells.at(col)));
+  }
+  return out;
+}
+
+// method.md "Optimisation budget": train.minibatches fixes the Adam steps per update at
+// epochs * minibatches whatever the method and agent count; the legacy row count does not.
+TEST(Trainer, MinibatchesFixTheAdamStepsOfEveryMethod) {
+  for (const MethodName m : {MethodName::kMarlCavg, MethodName::kMappo, MethodName::kPpo}) {
+    test::FakeEnvSettings es;  // 4 agent slots, horizon 6
+    es.churn = false;
+    test::FakeEnv env(es);
+    Config cfg = test::small_config(m);
+    cfg.train.episodes = 4;
+    cfg.train.episodes_per_update = 2;  // 12 frames per update
+    cfg.train.epochs = 3;
+    cfg.train.minibatches = 5;
+    TempDir tmp(std::string("budget_") + to_string(m));
+    train(cfg, env, opts(tmp.sub("fixed")));
+    EXPECT_EQ(adam_steps(tmp.sub("fixed")), (std::vector<int>{15, 15})) << to_string(m);
+    // Rows per minibatch instead: 16 rows are 4 frames of 4 agents (3 minibatches per epoch), but
+    // 16 frames of the centralised policy (one minibatch larger than the 12-frame rollout).
+    cfg.train.minibatches = 0;
+    cfg.train.minibatch = 16;
+    train(cfg, env, opts(tmp.sub("rows")));
+    const int per_update = m == MethodName::kPpo ? 3 : 9;
+    EXPECT_EQ(adam_steps(tmp.sub("rows")), (std::vector<int>{per_update, per_update}))
+        << to_string(m);
+  }
+}
+
+}  // namespace
+}  // namespace cavg::rl

@@ -157,6 +157,7 @@ inline Config small_config(MethodName method) {
   cfg.train.replay_size = 20;
   cfg.train.exploration_std = 0.2;
   cfg.train.warm_start_steps = 10;
+  cfg.train.update_every_steps = 1;  // a gradient step per env step (the tests count them)
   cfg.train.max_grad_norm = 1.0;
   cfg.train.checkpoint_every = 2;
   cfg.train.reward_scale = 1.0;  // the fake rewards are O(1) already

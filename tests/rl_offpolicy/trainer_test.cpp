@@ -107,6 +107,7 @@ TEST_P(Learning, ActorMovesToTheTargets) {
   cfg.train.batch_size = 64;
   cfg.train.replay_size = 2000;
   cfg.train.warm_start_steps = 100;
+  cfg.train.warm_start_uniform = true;  // a bandit: cover the action range before learning
   cfg.train.exploration_std = 0.3;
   cfg.train.tau = 0.05;
   cfg.train.checkpoint_every = 1000;
@@ -224,6 +225,7 @@ TEST(OffPolicyTrainer, WarmStartActionsAreUniformInTheBounds) {
   Config cfg = small_config(MethodName::kDdpg);
   cfg.train.episodes = 20;
   cfg.train.warm_start_steps = 1000;  // never leaves the warm start
+  cfg.train.warm_start_uniform = true;
   train_off_policy(cfg, env, options_for(tmp.sub("run")));
   const std::vector<float>& a = env.applied();
   ASSERT_EQ(a.size(), 4000u);
@@ -241,6 +243,33 @@ TEST(OffPolicyTrainer, WarmStartActionsAreUniformInTheBounds) {
   EXPECT_LT(lo, -2.95f);
   EXPECT_LE(hi, 1.0f);
   EXPECT_GT(hi, 0.95f);
+}
+
+// The default warm start (method.md "Exploration in traffic") acts with the untrained actor, whose
+// output is near the action centre, plus the exploration noise: not uniform over the bounds.
+TEST(OffPolicyTrainer, DefaultWarmStartIsTheActorPlusExplorationNoise) {
+  TempDir tmp("warm_actor");
+  FakeSettings s;
+  s.churn = false;
+  s.action_min = -3.0f;
+  s.action_max = 1.0f;
+  s.horizon = 50;
+  FakeEnv env(s);
+  Config cfg = small_config(MethodName::kDdpg);
+  cfg.train.episodes = 20;
+  cfg.train.warm_start_steps = 1000;  // never leaves the warm start
+  ASSERT_FALSE(cfg.train.warm_start_uniform);
+  train_off_policy(cfg, env, options_for(tmp.sub("run")));
+  const std::vector<float>& a = env.applied();
+  ASSERT_EQ(a.size(), 4000u);
+  double mean = 0, var = 0;
+  for (float x : a) mean += x / a.size();
+  for (float x : a) var += (x - mean) * (x - mean) / a.size();
+  // Noise std exploration_std * half range = 0.2 * 2 = 0.4 about an actor output near the centre
+  // (-1); uniform actions would have variance 16 / 12.
+  EXPECT_NEAR(mean, -1.0, 0.3);
+  EXPECT_LT(var, 0.4 * 0.4 * 1.5);
+  EXPECT_GT(var, 0.4 * 0.4 * 0.5);
 }
 
 TEST(OffPolicyTrainer, ExplorationNoiseHasStdExplorationTimesHalfRange) {

@@ -228,9 +228,13 @@ TEST(Writer, RoutesAndSumocfg) {
   EXPECT_EQ(attr_of(fr, "route"), "ramp");
   EXPECT_EQ(attr_of(line_with(rou, "<route id=\"ramp\""), "edges"), "inflow_merge bottom center");
   const std::string human = line_with(rou, "<vType id=\"human\"");
+  // Flow's later vType for SUMO-driven humans (scenarios.md section 7); CAVs keep speedDev 0.
   EXPECT_EQ(attr_of(human, "minGap"), "2.5");
   EXPECT_EQ(attr_of(human, "carFollowModel"), "IDM");
-  EXPECT_EQ(attr_of(human, "decel"), "1.5");
+  EXPECT_EQ(attr_of(human, "accel"), "2.6");
+  EXPECT_EQ(attr_of(human, "decel"), "4.5");
+  EXPECT_EQ(attr_of(human, "speedDev"), "0.1");
+  EXPECT_EQ(attr_of(line_with(rou, "<vType id=\"cav\""), "speedDev"), "0");
 
   const GeneratedFiles r =
       write_scenario(build_ring(ring_config(), 230.0), dir.str("ring"), "netconvert");

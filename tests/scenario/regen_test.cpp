@@ -93,7 +93,7 @@ TEST(Regeneration, VariantConfigsHoldPaperNumbers) {
     EXPECT_EQ(c.scenario.merge.highway_lanes, 1);
     EXPECT_DOUBLE_EQ(c.traffic.penetration, 0.25);
     EXPECT_EQ(c.env.horizon, 600);
-    EXPECT_EQ(c.env.warmup_steps, 1200);
+    EXPECT_EQ(c.env.warmup_steps, 3000);  // the waves need about 5 min to build up (scenarios.md s. 7)
     EXPECT_DOUBLE_EQ(c.env.target_speed_mps, 30.0 / 3.6);
     EXPECT_DOUBLE_EQ(c.env.action_min_mps2, -1.5);
     EXPECT_DOUBLE_EQ(c.env.action_max_mps2, 1.5);

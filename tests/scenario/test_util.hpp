@@ -72,9 +72,14 @@ inline Config ring_config(double penetration = 0.18) {
   return c;
 }
 
+/// The scenario's config with its defaults (the scenario-dependent keys of config.cpp, e.g. the
+/// calibrated human vTypes of scenarios.md section 7), as a file naming only the scenario gets.
+inline Config scenario_defaults(const char* name) {
+  return parse_config(std::string("scenario: {name: ") + name + "}\n", "test");
+}
+
 inline Config eight_config(int lanes = 1) {
-  Config c;
-  c.scenario.name = ScenarioName::kFigureEight;
+  Config c = scenario_defaults("figure_eight");
   c.scenario.figure_eight.lanes = lanes;
   c.traffic.vehicles = 14;
   c.traffic.penetration = 0.5;
@@ -82,8 +87,7 @@ inline Config eight_config(int lanes = 1) {
 }
 
 inline Config merge_config(double inflow_vph = 2000.0, double penetration = 0.25) {
-  Config c;
-  c.scenario.name = ScenarioName::kMerge;
+  Config c = scenario_defaults("merge");
   c.scenario.merge.inflow_vph = inflow_vph;
   c.traffic.penetration = penetration;
   return c;

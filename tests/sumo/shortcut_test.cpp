@@ -122,7 +122,7 @@ std::string edge_of(const std::string& lane) { return lane.substr(0, lane.rfind(
 /// `min_exact`: the least share of held-speed checks where the command is met exactly (the rest
 /// must be below it: the safe speed of speed mode 1/9; a slowDown-style command would overshoot
 /// decelerations and fall short of accelerations).
-void run_against_truth(Config cfg, int steps, double min_exact) {
+void run_against_truth(Config cfg, int steps, double min_exact, long min_held_per_step = 10) {
   cfg.env.horizon = steps;
   TruthSim sim;
   env::SumoMultiAgentEnv e(cfg, testing::scratch_dir(), sim);
@@ -173,7 +173,7 @@ void run_against_truth(Config cfg, int steps, double min_exact) {
               "%ld setSpeed calls in %ld SUMO steps\n",
               sim.held_checks, sim.held_exact, sim.held_lower, sim.worst_excess_mps,
               sim.set_speed_calls, sim.steps);
-  EXPECT_GT(sim.held_checks, 10L * steps);
+  EXPECT_GT(sim.held_checks, min_held_per_step * steps);
   EXPECT_LE(sim.worst_excess_mps, 0.0);
   EXPECT_EQ(sim.held_exact + sim.held_lower, sim.held_checks);
   EXPECT_GE(static_cast<double>(sim.held_exact), min_exact * sim.held_checks);
@@ -185,12 +185,35 @@ TEST(Shortcuts, RingMatchesSumo) {
   run_against_truth(c, 1500, 0.8);
 }
 
-TEST(Shortcuts, FigureEightMatchesSumo) { run_against_truth(testing::eight_config(), 1500, 0.45); }
+TEST(Shortcuts, FigureEightMatchesSumo) {
+  // Speed mode 1 (no right-of-way bit): the calibrated humans' 25 yields at the crossing, which
+  // lowers more commands below their value (FigureEightCalibratedMatchesSumo).
+  Config c = testing::eight_config();
+  c.human.speed_mode = 1;
+  c.env.action_mode = ActionMode::kAccel;
+  run_against_truth(c, 1500, 0.45);
+}
+
+TEST(Shortcuts, FigureEightCalibratedMatchesSumo) {
+  Config c = testing::eight_config();
+  ASSERT_EQ(c.human.speed_mode, 25);
+  run_against_truth(c, 1500, 0.2);
+}
 
 TEST(Shortcuts, MergeMatchesSumo) {
+  // Flow-IDM humans: every vehicle outside the junction gets speed commands.
   Config c = testing::merge_config(2000, 0.25);
+  c.human.controller = HumanController::kIdm;
   c.env.warmup_steps = 600;
   run_against_truth(c, 600, 0.4);
+}
+
+TEST(Shortcuts, MergeWithSumoDrivenHumansMatchesSumo) {
+  // The calibrated merge: only the CAVs get speed commands, SUMO drives the humans.
+  Config c = testing::merge_config(2000, 0.25);
+  ASSERT_EQ(c.human.controller, HumanController::kSumo);
+  c.env.warmup_steps = 600;
+  run_against_truth(c, 600, 0.4, 3);
 }
 
 }  // namespace

@@ -37,9 +37,15 @@ inline Config ring_config(double length_m, int n_cav, double noise_std) {
   return c;
 }
 
+/// The scenario's config with its defaults (scenario-dependent keys of config.cpp, e.g. the
+/// calibrated human vTypes of scenarios.md section 7), as a config file naming only the scenario
+/// gets them.
+inline Config scenario_defaults(const char* name) {
+  return parse_config(std::string("scenario: {name: ") + name + "}\n", "test");
+}
+
 inline Config eight_config() {
-  Config c;
-  c.scenario.name = ScenarioName::kFigureEight;
+  Config c = scenario_defaults("figure_eight");
   c.traffic.vehicles = 14;
   c.traffic.penetration = 0.5;
   c.traffic.max_agents = 14;
@@ -52,8 +58,7 @@ inline Config eight_config() {
 }
 
 inline Config merge_config(double inflow_vph, double penetration) {
-  Config c;
-  c.scenario.name = ScenarioName::kMerge;
+  Config c = scenario_defaults("merge");
   c.scenario.merge.inflow_vph = inflow_vph;
   c.traffic.penetration = penetration;
   c.traffic.max_agents = 20;

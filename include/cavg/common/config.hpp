@@ -17,11 +17,23 @@ enum class ScenarioName { kRing, kFigureEight, kMerge };
 enum class AdjacencyMode { kBoth, kPosition, kVelocity };
 enum class NoiseScaling { kPerStep, kSqrtDt };
 enum class MethodName { kIdm, kPpo, kDdpg, kMappo, kMaddpg, kMarlCavg };
+/// Who drives a vehicle that no policy controls: the project's Flow IDM (computed each step and
+/// commanded through setSpeed) or SUMO's own car-following model of its vType (Flow's
+/// SimCarFollowingController).
+enum class HumanController { kIdm, kSumo };
+enum class CarFollowModel { kIdm, kKrauss };
+/// What a CAV's action means: the acceleration itself (the paper), or a correction added to the
+/// acceleration the (noise-free) human IDM would choose in its place, so that the untrained policy
+/// follows its leader instead of holding whatever speed it has, zero included.
+enum class ActionMode { kAccel, kIdmResidual };
 
 const char* to_string(ScenarioName v);
 const char* to_string(AdjacencyMode v);
 const char* to_string(NoiseScaling v);
 const char* to_string(MethodName v);
+const char* to_string(HumanController v);
+const char* to_string(CarFollowModel v);
+const char* to_string(ActionMode v);
 
 struct RingConfig {
   double length_min_m = 230.0;  ///< ring length L; equal to length_max_m for a fixed ring
@@ -64,6 +76,20 @@ struct TrafficConfig {
   double penetration = 0.18;  ///< CAV share
   int max_agents = 22;        ///< agent slots (merge: CAVs beyond this drive as humans)
   double cav_min_gap_m = 1.0; ///< SUMO minGap of CAVs at least this (safe-speed buffer)
+  int cav_speed_mode = 1;     ///< SUMO speed mode of a CAV while its policy drives it
+};
+
+/// The SUMO vType of the humans (scenarios.md section 7), kept apart from the IDM's parameters:
+/// SUMO applies it inside junctions, in its safe-speed filter, and everywhere when
+/// human.controller is sumo. CAVs share it except minGap >= traffic.cav_min_gap_m and speedDev 0.
+struct HumanVTypeConfig {
+  double accel_mps2 = 1.0;
+  double decel_mps2 = 1.5;
+  double min_gap_m = 0.0;
+  double tau_s = 1.0;
+  double speed_dev = 0.0;  ///< deviation of SUMO's speedFactor
+  double sigma = 0.5;      ///< Krauss driver imperfection (unused by SUMO's IDM)
+  CarFollowModel car_follow_model = CarFollowModel::kIdm;
 };
 
 struct HumanConfig {
@@ -75,6 +101,9 @@ struct HumanConfig {
   double s0_m = 2.0;
   double noise_std = 0.2;  ///< m/s^2
   NoiseScaling noise_scaling = NoiseScaling::kPerStep;
+  HumanController controller = HumanController::kIdm;
+  int speed_mode = 1;  ///< SUMO speed mode of every vehicle no policy drives
+  HumanVTypeConfig vtype;
 };
 
 struct EnvConfig {
@@ -85,6 +114,8 @@ struct EnvConfig {
   double target_speed_mps = 30.0 / 3.6;  ///< v_T
   double action_min_mps2 = -1.0;
   double action_max_mps2 = 1.0;
+  /// accel: a = clip(action); idm_residual: a = clip(a_IDM + action), both to the action bounds.
+  ActionMode action_mode = ActionMode::kAccel;
   double w_v = 2.0;
   double w_a = 4.0;
   double w_h = 0.1;
@@ -117,7 +148,10 @@ struct TrainConfig {
   int episodes = 100;           ///< total training episodes
   int episodes_per_update = 1;  ///< rollout length in episodes
   int epochs = 4;
-  int minibatch = 4096;         ///< samples (time x agent) per minibatch
+  int minibatch = 4096;         ///< samples (time x agent) per minibatch, used when minibatches = 0
+  /// Minibatches per epoch, whatever the method and agent count: every PPO-family update makes
+  /// epochs * minibatches Adam steps (method.md "Optimisation budget"). 0 = from train.minibatch.
+  int minibatches = 32;
   double lr = 3e-4;
   double gamma = 0.99;
   double gae_lambda = 0.95;
@@ -133,8 +167,16 @@ struct TrainConfig {
   int batch_size = 256;
   double tau = 0.005;
   double exploration_std = 0.2;
+  /// Anti-correlation rho of the training-time action noise, every method (method.md
+  /// "Exploration in traffic"): the unit noise of step t is (e_t - rho e_(t-1)) / sqrt(1 + rho^2)
+  /// with e i.i.d. N(0, 1), so each step's noise keeps its variance while its sum over steps,
+  /// the speed a CAV drifts by, shrinks by (1 - rho) / sqrt(1 + rho^2). 0 = independent noise.
+  double noise_anticorrelation = 0.0;
+  /// Off-policy warm start: actions uniform over the bounds (true), or the untrained actor plus
+  /// the exploration noise (false).
+  bool warm_start_uniform = false;
   int warm_start_steps = 1000;
-  int update_every_steps = 1;  ///< off-policy: one gradient step every N env steps
+  int update_every_steps = 4;  ///< off-policy: one gradient step every N env steps
 };
 
 struct EvalConfig {

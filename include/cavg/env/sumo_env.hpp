@@ -3,8 +3,10 @@
 // Per decision step (sims_per_step SUMO steps, each):
 //  1. every vehicle on a normal edge gets a next-speed command v_next = max(v + a dt, 0) through
 //     Vehicle::setSpeed (in SUMO 1.15 setSpeed sets the next speed exactly, filtered by the speed
-//     mode; slowDown(v, dt) only reaches half of the change in one step). `a` is the clipped action
-//     for a CAV holding an agent slot while CAV control is on, else Flow's IDM plus Gaussian noise.
+//     mode; slowDown(v, dt) only reaches half of the change in one step). `a` is, for a CAV holding
+//     an agent slot while CAV control is on, its action (env.action_mode accel) or its action plus
+//     the noise-free IDM acceleration (idm_residual), clipped to the action bounds; for every
+//     other vehicle Flow's IDM plus Gaussian noise.
 //     Vehicles on internal ':' lanes get no command: their speed hold is released
 //     (setSpeed(-1)) and SUMO's own car following drives them until they reach a normal edge,
 //     as in Flow; their actions are ignored.
@@ -32,8 +34,12 @@
 // Agent slots: at the end of the warm-up every CAV present gets a slot in insertion order; CAVs
 // entering later (merge) get the next unused slot; a vacated slot is never reused in the episode;
 // CAVs beyond max_agents drive with the human model.
-// Speed modes: 1 on ring and figure eight, 9 on the merge (all vehicles). CAVs on multi-lane
-// networks get lane-change mode 512 (no lane changes of their own, safety checks kept).
+// Speed modes: human.speed_mode for every vehicle no policy drives, traffic.cav_speed_mode for a
+// CAV while its policy drives it (scenario defaults: 1 on the ring, 9 on the merge). With
+// human.controller sumo, the vehicles no policy drives get no speed command at all: SUMO's car
+// following of their vType drives them (Flow's SimCarFollowingController), and their acceleration
+// statistics are of the realised acceleration. CAVs on multi-lane networks get lane-change mode
+// 512 (no lane changes of their own, safety checks kept).
 #pragma once
 
 #include <map>
@@ -129,7 +135,9 @@ class SumoMultiAgentEnv final : public MultiAgentEnv {
     int leader = -1, follower = -1;
     double gap = 0.0, follower_gap = 0.0;  ///< bumper-to-bumper (m)
     double a_cmd = 0.0;     ///< commanded acceleration of the last step
-    bool commanded = false; ///< received a command in the last step
+    bool commanded = false; ///< received a command in the last step (or SUMO drove it)
+    bool sumo_driven = false;  ///< SUMO's car following drove it on a normal edge last step
+    int speed_mode = -1;       ///< SUMO speed mode in force
     bool speed_held = false;
     double speed_cmd = 0.0;  ///< the setSpeed value in force while speed_held
     long xy_stamp = -1;      ///< output_stamp_ of the step whose x/y are in x, y
@@ -163,7 +171,10 @@ class SumoMultiAgentEnv final : public MultiAgentEnv {
   double dt_s_ = 0.1;
   double v_max_ = 30.0;
   double collision_penalty_ = 0.0;
-  int speed_mode_ = 1;
+  int human_speed_mode_ = 1;  ///< human.speed_mode: vehicles no policy drives
+  int cav_speed_mode_ = 1;    ///< traffic.cav_speed_mode: CAVs while their policy drives them
+  bool sumo_humans_ = false;  ///< human.controller sumo: SUMO's car following drives the humans
+  bool idm_residual_ = false;  ///< env.action_mode idm_residual: action added to the IDM's
   bool multi_lane_ = false;
   bool single_lane_edges_ = false;  ///< every edge of the network has exactly one lane
   bool ordered_loop_ = false;       ///< ring, single-lane, lanes tile [0, total_length_m)

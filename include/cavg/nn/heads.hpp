@@ -5,6 +5,7 @@
 #include <string>
 
 #include "cavg/nn/layers.hpp"
+#include "cavg/nn/noise.hpp"
 
 namespace cavg::nn {
 
@@ -34,8 +35,10 @@ class GaussianHead {
   void log_prob(const Eigen::Ref<const Mat>& actions, Eigen::Ref<Mat> log_prob) const;
   /// Entropy of one row's distribution (the same for every row): sum_d (0.5 log(2 pi e) + log_std_d).
   float entropy() const;
-  /// Draws actions = mean + std * z, z ~ N(0, 1) from `rng` (row-major draw order), unclipped.
-  void sample(std::mt19937_64& rng, Eigen::Ref<Mat> actions) const;
+  /// Draws actions = mean + std * z, z ~ N(0, 1) from `rng` (row-major draw order), unclipped;
+  /// with `noise`, z is its next draw of entry (row * action_dim + d) (anti-correlated in time).
+  /// log_prob() stays the per-step Gaussian's: the noise process is exogenous to the policy.
+  void sample(std::mt19937_64& rng, Eigen::Ref<Mat> actions, TemporalNoise* noise = nullptr) const;
   /// Backward from d(loss)/d(log_prob) (N x 1, at the given actions) and d(loss)/d(entropy)
   /// summed over rows (a scalar; e.g. -c_ent for a loss -c_ent * mean_i(entropy_i) gives
   /// d_entropy_sum = -c_ent). Adds gradients of W, b and log_std; returns dx (N x in_dim).

@@ -16,6 +16,7 @@
 
 #include "cavg/common/config.hpp"
 #include "cavg/env/multi_agent_env.hpp"
+#include "cavg/nn/noise.hpp"
 #include "cavg/nn/param_store.hpp"
 #include "cavg/nn/types.hpp"
 
@@ -99,6 +100,13 @@ class ActorCritic {
   virtual std::string architecture() const = 0;
   /// Mean of the actor's log-std parameter (a statistic for metrics.csv).
   virtual float log_std_mean() const = 0;
+
+  /// The training-time exploration noise of act() with an rng (train.noise_anticorrelation);
+  /// reset it at every episode start.
+  nn::TemporalNoise& noise() { return noise_; }
+
+ protected:
+  nn::TemporalNoise noise_;
 };
 
 /// Builds the policy of cfg.method.name (marl_cavg, mappo, ppo) for `dims`, parameters initialised

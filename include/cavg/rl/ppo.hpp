@@ -22,6 +22,10 @@ struct PpoSettings {
   /// frames into ceil(frames / minibatch_frames) minibatches of nearly equal size, each padded
   /// with empty frames to the same size.
   int minibatch_frames = 1;
+  /// > 0: an epoch splits the shuffled frames into min(frames, minibatches) minibatches instead,
+  /// whatever the agent count, so every method makes epochs * minibatches Adam steps per update
+  /// (train.minibatches; minibatch_frames is then unused).
+  int minibatches = 0;
   double clip = 0.2;  ///< epsilon
   double vf_coef = 0.5;
   double ent_coef = 0.0;
@@ -42,7 +46,7 @@ PpoSettings ppo_settings_from_config(const Config& cfg, int rows_per_frame);
 struct PpoStats {
   double policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_frac = 0;
   double explained_variance = 0, grad_norm = 0, lr = 0;
-  int minibatches = 0;
+  int minibatches = 0;  ///< Adam steps of the update (metrics.csv column adam_steps)
   /// Column names in metrics.csv order and the matching values.
   static std::vector<std::string> names();
   std::vector<double> values() const;

@@ -54,6 +54,7 @@ struct VehicleTypeSpec {
   double tau_s = 1.0;         ///< SUMO's headway time (IDM's T)
   double speed_factor = 1.0;  ///< multiplier on the lane speed limit
   double speed_dev = 0.0;     ///< SUMO's speedFactor deviation; 0 keeps every vehicle identical
+  double sigma = 0.5;         ///< Krauss driver imperfection (written only for Krauss)
   std::string car_follow_model = "IDM";
   std::string lc_model = "LC2013";
   std::string color;  ///< "r,g,b" for the GUI
@@ -116,9 +117,10 @@ std::vector<int> cav_indices(int vehicles, int n_cav);
 /// Builders; every parameter comes from the config:
 ///   scenario.<name>.* (geometry, lanes, speed limit, merge inflows), traffic.vehicles and
 ///   traffic.penetration (closed networks), traffic.penetration (merge CAV share of the highway
-///   inflow), human.a_max_mps2 / human.b_mps2 / human.time_headway_s (vType accel, decel, tau).
-/// vTypes: "human" and "cav" share those numbers, length 5 m, carFollowModel IDM, LC2013,
-/// speedDev 0; minGap 0 on the ring, 2.5 m elsewhere. Invalid values throw ConfigError naming the
+///   inflow), human.vtype.* (the humans' SUMO vType: accel, decel, minGap, tau, speedDev, sigma,
+///   carFollowModel; scenario defaults in config.cpp, scenarios.md section 7).
+/// vTypes: "human" and "cav" share those numbers, length 5 m, LC2013, except that the CAVs have
+/// minGap >= traffic.cav_min_gap_m and speedDev 0. Invalid values throw ConfigError naming the
 /// config key.
 ///
 /// Ring: nodes bottom (0,-r), right (r,0), top (0,r), left (-r,0), r = L/(2 pi); edges bottom,

@@ -2,9 +2,15 @@
 // and its allowed range. Parsing, overrides, validation and the resolved YAML all go through it.
 #include "cavg/common/config.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -99,11 +105,11 @@ double as_double(const YAML::Node& n, const std::string& where, const std::strin
 }
 
 void check_range(double v, double lo, double hi, const std::string& where,
-                 const std::string& key) {
-  if (v < lo || v > hi) {
+                 const std::string& key, bool lo_open = false) {
+  if (v < lo || v > hi || (lo_open && v == lo)) {
     std::ostringstream os;
-    os << "value " << format_double(v) << " out of range [" << format_double(lo) << ", "
-       << format_double(hi) << "]";
+    os << "value " << format_double(v) << " out of range " << (lo_open ? "(" : "[")
+       << format_double(lo) << ", " << format_double(hi) << "]";
     throw ConfigError(where, key, os.str());
   }
 }
@@ -119,13 +125,14 @@ class Schema {
   using DoubleRef = std::function<double&(Config&)>;
   using IntRef = std::function<int&(Config&)>;
 
+  /// `lo_open`: the lower bound itself is excluded (the value must be > lo).
   void add_double(const std::string& key, DoubleRef ref, double lo, double hi,
-                  const std::string& help) {
+                  const std::string& help, bool lo_open = false) {
     entries_.push_back(
         {key, help,
          [=](Config& c, const YAML::Node& n, const std::string& w) {
            const double v = as_double(n, w, key);
-           check_range(v, lo, hi, w, key);
+           check_range(v, lo, hi, w, key, lo_open);
            ref(c) = v;
          },
          [=](const Config& c) { return format_double(ref(const_cast<Config&>(c))); }});
@@ -308,7 +315,8 @@ const Schema& schema() {
     s.add_int("env.warmup_steps", CAVG_REF(int, env.warmup_steps), 0, 1000000, "warm-up steps");
     s.add_double("env.sim_step_s", CAVG_REF(double, env.sim_step_s), 0.001, 10, "SUMO step");
     s.add_int("env.sims_per_step", CAVG_REF(int, env.sims_per_step), 1, 100, "");
-    s.add_double("env.target_speed_mps", CAVG_REF(double, env.target_speed_mps), 0, 100, "v_T");
+    s.add_double("env.target_speed_mps", CAVG_REF(double, env.target_speed_mps), 0, 100,
+                 "v_T (> 0: the velocity adjacency and the speed reward divide by it)", true);
     s.add_double("env.action_min_mps2", CAVG_REF(double, env.action_min_mps2), -20, 0, "a_dec");
     s.add_double("env.action_max_mps2", CAVG_REF(double, env.action_max_mps2), 0, 20, "a_acc");
     s.add_double("env.w_v", CAVG_REF(double, env.w_v), 0, 1000, "speed weight");
@@ -381,6 +389,8 @@ const Schema& schema() {
                  "netconvert executable");
     s.add_string("sumo.network_dir", CAVG_REF(std::string, sumo.network_dir),
                  "generated network dir; empty = <out>/network");
+    s.add_double("sumo.netconvert_timeout_s", CAVG_REF(double, sumo.netconvert_timeout_s), 0,
+                 1e6, "netconvert is stopped (an error) after this long", true);
     return s;
   }();
   return s;
@@ -462,6 +472,97 @@ void validate(const Config& c, const std::string& source) {
     throw ConfigError(source, "eval.automation_on_s", "is beyond the episode's end");
 }
 
+// What yaml-cpp's node API accepts silently but a config must not: a key given twice in one
+// mapping (block or flow), a key that is not a scalar (`? [a, b]`), and a second document. The
+// event parser reports every node with its mark, so each offence is named with its line.
+class StructureCheck : public YAML::EventHandler {
+ public:
+  explicit StructureCheck(std::string source) : source_(std::move(source)) {}
+
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    if (++documents_ > 1)
+      throw ConfigError(at(mark), "",
+                        "a second YAML document ('---'); a config is a single document");
+  }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& mark, YAML::anchor_t) override { node(mark, nullptr, false); }
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { node(mark, nullptr, true); }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                const std::string& value) override {
+    node(mark, &value, false);
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {
+    const std::string path = node(mark, nullptr, true);
+    frames_.push_back({false, true, path, {}, "", 0});
+  }
+  void OnSequenceEnd() override { frames_.pop_back(); }
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {
+    const std::string path = node(mark, nullptr, true);
+    frames_.push_back({true, true, path, {}, "", 0});
+  }
+  void OnMapEnd() override { frames_.pop_back(); }
+
+ private:
+  struct Frame {
+    bool map;
+    bool expect_key;  // map: the next node is a key
+    std::string path;  // dotted path of this collection
+    std::set<std::string> keys;
+    std::string key;  // map: the key whose value comes next
+    int index;        // sequence: next element index
+  };
+
+  std::string at(const YAML::Mark& m) const {
+    return m.line >= 0 ? source_ + ":" + std::to_string(m.line + 1) : source_;
+  }
+  std::string child(const std::string& parent, const std::string& name) const {
+    return parent.empty() ? name : parent + "." + name;
+  }
+
+  // A node starts: checks it as a key when it is one; returns the path of a value node.
+  std::string node(const YAML::Mark& mark, const std::string* scalar, bool complex) {
+    if (frames_.empty()) return "";
+    Frame& f = frames_.back();
+    if (!f.map) return f.path + "[" + std::to_string(f.index++) + "]";
+    if (f.expect_key) {
+      f.expect_key = false;
+      if (complex || !scalar) {
+        throw ConfigError(at(mark), f.path,
+                          complex ? "a key must be a plain name, not a list, mapping or alias"
+                                  : "a key must be a plain name, not empty or null");
+      }
+      const std::string key = child(f.path, *scalar);
+      if (!f.keys.insert(*scalar).second) throw ConfigError(at(mark), key, "duplicate key");
+      f.key = key;
+      return key;
+    }
+    f.expect_key = true;
+    return f.key;
+  }
+
+  std::string source_;
+  int documents_ = 0;
+  std::vector<Frame> frames_;
+};
+
+YAML::Node load_yaml(const std::string& text, const std::string& source) {
+  try {
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    StructureCheck check(source);
+    while (parser.HandleNextDocument(check)) {
+    }
+    return YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError(e.mark.line >= 0 ? source + ":" + std::to_string(e.mark.line + 1) : source,
+                      "", "YAML syntax error: " + e.msg);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(source, "", std::string("YAML error: ") + e.what());
+  }
+}
+
 Config parse_root(const YAML::Node& root, const std::string& source,
                   const std::vector<std::string>& overrides) {
   std::vector<std::pair<std::string, YAML::Node>> flat;
@@ -478,9 +579,10 @@ Config parse_root(const YAML::Node& root, const std::string& source,
     if (!schema().find(key)) throw ConfigError("--set", key, "unknown key");
     YAML::Node value;
     try {
-      value = YAML::Load(o.substr(eq + 1));
-    } catch (const YAML::Exception& e) {
-      throw ConfigError("--set", key, std::string("cannot parse value: ") + e.what());
+      value = load_yaml(o.substr(eq + 1), "--set");
+    } catch (const ConfigError& e) {
+      throw ConfigError("--set", key, std::string("cannot parse value '") + o.substr(eq + 1) +
+                                          "': " + e.what());
     }
     over.emplace_back(key, value);
   }
@@ -504,22 +606,75 @@ Config parse_root(const YAML::Node& root, const std::string& source,
 
 Config parse_config(const std::string& yaml_text, const std::string& source,
                     const std::vector<std::string>& overrides) {
-  YAML::Node root;
+  const std::size_t nul = yaml_text.find('\0');
+  if (nul != std::string::npos)
+    throw ConfigError(source, "", "binary data (a NUL byte at offset " + std::to_string(nul) +
+                                      "); a config is YAML text");
+  const YAML::Node root = load_yaml(yaml_text, source);
   try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::ParserException& e) {
-    throw ConfigError(source + ":" + std::to_string(e.mark.line + 1), "",
-                      "YAML syntax error: " + e.msg);
+    return parse_root(root, source, overrides);
+  } catch (const YAML::Exception& e) {  // a node shape the schema code did not expect
+    throw ConfigError(source, "", std::string("YAML error: ") + e.what());
   }
-  return parse_root(root, source, overrides);
+}
+
+std::string read_config_text(const std::string& path) {
+  // stat() before open(): a FIFO or a device is refused without blocking on it or reading it.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0)
+    throw InputError(path + ": cannot read the config file: " + std::strerror(errno));
+  if (S_ISDIR(st.st_mode))
+    throw InputError(path + ": cannot read the config file: it is a directory");
+  if (!S_ISREG(st.st_mode))
+    throw InputError(path + ": cannot read the config file: not a regular file");
+  if (st.st_size > static_cast<off_t>(kMaxConfigBytes))
+    throw InputError(path + ": cannot read the config file: larger than " +
+                     std::to_string(kMaxConfigBytes) + " bytes");
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) throw InputError(path + ": cannot read the config file: " + std::strerror(errno));
+  std::string text;
+  char buf[65536];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int err = errno;
+      ::close(fd);
+      throw InputError(path + ": cannot read the config file: " + std::strerror(err));
+    }
+    if (n == 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+    if (text.size() > kMaxConfigBytes) {  // grew while being read
+      ::close(fd);
+      throw InputError(path + ": cannot read the config file: larger than " +
+                       std::to_string(kMaxConfigBytes) + " bytes");
+    }
+  }
+  ::close(fd);
+  return text;
 }
 
 Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open config file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_config(ss.str(), path, overrides);
+  return parse_config(read_config_text(path), path, overrides);
+}
+
+void validate_for_training(const Config& c) {
+  if (c.scenario.name == ScenarioName::kMerge) {
+    if (!(c.traffic.penetration > 0.0))
+      throw ConfigError(c.source, "traffic.penetration",
+                        "is 0: the merge inflow holds no CAV, so there is no agent to train");
+    if (!(c.scenario.merge.inflow_vph > 0.0))
+      throw ConfigError(c.source, "scenario.merge.inflow_vph",
+                        "is 0: no vehicle (and no CAV) enters, so there is no agent to train");
+    return;
+  }
+  const long n_cav = std::lround(c.traffic.penetration * c.traffic.vehicles);
+  if (n_cav < 1) {
+    std::ostringstream os;
+    os << "gives no CAV (" << c.traffic.penetration << " x " << c.traffic.vehicles
+       << " vehicles rounds to 0), so there is no agent to train";
+    throw ConfigError(c.source, "traffic.penetration", os.str());
+  }
 }
 
 std::string to_yaml(const Config& cfg) {
@@ -553,6 +708,15 @@ std::string config_hash(const Config& cfg) {
   char buf[17];
   std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(h));
   return buf;
+}
+
+std::vector<ConfigChange> config_diff(const Config& before, const Config& after) {
+  std::vector<ConfigChange> out;
+  for (const auto& e : schema().entries()) {
+    std::string b = e.get(before), a = e.get(after);
+    if (a != b) out.push_back({e.key, std::move(b), std::move(a)});
+  }
+  return out;
 }
 
 std::vector<std::string> config_keys() {

@@ -2,8 +2,10 @@
 
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <sstream>
 
@@ -12,6 +14,11 @@
 namespace cavg {
 
 namespace fs = std::filesystem;
+
+namespace {
+// The OS's reason for the last failed call ("No space left on device").
+std::string os_reason(int err) { return err ? std::strerror(err) : "unknown reason"; }
+}  // namespace
 
 void make_dirs(const std::string& dir) {
   std::error_code ec;
@@ -63,8 +70,10 @@ std::string find_executable(const std::string& name) {
 }
 
 AtomicOutput::AtomicOutput(const std::string& path)
-    : path_(path), tmp_(path + ".partial"), out_(tmp_, std::ios::binary | std::ios::trunc) {
-  if (!out_) throw RuntimeError(path + ": cannot open for writing");
+    : path_(path), tmp_(path + ".partial") {
+  errno = 0;
+  out_.open(tmp_, std::ios::binary | std::ios::trunc);
+  if (!out_) throw RuntimeError(path + ": cannot open for writing: " + os_reason(errno));
 }
 
 AtomicOutput::~AtomicOutput() {
@@ -75,9 +84,11 @@ AtomicOutput::~AtomicOutput() {
 }
 
 void AtomicOutput::commit() {
+  // errno is left as the failed write set it (the stream may have failed before the flush).
   out_.flush();
-  if (!out_) throw RuntimeError(path_ + ": write failed");
+  if (!out_) throw RuntimeError(path_ + ": write failed: " + os_reason(errno));
   out_.close();
+  if (!out_) throw RuntimeError(path_ + ": write failed: " + os_reason(errno));
   std::error_code ec;
   fs::rename(tmp_, path_, ec);
   if (ec) throw RuntimeError(path_ + ": cannot rename into place: " + ec.message());

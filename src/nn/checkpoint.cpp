@@ -1,6 +1,8 @@
 #include "cavg/nn/checkpoint.hpp"
 
+#include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <system_error>
@@ -145,12 +147,16 @@ void save_checkpoint(const std::filesystem::path& file, const ParamStore& store,
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw RuntimeError("checkpoint '" + file.string() + "': cannot open " + tmp.string());
+    errno = 0;
     out.write(w.bytes().data(), static_cast<std::streamsize>(w.bytes().size()));
     out.flush();
+    if (out) out.close();
     if (!out) {
+      const int err = errno;
       out.close();
       std::filesystem::remove(tmp, ec);
-      throw RuntimeError("checkpoint '" + file.string() + "': write failed");
+      throw RuntimeError("checkpoint '" + file.string() + "': write failed: " +
+                         (err ? std::strerror(err) : "unknown reason"));
     }
   }
   std::filesystem::rename(tmp, file, ec);

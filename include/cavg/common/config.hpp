@@ -5,6 +5,7 @@
 // load_config() after parsing unless the key was given.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -146,6 +147,7 @@ struct EvalConfig {
 struct SumoConfig {
   std::string netconvert = "netconvert";  ///< netconvert executable (name on PATH or path)
   std::string network_dir = "";           ///< where generated networks go; "" = <out>/network
+  double netconvert_timeout_s = 120.0;    ///< netconvert is killed after this long (an error)
 };
 
 struct Config {
@@ -164,14 +166,30 @@ struct Config {
   std::string source;  ///< where it came from (file name) for error messages
 };
 
+/// Largest config file load_config() reads (bytes).
+constexpr std::size_t kMaxConfigBytes = 1 << 20;
+
+/// The text of config file `path`. InputError naming the file when it is missing, unreadable, a
+/// directory or anything but a regular file (a FIFO, a device such as /dev/zero), or larger than
+/// kMaxConfigBytes.
+std::string read_config_text(const std::string& path);
+
 /// Loads `path` (YAML), applies `overrides` ("dotted.key=value", value parsed as YAML), validates
 /// every key (unknown -> ConfigError naming the key; wrong type; out of range), then fills the
-/// scenario-dependent defaults of keys that were not given. Missing file -> InputError.
+/// scenario-dependent defaults of keys that were not given. Missing or unreadable file ->
+/// InputError (see read_config_text()). A key given twice in one mapping, a key that is not a
+/// plain scalar, a second YAML document and binary data are ConfigErrors naming the file (and
+/// line).
 Config load_config(const std::string& path, const std::vector<std::string>& overrides = {});
 
 /// As load_config() but from YAML text (`source` names it in errors).
 Config parse_config(const std::string& yaml_text, const std::string& source,
                     const std::vector<std::string>& overrides = {});
+
+/// The checks only training needs (ConfigError naming the file and the key): the scenario must
+/// hold at least one CAV, i.e. one agent (ring, figure eight: round(penetration x vehicles) >= 1;
+/// merge: penetration > 0 and inflow_vph > 0).
+void validate_for_training(const Config& cfg);
 
 /// The resolved config as YAML, every key present, in schema order. Parsing it gives back an equal
 /// Config.
@@ -179,6 +197,13 @@ std::string to_yaml(const Config& cfg);
 
 /// Stable 64-bit FNV-1a hash of to_yaml(cfg), as 16 hex digits.
 std::string config_hash(const Config& cfg);
+
+/// One key whose value differs between two configs (values as resolved YAML flow text).
+struct ConfigChange {
+  std::string key, before, after;
+};
+/// The keys whose values differ between `before` and `after`, in schema order.
+std::vector<ConfigChange> config_diff(const Config& before, const Config& after);
 
 /// Every dotted key of the schema (for --help and tests).
 std::vector<std::string> config_keys();

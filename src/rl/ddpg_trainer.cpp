@@ -208,6 +208,7 @@ TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
                        std::to_string(ranks) + ")");
     }
     metrics_text = kept_metrics(lines, state.update, metrics_file, ckpt_file);
+    if (options.on_resume) options.on_resume(state.update);
   }
   if (options.resume) {
     WorkerState mine;
@@ -241,7 +242,7 @@ TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
     set_rng_state(act_rng, mine.act_rng, ckpt_file);
     set_rng_state(sample_rng, mine.sample_rng, ckpt_file);
   } else if (writer) {
-    refuse_existing_run(out, metrics_file, ckpt_file);
+    refuse_existing_run(out, ckpt_file);
   }
 
   TrainResult result;

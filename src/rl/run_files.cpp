@@ -77,12 +77,13 @@ std::string kept_metrics(const std::vector<std::string>& lines, int update,
   return text;
 }
 
-void refuse_existing_run(const std::string& out, const std::string& metrics_file,
-                         const std::string& ckpt_file) {
-  if (path_exists(metrics_file) || path_exists(ckpt_file))
+void refuse_existing_run(const std::string& out, const std::string& ckpt_file) {
+  // A run that never wrote a checkpoint cannot be continued: its metrics.csv and seeds.csv are
+  // rewritten from update 0.
+  if (path_exists(ckpt_file))
     throw InputError(out +
-                     ": already holds a training run (metrics.csv or checkpoint); use --resume or "
-                     "another --out");
+                     ": already holds a training run with a checkpoint; use --resume or another "
+                     "--out");
 }
 
 static_assert(std::is_trivially_copyable_v<run::EpisodeMetrics>);

@@ -34,9 +34,8 @@ std::vector<std::string> read_resume_metrics(const std::string& out,
 std::string kept_metrics(const std::vector<std::string>& lines, int update,
                          const std::string& metrics_file, const std::string& ckpt_file);
 
-/// A fresh run refuses a directory that already holds a training run (InputError).
-void refuse_existing_run(const std::string& out, const std::string& metrics_file,
-                         const std::string& ckpt_file);
+/// A fresh run refuses a directory that holds a training run with a checkpoint (InputError).
+void refuse_existing_run(const std::string& out, const std::string& ckpt_file);
 
 /// One worker's episodes of an update as bytes for GradientReducer::all_gather (exact; the same
 /// binary runs on every worker): `steps` (its env steps), then the EpisodeMetrics structs.

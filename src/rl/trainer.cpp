@@ -142,6 +142,7 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
                        std::to_string(ranks) + ")");
     }
     metrics_text = kept_metrics(lines, state.update, metrics_file, ckpt_file);
+    if (options.on_resume) options.on_resume(state.update);
   }
   if (options.resume) {
     if (ranks > 1) {  // worker 0 validated and loaded; the others receive its state
@@ -155,7 +156,7 @@ TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions
     set_rng_state(runner.learner().rng(), rank == 0 ? state.mb_rng : state.rank_mb_rngs[rank - 1],
                   ckpt_file);
   } else if (writer) {
-    refuse_existing_run(out, metrics_file, ckpt_file);
+    refuse_existing_run(out, ckpt_file);
   }
 
   TrainResult result;

@@ -8,7 +8,8 @@
 //                                episodes, env steps, cumulative wall time) and the RNG states;
 //                                written atomically every train.checkpoint_every updates, at the
 //                                end and on a stop request.
-// config.yaml, sumo.txt and eval/ belong to the CLI.
+// config.yaml, sumo.txt and eval/ belong to the CLI; which directory may be trained into or
+// resumed, its lock and resume.log belong to run::RunDir (cavg/run/run_dir.hpp).
 #pragma once
 
 #include <cstdint>
@@ -32,6 +33,10 @@ std::string metrics_header();
 struct TrainOptions {
   std::string out_dir;  ///< run directory (created if missing)
   bool resume = false;  ///< continue the run in out_dir from checkpoints/latest.ckpt
+  /// On a resume, called on worker 0 with the checkpoint's update once the checkpoint and
+  /// metrics.csv have been validated and before anything in out_dir is written (the caller
+  /// records the resume there); may be empty.
+  std::function<void(int update)> on_resume;
   /// Polled between updates; when it returns true, a checkpoint is written and train() returns.
   std::function<bool()> stop_requested;
   /// Called after every update: (update index 1-based, total updates, that update's return_mean).
@@ -60,8 +65,8 @@ struct TrainResult {
 /// off-policy); InputError naming the file when resuming from a directory that is not a run
 /// (no metrics.csv with the expected header, no checkpoint), from a checkpoint of another
 /// architecture or a corrupt/truncated one, or when metrics.csv holds fewer rows than the
-/// checkpoint's update count; InputError when a fresh run would overwrite an existing run in
-/// out_dir; RuntimeError on non-finite losses/gradients (nothing is written for that update).
+/// checkpoint's update count; InputError when a fresh run would overwrite a run in out_dir that
+/// has a checkpoint (a directory whose run never reached one is started afresh); RuntimeError on non-finite losses/gradients (nothing is written for that update).
 /// Nothing in out_dir is modified before the resume inputs are validated.
 ///
 /// Data-parallel runs (options.reducer with K workers; all workers call train() together, each

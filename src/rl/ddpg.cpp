@@ -1,10 +1,12 @@
 #include "cavg/rl/ddpg.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "cavg/common/error.hpp"
 #include "cavg/nn/checkpoint.hpp"
+#include "cavg/rl/ppo.hpp"
 
 namespace cavg::rl {
 
@@ -256,6 +258,14 @@ OffPolicyStats OffPolicyLearner::update(const ReplayBatch& batch, bool participa
     s.target_mean = st[2];
   }
   require_finite(s.critic_loss, "critic loss");
+  if (std::fabs(s.critic_loss) > kMaxValueLoss) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "off-policy training: critic loss %.3g exceeds %.0e: training diverged (lower "
+                  "train.lr or train.reward_scale)",
+                  s.critic_loss, kMaxValueLoss);
+    throw RuntimeError(buf);
+  }
   s.critic_grad_norm = settings_.max_grad_norm > 0
                            ? critic_store_.clip_grad_norm(settings_.max_grad_norm)
                            : critic_store_.grad_norm();

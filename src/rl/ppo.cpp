@@ -1,7 +1,9 @@
 #include "cavg/rl/ppo.hpp"
 
+
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 
 #include "cavg/common/error.hpp"
@@ -117,6 +119,20 @@ void check_finite(double v, int update, const char* what) {
   }
 }
 
+// A value loss this large means the critic diverged (or the returns are on an absurd scale):
+// training fails before the optimiser step, like a non-finite loss.
+void check_value_loss(double v, int update) {
+  check_finite(v, update, "value_loss");
+  if (std::fabs(v) > kMaxValueLoss) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "update %d: value_loss %.3g exceeds %.0e: training diverged (lower train.lr or "
+                  "train.reward_scale)",
+                  update, v, kMaxValueLoss);
+    throw RuntimeError(buf);
+  }
+}
+
 }  // namespace
 
 void PpoLearner::minibatch_step(int update_index, PpoStats& stats) {
@@ -145,7 +161,7 @@ void PpoLearner::minibatch_step(int update_index, PpoStats& stats) {
     loss.clip_frac = ls[4];
   }
   check_finite(loss.policy_loss, update_index, "policy_loss");
-  check_finite(loss.value_loss, update_index, "value_loss");
+  check_value_loss(loss.value_loss, update_index);
   check_finite(loss.entropy, update_index, "entropy");
   if (!reducer_) {
     params.zero_grad();

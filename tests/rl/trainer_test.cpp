@@ -292,6 +292,47 @@ TEST(Trainer, NonFiniteLossNamesTheUpdateAndLeavesAConsistentRun) {
   EXPECT_EQ(train(cfg, good, o).updates, 5);
 }
 
+// Issue 12: a value loss of 1e21 passed unflagged. A huge value loss fails the update like a
+// non-finite one, before anything of it is written.
+TEST(Trainer, HugeValueLossIsATrainingFailureThatKeepsTheRun) {
+  Config cfg = test::small_config(MethodName::kMarlCavg);
+  cfg.train.episodes = 4;
+  cfg.train.checkpoint_every = 1;
+  test::FakeEnv env(churn_env());
+  TempDir tmp("huge");
+  train(cfg, env, opts(tmp.sub("r")));  // a sane run of 4 updates first
+  const std::string metrics = slurp(tmp.sub("r/metrics.csv"));
+  const std::string ckpt = slurp(checkpoint_path(tmp.sub("r")));
+  Config huge = cfg;
+  huge.train.episodes = 6;
+  huge.train.reward_scale = 1e9;  // returns ~1e9: value loss far beyond kMaxValueLoss
+  TrainOptions o = opts(tmp.sub("r"));
+  o.resume = true;
+  const std::string msg = expect_error<RuntimeError>([&] { train(huge, env, o); });
+  EXPECT_NE(msg.find("update 5: value_loss"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("exceeds 1e+12"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("diverged"), std::string::npos) << msg;
+  EXPECT_EQ(slurp(tmp.sub("r/metrics.csv")), metrics);  // nothing already written is lost
+  EXPECT_EQ(slurp(checkpoint_path(tmp.sub("r"))), ckpt);
+}
+
+// Issue 12, D8: a directory whose run never reached a checkpoint is started afresh (its
+// metrics.csv rows are redone), not refused.
+TEST(Trainer, FreshRunAcceptsADirectoryWithoutACheckpoint) {
+  Config cfg = test::small_config(MethodName::kMarlCavg);
+  cfg.train.episodes = 2;
+  test::FakeEnv env(churn_env());
+  TempDir tmp("nockpt");
+  train(cfg, env, opts(tmp.sub("ref")));
+  make_dirs(tmp.sub("r/checkpoints"));
+  write_file_atomic(tmp.sub("r/metrics.csv"), metrics_header() + "\n1,garbage\n");
+  write_file_atomic(tmp.sub("r/seeds.csv"), "update,rank,episode,seed\n");
+  test::FakeEnv env2(churn_env());
+  EXPECT_EQ(train(cfg, env2, opts(tmp.sub("r"))).updates, 2);
+  EXPECT_EQ(deterministic_rows(tmp.sub("r/metrics.csv")),
+            deterministic_rows(tmp.sub("ref/metrics.csv")));
+}
+
 TEST(Bench, SplitsTimeIntoSimulationInferenceAndUpdate) {
   Config cfg = test::small_config(MethodName::kMarlCavg);
   cfg.train.episodes_per_update = 2;

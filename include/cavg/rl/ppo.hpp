@@ -16,6 +16,11 @@
 
 namespace cavg::rl {
 
+/// A value (critic) loss above this fails training like a non-finite one (RuntimeError naming the
+/// update): the critic has diverged; nothing of that update is written.
+constexpr double kMaxValueLoss = 1e12;
+
+
 struct PpoSettings {
   int epochs = 4;
   /// Frames per minibatch (train.minibatch / rows per frame, >= 1). An epoch splits the shuffled

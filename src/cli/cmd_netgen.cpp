@@ -25,6 +25,10 @@ int cmd_netgen(int argc, char** argv) {
   if (print_help_if_asked(a, kNetgenUsage)) return 0;
   if (a.config.empty()) throw UsageError("cavg netgen: --config F is required");
   if (a.out.empty()) throw UsageError("cavg netgen: --out DIR is required");
+  if (!a.variant.empty() && !scenario::is_plain_name(a.variant))
+    throw UsageError("--variant '" + a.variant +
+                     "': not a plain name (letters, digits, '.', '_', '+', '-'); it names the "
+                     "subdirectories of --out to write");
   const Config cfg = load_config(a.config, a.sets);
   scenario::GeneratedFiles files;
   if (!a.variant.empty()) {
@@ -34,6 +38,8 @@ int cmd_netgen(int argc, char** argv) {
     opt.net_dir = a.out;
     opt.netconvert = cfg.sumo.netconvert;
     opt.sim_step_s = cfg.env.sim_step_s;
+    opt.netconvert_timeout_s = cfg.sumo.netconvert_timeout_s;
+    opt.config_source = cfg.source;
     files = scenario::write_scenario(scenario::build_scenario(cfg), opt);
   }
   std::printf("network: %s\nroutes:  %s\nsumocfg: %s\n", files.net_xml.c_str(),

@@ -205,7 +205,12 @@ void SumoMultiAgentEnv::prepare_network(double ring_length_m) {
          (ring ? net.spec.name + "_L" + std::to_string(key) : net.spec.name))
             .string();
     std::filesystem::create_directories(dir);
-    net.files = scenario::write_scenario(net.spec, dir, cfg_.sumo.netconvert);
+    scenario::WriteOptions wo;
+    wo.net_dir = dir;
+    wo.netconvert = cfg_.sumo.netconvert;
+    wo.netconvert_timeout_s = cfg_.sumo.netconvert_timeout_s;
+    wo.config_source = cfg_.source;
+    net.files = scenario::write_scenario(net.spec, wo);
     net.layout = scenario::read_layout(net.files.net_xml, net.spec);
     it = nets_.emplace(key, std::move(net)).first;
   }

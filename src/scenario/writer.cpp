@@ -1,10 +1,14 @@
 // SUMO file writer: plain XML (.nod/.edg/.con), netconvert, .rou.xml and .sumocfg.
 #include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -13,6 +17,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "cavg/common/error.hpp"
@@ -68,10 +73,13 @@ std::string attr(const char* name, double value) { return attr(name, num(value))
 std::string attr(const char* name, int value) { return attr(name, std::to_string(value)); }
 
 void write_file(const fs::path& path, const std::string& text) {
+  errno = 0;
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out << text;
   out.close();
-  if (!out) throw RuntimeError("cannot write " + path.string());
+  if (!out)
+    throw RuntimeError("cannot write " + path.string() + ": " +
+                       (errno ? std::strerror(errno) : "unknown reason"));
 }
 
 std::string read_file(const fs::path& path) {
@@ -191,9 +199,10 @@ std::string resolve_executable(const std::string& exe) {
 }
 
 /// Runs `argv` (argv[0] an absolute path) in `workdir`; returns its exit status (-1: killed by a
-/// signal, 127: could not start) and its stdout+stderr in `output`.
+/// signal, 127: could not start, -2: still running after `timeout_s`, then killed) and its
+/// stdout+stderr in `output`.
 int run_process(const std::vector<std::string>& argv, const std::string& workdir,
-                std::string& output) {
+                std::string& output, double timeout_s) {
   int fds[2];
   if (::pipe(fds) != 0) throw RuntimeError(std::string("pipe failed: ") + std::strerror(errno));
   const pid_t pid = ::fork();
@@ -217,17 +226,50 @@ int run_process(const std::vector<std::string>& argv, const std::string& workdir
   ::close(fds[1]);
   output.clear();
   char buf[4096];
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(timeout_s));
+  bool timed_out = false;
   for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                          deadline - std::chrono::steady_clock::now())
+                          .count();
+    if (left <= 0) {
+      timed_out = true;
+      break;
+    }
+    pollfd pfd{fds[0], POLLIN, 0};
+    const int pr = ::poll(&pfd, 1, static_cast<int>(std::min<long long>(left, 1000)));
+    if (pr < 0 && errno == EINTR) continue;
+    if (pr <= 0) continue;
     const ssize_t n = ::read(fds[0], buf, sizeof(buf));
     if (n > 0) {
       output.append(buf, static_cast<size_t>(n));
     } else if (n == 0 || errno != EINTR) {
-      break;
+      break;  // end of output: the child closed it (normally by exiting)
     }
   }
   ::close(fds[0]);
   int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  if (!timed_out) {
+    // The output ended; the child should be exiting, but it may hold on (closed its output and
+    // hangs): wait until the deadline only.
+    for (;;) {
+      const pid_t r = ::waitpid(pid, &status, WNOHANG);
+      if (r == pid) break;
+      if (r < 0 && errno != EINTR) break;
+      if (std::chrono::steady_clock::now() >= deadline) {
+        timed_out = true;
+        break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  if (timed_out) {
+    ::kill(pid, SIGKILL);
+    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    return -2;
   }
   if (WIFEXITED(status)) return WEXITSTATUS(status);
   return -1;
@@ -290,13 +332,26 @@ GeneratedFiles write_scenario(const ScenarioSpec& spec, const WriteOptions& opti
 
   fs::remove(net_dir / net, ec);
   std::string output;
-  const int rc = run_process(argv, net_dir.string(), output);
+  const int rc = run_process(argv, net_dir.string(), output, options.netconvert_timeout_s);
+  // The key the failure concerns, with the config file it came from when known.
+  auto key_in = [&](const char* key) {
+    return std::string("key ") + key +
+           (options.config_source.empty() ? std::string() : " in " + options.config_source);
+  };
   if (rc == 127)
     throw InputError("netconvert executable '" + options.netconvert + "' (" + exe +
-                     ") could not be started");
+                     ") could not be started (" + key_in("sumo.netconvert") + ")");
+  if (rc == -2) {
+    char secs[32];
+    std::snprintf(secs, sizeof secs, "%g", options.netconvert_timeout_s);
+    throw RuntimeError("netconvert '" + options.netconvert + "' did not finish within " + secs +
+                       " s for " + files.nod_xml + " and was stopped (" +
+                       key_in("sumo.netconvert_timeout_s") + ")");
+  }
   if (rc != 0 || !fs::exists(net_dir / net))
-    throw RuntimeError("netconvert failed (exit " + std::to_string(rc) + ") for " + files.nod_xml +
-                       ": " + output);
+    throw RuntimeError("netconvert '" + options.netconvert + "' failed (exit " +
+                       std::to_string(rc) + ") for " + files.nod_xml + " (" +
+                       key_in("sumo.netconvert") + "): " + output);
   write_file(files.net_xml, strip_timestamp(read_file(files.net_xml)));
 
   const fs::path abs_net = fs::weakly_canonical(fs::absolute(net_dir));
@@ -317,13 +372,28 @@ GeneratedFiles write_scenario(const ScenarioSpec& spec, const std::string& dir,
   return write_scenario(spec, o);
 }
 
+bool is_plain_name(const std::string& name) {
+  if (name.empty() || name == "." || name == "..") return false;
+  for (char c : name) {
+    const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
+                    c == '.' || c == '_' || c == '-' || c == '+';
+    if (!ok) return false;
+  }
+  return true;
+}
+
 GeneratedFiles write_variant(const Config& cfg, const std::string& variant,
                              const std::string& root_dir) {
+  if (!is_plain_name(variant))
+    throw InputError("variant name '" + variant +
+                     "' is not a plain name (letters, digits, '.', '_', '+', '-'; not a path)");
   WriteOptions o;
   o.net_dir = (fs::path(root_dir) / "networks" / variant).string();
   o.cfg_dir = (fs::path(root_dir) / "sumo_cfg" / variant).string();
   o.netconvert = cfg.sumo.netconvert;
   o.sim_step_s = cfg.env.sim_step_s;
+  o.netconvert_timeout_s = cfg.sumo.netconvert_timeout_s;
+  o.config_source = cfg.source;
   return write_scenario(build_scenario(cfg), o);
 }
 

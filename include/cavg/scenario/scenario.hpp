@@ -151,6 +151,8 @@ struct WriteOptions {
   std::string cfg_dir;  ///< .rou.xml and .sumocfg (created if missing); "" = net_dir
   std::string netconvert = "netconvert";  ///< executable: a name searched on PATH, or a path
   double sim_step_s = 0.1;                ///< step-length written into the .sumocfg
+  double netconvert_timeout_s = 120.0;    ///< netconvert is killed after this long (RuntimeError)
+  std::string config_source;              ///< the config file, named in netconvert's errors
 };
 
 /// Writes <net_dir>/<name>.nod.xml, .edg.xml, .con.xml (if any), runs netconvert in net_dir with
@@ -175,9 +177,13 @@ GeneratedFiles write_scenario(const ScenarioSpec& spec, const WriteOptions& opti
 GeneratedFiles write_scenario(const ScenarioSpec& spec, const std::string& dir,
                               const std::string& netconvert);
 
+/// A name usable as one path component: letters, digits, '.', '_', '+', '-', not "." or "..".
+bool is_plain_name(const std::string& name);
+
 /// The committed layout of a paper variant: build_scenario(cfg) written with net_dir
 /// <root>/networks/<variant>, cfg_dir <root>/sumo_cfg/<variant>, cfg.sumo.netconvert and
-/// cfg.env.sim_step_s. Used by tools/regen_networks.sh and the regeneration test.
+/// cfg.env.sim_step_s. Used by tools/regen_networks.sh and the regeneration test. InputError when
+/// `variant` is not is_plain_name() (it would write outside root_dir).
 GeneratedFiles write_variant(const Config& cfg, const std::string& variant,
                              const std::string& root_dir);
 

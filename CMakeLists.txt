@@ -81,9 +81,14 @@ if(CAVG_HAVE_MPI)  # PUBLIC: the CLI and the tests see CAVG_HAVE_MPI and mpi.h t
   target_link_libraries(cavg_rl PUBLIC MPI::MPI_C)
 endif()
 
+# The command line as a library (the cli tests call cavg::cli::run_main in forked children), and
+# the binary, whose main() only calls it.
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
-add_executable(cavg ${cli_srcs})
-target_link_libraries(cavg PRIVATE cavg_rl cavg_run Threads::Threads)
+list(REMOVE_ITEM cli_srcs ${PROJECT_SOURCE_DIR}/src/cli/main.cpp)
+add_library(cavg_cli STATIC ${cli_srcs})
+target_link_libraries(cavg_cli PUBLIC cavg_rl cavg_run Threads::Threads)
+add_executable(cavg ${PROJECT_SOURCE_DIR}/src/cli/main.cpp)
+target_link_libraries(cavg PRIVATE cavg_cli)
 
 if(CAVG_BUILD_TESTS)
   enable_testing()

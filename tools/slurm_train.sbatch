@@ -37,4 +37,4 @@ set +e
 wait "$step"
 rc=$?
 [ -n "$stopping" ] && { wait "$step"; rc=$?; }  # the first wait returned on the signal
-exit "$rc"  # 130: stopped after a checkpoint; resubmit to continue
+exit "$rc"  # 143 (TERM) or 130 (INT): stopped after a checkpoint; resubmit to continue

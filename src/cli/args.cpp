@@ -42,8 +42,9 @@ Args parse_args(int argc, char** argv, const std::string& command,
     }
     if (std::find(allowed.begin(), allowed.end(), flag) == allowed.end())
       throw UsageError("cavg " + command + ": unknown option '--" + flag + "' (see --help)");
-    if (flag == "json") {
-      a.json = true;
+    if (flag == "json" || flag == "dry-run") {
+      if (has_value) throw UsageError("cavg " + command + ": --" + flag + " takes no value");
+      (flag == "json" ? a.json : a.dry_run) = true;
       continue;
     }
     if (!has_value) {

@@ -13,6 +13,7 @@ struct Args {
   std::vector<std::string> sets;  ///< --set key=value, in order
   bool help = false;
   bool json = false;
+  bool dry_run = false;        ///< --dry-run: check the config and the run directory, write nothing
   int jobs = 0;                ///< --jobs N (0 = default)
   int spacetime_every = -1;    ///< --spacetime-every N (-1 = from the config)
   int episodes = -1;           ///< --episodes N (-1 = from the config)
@@ -27,6 +28,11 @@ Args parse_args(int argc, char** argv, const std::string& command,
 
 /// Prints `usage` (and returns 0) when --help was given.
 bool print_help_if_asked(const Args& a, const char* usage);
+
+/// The cavg binary: dispatches argv[1] to its subcommand, prints any error as one line on stderr
+/// and returns the exit code (0, 2 bad usage/config/input, 1 failure while running, 128 + signal
+/// when stopped).
+int run_main(int argc, char** argv);
 
 int cmd_netgen(int argc, char** argv);
 int cmd_simulate(int argc, char** argv);

@@ -1,18 +1,18 @@
 // cavg train / cavg eval: batch training into a run directory, and headless evaluation of a run.
-#include <signal.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/rl/ddpg.hpp"
 #include "cavg/rl/parallel.hpp"
 #include "cavg/rl/trainer.hpp"
+#include "cavg/run/run_dir.hpp"
 #include "cli/args.hpp"
 #include "cli/common.hpp"
 
@@ -22,12 +22,16 @@ namespace {
 
 const char* kTrainUsage =
     "usage: cavg train --config F --out DIR [--set key=value ...] [--spacetime-every N]\n"
+    "                  [--dry-run]\n"
     "       cavg train --resume DIR [--set key=value ...]\n"
     "Trains method.name (marl_cavg, mappo, ppo, maddpg, ddpg) for train.episodes episodes, then evaluates the\n"
     "final policy deterministically over eval.episodes fresh seeds into DIR/eval/.\n"
     "Writes config.yaml, metrics.csv (one row per update), checkpoints/latest.ckpt (every\n"
     "train.checkpoint_every updates and at the end), sumo.txt, seeds.csv. SIGINT/SIGTERM stop\n"
-    "after a checkpoint; --resume DIR continues exactly where the checkpoint left off.\n"
+    "after a checkpoint (exit 130/143); --resume DIR continues exactly where the checkpoint left\n"
+    "off (from update 0 if the run never reached one). A resume may change only train.episodes,\n"
+    "train.checkpoint_every, eval.* and sumo.*; each resume is recorded in DIR/resume.log.\n"
+    "DIR is locked while training runs. --dry-run checks the config and DIR, writes nothing.\n"
     "Data-parallel (PPO family, in builds with MPI): `mpirun -np K cavg train ...`; every rank\n"
     "runs its own SUMO and collects train.episodes_per_update episodes per update (K times the\n"
     "data), gradients are averaged before each optimiser step, rank 0 writes DIR.\n";
@@ -39,18 +43,6 @@ const char* kEvalUsage =
     "and writes summary.json and spacetime.csv into DIR2. --config F evaluates on another\n"
     "scenario (its method and model keys are taken from the run); --set overrides either, e.g.\n"
     "--set env.target_speed_mps=5.56 or --set eval.automation_on_s=20.\n";
-
-std::atomic<bool> g_stop{false};
-
-void on_signal(int) { g_stop.store(true); }
-
-void install_signal_handlers() {
-  struct sigaction sa{};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
 
 std::string format_duration(double s) {
   if (!std::isfinite(s) || s < 0) return "?";
@@ -102,6 +94,7 @@ run::EpisodePlan eval_plan(const Config& cfg) {
   plan.automation_on_s = cfg.eval.automation_on_s;
   plan.cav_control = cfg.method.name != MethodName::kIdm;
   plan.step_s = cfg.env.sim_step_s * cfg.env.sims_per_step;
+  plan.stop_requested = [] { return stop_requested(); };
   return plan;
 }
 
@@ -130,8 +123,8 @@ namespace {
 int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   const int rank = group.rank();
   const bool rank0 = rank == 0;
-  const Args a =
-      parse_args(argc, argv, "train", {"config", "out", "set", "resume", "spacetime-every"});
+  const Args a = parse_args(argc, argv, "train",
+                            {"config", "out", "set", "resume", "spacetime-every", "dry-run"});
   if (print_help_if_asked(a, kTrainUsage)) return 0;
   const bool resume = !a.resume.empty();
   if (resume && (!a.config.empty() || !a.out.empty()))
@@ -139,26 +132,47 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   if (!resume && a.config.empty()) throw UsageError("cavg train: --config F is required");
   if (!resume && a.out.empty()) throw UsageError("cavg train: --out DIR is required");
   const std::string out = resume ? a.resume : a.out;
+  const std::string flag = resume ? "--resume" : "--out";
+  const run::DirUse use = resume ? run::DirUse::kResume : run::DirUse::kTrain;
+  if (resume) run::RunDir::check(out, use, flag);  // the run's config.yaml is read next
   const std::string cfg_path = resume ? path_join(out, "config.yaml") : a.config;
-  if (resume && !path_exists(cfg_path))
-    throw InputError(out + ": not a run directory (no config.yaml)");
-  if (!resume && (path_exists(path_join(out, "config.yaml")) ||
-                  path_exists(path_join(out, "metrics.csv"))))
-    throw InputError(out + ": already holds a run; use --resume " + out + " or another --out");
   Config cfg = load_config(cfg_path, a.sets);
   if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
   if (cfg.method.name == MethodName::kIdm)
     throw ConfigError(cfg.source, "method.name", "idm does not train; use cavg simulate");
-  // Every rank has checked the run directory above before rank 0 writes into it.
-  group.reducer().all_gather(std::string());
+  validate_for_training(cfg);
+  // A resume changes only the keys that leave the training done so far as it was.
+  const Config stored = resume ? load_config(cfg_path) : cfg;
+  if (resume) run::RunDir::check_resume_changes(stored, cfg);
+  check_sumo_inputs(cfg);
+  if (a.dry_run) {
+    const run::TrainStart start = run::RunDir::check(out, use, flag);
+    std::printf("ok: %s is valid; %s\n", cfg.source.c_str(),
+                start == run::TrainStart::kFromCheckpoint
+                    ? ("training would resume from " + rl::checkpoint_path(out)).c_str()
+                    : ("training would start at update 0 in " + out).c_str());
+    return 0;
+  }
+
+  // Rank 0 owns the run directory (and holds its lock for the whole run); the other ranks learn
+  // where training starts from it. An error on rank 0 aborts the group.
+  std::optional<run::RunDir> dir;
+  if (rank0) dir.emplace(run::RunDir::claim(out, use, flag));
+  const std::string start_text = group.reducer().all_gather(
+      rank0 ? std::to_string(static_cast<int>(dir->train_start())) : std::string())[0];
+  const auto start = static_cast<run::TrainStart>(std::stoi(start_text));
 
   auto env = make_env(cfg, out, rank);
-  install_signal_handlers();
+  install_stop_handlers();
   Progress progress;
   rl::TrainOptions opt;
   opt.out_dir = out;
-  opt.resume = resume;
-  opt.stop_requested = [] { return g_stop.load(); };
+  opt.resume = start == run::TrainStart::kFromCheckpoint;
+  opt.stop_requested = [] { return stop_requested(); };
+  if (rank0 && opt.resume) opt.on_resume = [&](int update) {
+    dir->record_resume(stored, cfg,
+                       "update " + std::to_string(update) + " of checkpoints/latest.ckpt");
+  };
   if (group.size() > 1) opt.reducer = &group.reducer();
   bool first = true;
   if (rank0) opt.progress = [&](int done, int total, double ret) {
@@ -172,22 +186,41 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
                  group.size() > 1 ? " per rank x " + std::to_string(group.size()) + " ranks" : "",
                  out);
     // The resolved config is written before the first update so that a stopped run can resume.
-    if (!resume) write_file_atomic(path_join(out, "config.yaml"), to_yaml(cfg));
+    if (start == run::TrainStart::kFresh) {
+      if (dir->state() == run::DirState::kTrainNoCheckpoint)
+        spdlog::info("train: {} holds a run that never reached a checkpoint; starting it afresh",
+                     out);
+      dir->write_config(cfg);
+    } else if (start == run::TrainStart::kFromUpdateZero) {
+      spdlog::info("train: {} has no checkpoint yet; resuming from update 0", out);
+      dir->record_resume(stored, cfg, "update 0 (no checkpoint yet)");
+    }
   }
   const rl::TrainResult r = rl::is_off_policy_method(cfg.method.name)
                                 ? rl::train_off_policy(cfg, *env, opt)
                                 : rl::train(cfg, *env, opt);
-  if (!rank0) return r.stopped ? 130 : 0;  // rank 0 writes the results and evaluates
+  if (!rank0) return r.stopped ? stop_exit_code() : 0;  // rank 0 writes the results, evaluates
   write_file_atomic(path_join(out, "sumo.txt"),
                     run::sumo_record(env->sumo_version(), env->sumo_args()));
   if (r.stopped) {
     progress.end();
     std::printf("stopped after update %d/%d; checkpoint %s\nresume with: cavg train --resume %s\n",
                 r.updates, r.total_updates, r.checkpoint.c_str(), out.c_str());
-    return 130;
+    return stop_exit_code();
   }
   const std::string eval_dir = path_join(out, "eval");
-  const run::Summary s = evaluate(out, cfg, *env, eval_dir);
+  run::Summary s;
+  try {
+    s = evaluate(out, cfg, *env, eval_dir);
+  } catch (const Stopped&) {
+    // The training is complete and checkpointed; only the final evaluation is missing, and a
+    // resume of the finished run runs it.
+    progress.end();
+    std::printf("stopped during the final evaluation after %d/%d updates; checkpoint %s\n"
+                "resume with: cavg train --resume %s\n",
+                r.updates, r.total_updates, r.checkpoint.c_str(), out.c_str());
+    return stop_exit_code();
+  }
   std::printf("trained %d updates (%d episodes, %lld env steps); metrics: %s\n", r.updates,
               r.episodes, static_cast<long long>(r.env_steps),
               path_join(out, "metrics.csv").c_str());
@@ -238,9 +271,18 @@ int cmd_eval(int argc, char** argv) {
   if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
   if (cfg.method.name != MethodName::kIdm && !path_exists(rl::checkpoint_path(a.run)))
     throw InputError(rl::checkpoint_path(a.run) + ": missing; is " + a.run + " a trained run?");
+  check_sumo_inputs(cfg);
+  // --out R itself (a training run) is refused: its config.yaml and sumo.txt are the run's.
+  const run::RunDir dir = run::RunDir::claim(a.out, run::DirUse::kResults, "--out");
+  install_stop_handlers();
   auto env = make_env(cfg, a.out);
-  const run::Summary s = evaluate(a.run, cfg, *env, a.out);
-  write_file_atomic(path_join(a.out, "config.yaml"), to_yaml(cfg));
+  run::Summary s;
+  try {
+    s = evaluate(a.run, cfg, *env, a.out);
+  } catch (const Stopped& st) {
+    throw Stopped(std::string(st.what()) + "; no results written", stop_exit_code());
+  }
+  dir.write_config(cfg);
   print_summary("eval", s, a.out);
   return 0;
 }

@@ -1,17 +1,56 @@
 #include "cli/common.hpp"
 
+#include <signal.h>
+
+#include <atomic>
 #include <cstdio>
+#include <filesystem>
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 
 namespace cavg::cli {
 
-std::unique_ptr<env::SumoMultiAgentEnv> make_env(const Config& cfg, const std::string& out_dir,
-                                                 int rank) {
+namespace {
+
+std::atomic<int> g_stop_signal{0};
+
+void on_stop_signal(int sig) { g_stop_signal.store(sig); }
+
+}  // namespace
+
+void install_stop_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool stop_requested() { return g_stop_signal.load() != 0; }
+
+int stop_exit_code() { return g_stop_signal.load() == SIGINT ? 128 + SIGINT : 128 + SIGTERM; }
+
+void check_sumo_inputs(const Config& cfg) {
   if (find_executable(cfg.sumo.netconvert).empty())
     throw InputError("netconvert executable '" + cfg.sumo.netconvert +
-                     "' not found (key sumo.netconvert; install Debian's 'sumo' package)");
+                     "' not found (key sumo.netconvert in " + cfg.source +
+                     "; install Debian's 'sumo' package)");
+  if (!cfg.sumo.network_dir.empty()) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    fs::path p = fs::absolute(cfg.sumo.network_dir, ec);
+    while (!p.empty() && !fs::exists(p, ec) && p != p.parent_path()) p = p.parent_path();
+    if (fs::exists(p, ec) && !fs::is_directory(p, ec))
+      throw ConfigError(cfg.source, "sumo.network_dir",
+                        "'" + cfg.sumo.network_dir + "' is not a directory (" + p.string() +
+                            " is a file)");
+  }
+}
+
+std::unique_ptr<env::SumoMultiAgentEnv> make_env(const Config& cfg, const std::string& out_dir,
+                                                 int rank) {
+  check_sumo_inputs(cfg);
   make_dirs(out_dir);
   const std::string net_dir =
       cfg.sumo.network_dir.empty() ? path_join(out_dir, "network") : cfg.sumo.network_dir;

@@ -10,6 +10,18 @@
 
 namespace cavg::cli {
 
+/// SIGINT/SIGTERM set a flag instead of ending the process (the commands stop at the next step or
+/// update and keep what they wrote).
+void install_stop_handlers();
+bool stop_requested();
+/// The exit code of a stopped command: 128 + the signal (130 SIGINT, 143 SIGTERM; 143 when the
+/// stop came from another data-parallel worker).
+int stop_exit_code();
+
+/// What a SUMO run needs, checked before anything is written: netconvert present (InputError
+/// naming it and the key) and sumo.network_dir not a file (ConfigError naming the key).
+void check_sumo_inputs(const Config& cfg);
+
 /// Checks what a SUMO run needs before anything is written (netconvert present -> else
 /// InputError naming it), creates `out_dir` and builds the env; generated networks go to
 /// cfg.sumo.network_dir or <out_dir>/network; data-parallel worker `rank` > 0 uses the

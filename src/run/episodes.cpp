@@ -143,6 +143,10 @@ std::vector<EpisodeMetrics> run_episodes(env::MultiAgentEnv& env, const EpisodeP
     acc.begin(plan.seeds[ep]);
     int step = 0;
     while (!out->done) {
+      if (plan.stop_requested && plan.stop_requested())
+        throw Stopped("stopped in episode " + std::to_string(ep + 1) + " of " +
+                          std::to_string(plan.episodes),
+                      130);
       const double t_s = step * plan.step_s;
       if (switch_later && t_s + 1e-9 >= plan.automation_on_s) env.set_cav_control(true);
       if (plan.cav_control && (!switch_later || t_s + 1e-9 >= plan.automation_on_s)) {

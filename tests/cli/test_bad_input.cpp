@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 #include "cli_util.hpp"
 
@@ -103,4 +105,132 @@ TEST(Help, EverySubcommandHasHelp) {
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.out.find("usage: cavg"), std::string::npos) << c << ": " << r.out;
   }
+}
+
+// Issue 12, D1-D4: malformed configs that ran (or failed with exit 1) now exit 2 with one line
+// naming the file (and line), and leave no output directory.
+TEST(BadInput, MalformedConfigsNameTheFileAndLine) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"seed: 1\nseed: 2\n", ":2: key 'seed': duplicate key"},
+      {"env:\n  horizon: 5\nenv:\n  warmup_steps: 1\n", ":3: key 'env': duplicate key"},
+      {"env: {horizon: 5, horizon: 6}\n", ":1: key 'env.horizon': duplicate key"},
+      {"seed: 1\n? [a, b]\n: 1\n", ":2: a key must be a plain name"},
+      {"seed: 1\n---\nseed: 2\nbogus: 1\n", ":2: a second YAML document"},
+      {"\"a\\nb\": 1\n", ":1: key 'a\\nb': unknown key"},  // the newline is escaped: one line
+  };
+  int i = 0;
+  for (const auto& [text, expected] : cases) {
+    const std::string cfg = write_config("malformed" + std::to_string(i++), text);
+    const std::string out = fresh_dir("malformed_out");
+    const CliResult r = run_cavg("simulate --config " + cfg + " --out " + out);
+    EXPECT_EQ(r.code, 2) << text << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(cfg + expected), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << text;
+  }
+}
+
+// D2 and /dev/zero: a directory ran with all defaults; /dev/zero was read forever.
+TEST(BadInput, ConfigThatIsNotARegularFile) {
+  const std::string dir = fresh_dir("config_dir");
+  fs::create_directories(dir);
+  const std::string out = fresh_dir("config_dir_out");
+  for (const std::string& path : {dir, std::string("/dev/zero")}) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const CliResult r = run_cavg("simulate --config " + path + " --out " + out);
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 20);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(path + ": cannot read the config file"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+  }
+}
+
+// D5, D6: a zero target speed gave NaN at update 1; zero CAVs "trained" with zero losses.
+TEST(BadInput, TrainValidatesTargetSpeedAndAgents) {
+  const std::string smoke = repo("experiments/smoke.yaml");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"env.target_speed_mps=0", "--set: key 'env.target_speed_mps'"},
+      {"traffic.penetration=0", smoke + ": key 'traffic.penetration': gives no CAV"},
+      {"traffic.penetration=0.01", "rounds to 0"},
+  };
+  for (const auto& [set, expected] : cases) {
+    const std::string out = fresh_dir("train_invalid");
+    const CliResult r = run_cavg("train --config " + smoke + " --out " + out + " --set " + set);
+    EXPECT_EQ(r.code, 2) << set << ": " << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << set;
+  }
+  // A merge without CAVs.
+  const std::string out = fresh_dir("train_invalid_merge");
+  const CliResult r = run_cavg("train --config " + repo("experiments/merge-v0.yaml") + " --out " +
+                               out + " --set traffic.penetration=0");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("'traffic.penetration'"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  // simulate (no agents needed) still takes penetration 0.
+  EXPECT_EQ(run_cavg("simulate --config " + smoke + " --out " + out +
+                     " --set traffic.penetration=0 --dry-run")
+                .code,
+            0);
+}
+
+// Minor: a file where a directory belongs exited 1 without naming the key or flag.
+TEST(BadInput, FilesWhereDirectoriesBelongNameTheKeyOrFlag) {
+  const std::string smoke = repo("experiments/smoke.yaml");
+  const std::string file = write_config("a_file", "not a directory\n");
+  CliResult r = run_cavg("simulate --config " + smoke + " --out " + fresh_dir("nd_out") +
+                         " --set sumo.network_dir=" + file);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("key 'sumo.network_dir'"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(fresh_dir("nd_out")));
+  for (const std::string& out : {file, file + "/sub"}) {
+    r = run_cavg("simulate --config " + smoke + " --out " + out);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find("--out " + out + ": "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("is a file, not a directory"), std::string::npos) << r.err;
+    r = run_cavg("train --config " + smoke + " --out " + out);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("--out " + out + ": "), std::string::npos) << r.err;
+  }
+  EXPECT_EQ(slurp(file), "not a directory\n");
+}
+
+// Minor: netconvert's failure named the key but not the config file; a hanging netconvert made
+// cavg wait forever.
+TEST(BadInput, NetconvertFailureAndTimeoutNameTheConfigFile) {
+  const std::string smoke = repo("experiments/smoke.yaml");
+  const std::string out = fresh_dir("nc_fail");
+  CliResult r = run_cavg("netgen --config " + smoke + " --out " + out +
+                         " --set sumo.netconvert=/bin/false");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("key sumo.netconvert in " + smoke), std::string::npos) << r.err;
+  const std::string hang = fresh_dir("nc_hang") + ".sh";
+  std::ofstream(hang) << "#!/bin/sh\nexec sleep 300\n";
+  fs::permissions(hang, fs::perms::owner_all);
+  const auto t0 = std::chrono::steady_clock::now();
+  r = run_cavg("simulate --config " + smoke + " --out " + fresh_dir("nc_hang_out") +
+               " --set sumo.netconvert=" + hang + " --set sumo.netconvert_timeout_s=1");
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 30);
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("did not finish within 1 s"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("key sumo.netconvert_timeout_s in " + smoke), std::string::npos) << r.err;
+}
+
+// Minor: `netgen --variant ../../escape` wrote outside --out.
+TEST(BadInput, NetgenVariantMustBeAPlainName) {
+  const std::string root = fresh_dir("variant_root");
+  const std::string out = root + "/a/b";
+  for (const char* v : {"../../escape", "..", "x/y"}) {
+    const CliResult r = run_cavg("netgen --config " + repo("experiments/ring-v0.yaml") +
+                                 " --variant '" + v + "' --out " + out);
+    EXPECT_EQ(r.code, 2) << v << ": " << r.err;
+    EXPECT_NE(r.err.find("--variant"), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(root));
 }

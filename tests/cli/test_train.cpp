@@ -86,7 +86,7 @@ TEST(Train, SameSeedSameMetricsAndStopResumeMatches) {
   ASSERT_TRUE(WIFEXITED(status));
   const int code = WEXITSTATUS(status);
   const size_t rows_at_stop = read_csv(c + "/metrics.csv").size() - 1;
-  if (code == 130) {  // stopped early (else it finished first)
+  if (code == 143) {  // stopped early (else it finished first)
     EXPECT_LT(rows_at_stop, 6u);
   }
   const CliResult r = run_cavg("train --resume " + c);

@@ -67,4 +67,15 @@ class RuntimeError : public Error {
   explicit RuntimeError(const std::string& msg) : Error(msg) {}
 };
 
+/// The work was stopped on request (SIGINT/SIGTERM) before it completed. The exit code is the
+/// shell's for the signal: 128 + its number (130 SIGINT, 143 SIGTERM).
+class Stopped : public Error {
+ public:
+  Stopped(const std::string& msg, int exit_code) : Error(msg), code_(exit_code) {}
+  int exit_code() const override { return code_; }
+
+ private:
+  int code_;
+};
+
 }  // namespace cavg

@@ -81,6 +81,9 @@ struct EpisodePlan {
   double automation_on_s = 0.0;      ///< CAV control switches on at this time after warm-up
   bool cav_control = true;           ///< false: CAVs drive as humans throughout (IDM baseline)
   double step_s = 0.1;               ///< decision step (s)
+  /// Polled every step; when it returns true, run_episodes() throws cavg::Stopped (nothing is
+  /// committed). May be empty.
+  std::function<bool()> stop_requested;
 };
 
 /// Runs the plan's episodes on `env`, recording into `spacetime` when given.

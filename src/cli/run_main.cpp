@@ -1,0 +1,85 @@
+// cavg's command line (interface.md), one subcommand per job: cavg::cli::run_main() is the whole
+// binary (src/cli/main.cpp only calls it; the tests call it in forked children too). Errors are one
+// line on stderr; the exit code is 2 for bad usage, config or input, 1 for failures while running.
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+
+#include "cavg/common/error.hpp"
+#include "cli/args.hpp"
+
+namespace {
+
+const char* kUsage =
+    "usage: cavg <command> [options]\n"
+    "\n"
+    "commands:\n"
+    "  netgen    --config F --out DIR     generate the SUMO network and config files\n"
+    "  simulate  --config F --out DIR     run episodes with the IDM controller (no learning)\n"
+    "  train     --config F --out DIR     train a method (--resume DIR continues a run)\n"
+    "  eval      --run DIR --out DIR2     evaluate a trained run (--config F: another scenario)\n"
+    "  sweep     --config SUITE --out DIR run a suite of methods x scenarios x seeds\n"
+    "  report    --sweep DIR --out DIR2   tables and plots of a sweep\n"
+    "  bench                              print the performance figures (--json)\n"
+    "\n"
+    "Every command takes --help; commands with --config also take --set key=value.\n";
+
+// The error as one line: control characters (a newline inside a quoted key, binary data echoed from
+// a file) are written as escapes, so that stderr holds exactly one line per error.
+std::string one_line(const char* what) {
+  std::string s;
+  for (const char* p = what; *p; ++p) {
+    const unsigned char c = static_cast<unsigned char>(*p);
+    if (c == '\n') s += "\\n";
+    else if (c == '\r') s += "\\r";
+    else if (c == '\t') s += "\\t";
+    else if (c < 0x20 || c == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      s += buf;
+    } else {
+      s += static_cast<char>(c);
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
+namespace cavg::cli {
+
+int run_main(int argc, char** argv) {
+  spdlog::set_pattern("[%H:%M:%S] %v");
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
+    std::fputs(kUsage, argc < 2 ? stderr : stdout);
+    return argc < 2 ? 2 : 0;
+  }
+  const std::string cmd = argv[1];
+  try {
+    if (cmd == "netgen") return cavg::cli::cmd_netgen(argc, argv);
+    if (cmd == "simulate") return cavg::cli::cmd_simulate(argc, argv);
+    if (cmd == "train") return cavg::cli::cmd_train(argc, argv);
+    if (cmd == "eval") return cavg::cli::cmd_eval(argc, argv);
+    if (cmd == "sweep") return cavg::cli::cmd_sweep(argc, argv);
+    if (cmd == "report") return cavg::cli::cmd_report(argc, argv);
+    if (cmd == "bench") return cavg::cli::cmd_bench(argc, argv);
+    std::fprintf(stderr, "cavg: unknown command '%s' (see cavg --help)\n", cmd.c_str());
+    return 2;
+  } catch (const cavg::Stopped& e) {
+    std::fprintf(stderr, "cavg %s: %s\n", one_line(cmd.c_str()).c_str(), one_line(e.what()).c_str());
+    return e.exit_code();
+  } catch (const cavg::Error& e) {
+    std::fprintf(stderr, "cavg %s: error: %s\n", one_line(cmd.c_str()).c_str(),
+                 one_line(e.what()).c_str());
+    return e.exit_code();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cavg %s: error: %s\n", one_line(cmd.c_str()).c_str(),
+                 one_line(e.what()).c_str());
+    return 1;
+  }
+}
+
+}  // namespace cavg::cli

@@ -1,0 +1,1 @@
+env: {horizon: 10, warmup_steps: 2, horizon: 20}

@@ -1,0 +1,1 @@
+scenario: {ring: {lanes: 1, lanes: 2}}

@@ -1,0 +1,4 @@
+scenario:
+  ring:
+    lanes: 1
+    'lanes': 1

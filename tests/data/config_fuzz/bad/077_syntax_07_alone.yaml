@@ -1,0 +1,3 @@
+zz_fuzz:
+  - a
+  b: c

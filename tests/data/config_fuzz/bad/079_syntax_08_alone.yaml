@@ -1,0 +1,2 @@
+zz_fuzz:
+	- tab

@@ -1,0 +1,1 @@
+zz_fuzz: *undefined_alias

@@ -1,0 +1,4 @@
+zz_fuzz: |
+ bad
+indent
+  x: 1

@@ -1,0 +1,2 @@
+enviroment:
+  horizon: 3

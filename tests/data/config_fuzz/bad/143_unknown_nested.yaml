@@ -1,0 +1,3 @@
+scenario:
+  ring:
+    radius_m: 3

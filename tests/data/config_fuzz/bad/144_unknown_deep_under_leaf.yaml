@@ -1,0 +1,3 @@
+env:
+  horizon:
+    value: 3

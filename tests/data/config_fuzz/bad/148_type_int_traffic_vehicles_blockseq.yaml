@@ -1,0 +1,3 @@
+traffic:
+  vehicles:
+    - 1

@@ -1,0 +1,2 @@
+traffic:
+  vehicles: 2.5

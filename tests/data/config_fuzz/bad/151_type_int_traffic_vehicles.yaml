@@ -1,0 +1,2 @@
+traffic:
+  vehicles: 1e3

@@ -1,0 +1,2 @@
+traffic:
+  vehicles: 12abc

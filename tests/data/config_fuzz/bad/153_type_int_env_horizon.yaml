@@ -1,0 +1,2 @@
+env:
+  horizon: [1, 2]

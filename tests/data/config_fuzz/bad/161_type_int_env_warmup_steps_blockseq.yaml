@@ -1,0 +1,3 @@
+env:
+  warmup_steps:
+    - 1

@@ -1,0 +1,2 @@
+model:
+  hidden: 2.5

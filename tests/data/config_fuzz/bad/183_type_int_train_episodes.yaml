@@ -1,0 +1,2 @@
+train:
+  episodes: {a: 1}

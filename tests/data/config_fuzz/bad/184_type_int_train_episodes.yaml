@@ -1,0 +1,2 @@
+train:
+  episodes: 1.5.3

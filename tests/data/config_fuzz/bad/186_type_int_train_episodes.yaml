@@ -1,0 +1,2 @@
+train:
+  episodes: 2.5

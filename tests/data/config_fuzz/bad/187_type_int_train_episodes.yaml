@@ -1,0 +1,2 @@
+train:
+  episodes: 1e3

@@ -1,0 +1,2 @@
+train:
+  epochs: 1.5.3

@@ -1,0 +1,2 @@
+eval:
+  episodes: 0x

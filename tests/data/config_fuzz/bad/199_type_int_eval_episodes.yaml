@@ -1,0 +1,2 @@
+eval:
+  episodes: 1e3

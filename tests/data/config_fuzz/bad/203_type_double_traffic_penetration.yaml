@@ -1,0 +1,2 @@
+traffic:
+  penetration: [0.1]

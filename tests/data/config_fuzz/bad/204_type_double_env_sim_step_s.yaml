@@ -1,0 +1,2 @@
+env:
+  sim_step_s: 'text'

@@ -1,0 +1,2 @@
+env:
+  target_speed_mps: 1,5

@@ -1,0 +1,2 @@
+train:
+  gamma: 'text'

@@ -1,0 +1,2 @@
+human:
+  v0_mps: {a: 1}

@@ -1,0 +1,2 @@
+env:
+  w_v: abc

@@ -1,0 +1,2 @@
+train:
+  normalize_advantages: 2

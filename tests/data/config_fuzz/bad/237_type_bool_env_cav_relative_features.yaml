@@ -1,0 +1,2 @@
+env:
+  cav_relative_features: [true]

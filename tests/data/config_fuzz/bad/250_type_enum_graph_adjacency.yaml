@@ -1,0 +1,2 @@
+graph:
+  adjacency: [ring]

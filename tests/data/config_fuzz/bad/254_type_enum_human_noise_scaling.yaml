@@ -1,0 +1,2 @@
+human:
+  noise_scaling: bogus

@@ -1,0 +1,2 @@
+human:
+  noise_scaling: {x: 1}

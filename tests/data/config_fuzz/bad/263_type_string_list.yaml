@@ -1,0 +1,1 @@
+sumo: {netconvert: [a, b]}

@@ -1,0 +1,1 @@
+sumo: {network_dir: {a: b}}

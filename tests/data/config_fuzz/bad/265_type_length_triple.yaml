@@ -1,0 +1,1 @@
+scenario: {ring: {length_m: [220, 230, 240]}}

@@ -1,0 +1,1 @@
+scenario: {ring: {length_m: [270, 220]}}

@@ -1,0 +1,2 @@
+env:
+  target_speed_mps: .nan

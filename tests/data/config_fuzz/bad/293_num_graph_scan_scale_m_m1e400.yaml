@@ -1,0 +1,2 @@
+graph:
+  scan_scale_m: -1e400

@@ -1,0 +1,2 @@
+graph:
+  length_scale_m: 1e400

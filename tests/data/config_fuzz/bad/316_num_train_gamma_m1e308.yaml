@@ -1,0 +1,2 @@
+train:
+  gamma: -1e308

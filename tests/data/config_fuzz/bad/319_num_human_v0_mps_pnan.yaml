@@ -1,0 +1,2 @@
+human:
+  v0_mps: .nan

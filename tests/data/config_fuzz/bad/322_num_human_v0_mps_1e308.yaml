@@ -1,0 +1,2 @@
+human:
+  v0_mps: 1e308

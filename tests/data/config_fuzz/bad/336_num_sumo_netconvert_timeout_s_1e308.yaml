@@ -1,0 +1,2 @@
+sumo:
+  netconvert_timeout_s: 1e308

@@ -1,0 +1,2 @@
+traffic:
+  vehicles: 2147483648

@@ -1,0 +1,2 @@
+traffic:
+  vehicles: .inf

@@ -1,0 +1,2 @@
+env:
+  warmup_steps: -1

@@ -1,0 +1,2 @@
+graph:
+  max_neighbors: 2147483648

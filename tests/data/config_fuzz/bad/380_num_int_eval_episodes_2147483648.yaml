@@ -1,0 +1,2 @@
+eval:
+  episodes: 2147483648

@@ -1,0 +1,1 @@
+env: {target_speed_mps: -0.0}

@@ -1,0 +1,1 @@
+sumo: {netconvert_timeout_s: 0}

@@ -1,0 +1,1 @@
+traffic: {vehicles: 1, penetration: 0.4}

@@ -1,0 +1,1 @@
+traffic: {vehicles: 22, penetration: 0.02}

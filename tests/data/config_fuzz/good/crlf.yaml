@@ -1,0 +1,3 @@
+seed: 6
+env:
+  horizon: 80

@@ -1,0 +1,1 @@
+scenario: {name: figure_eight, figure_eight: {lanes: 2}}

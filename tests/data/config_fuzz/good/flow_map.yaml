@@ -1,0 +1,1 @@
+{seed: 3, scenario: {name: ring, ring: {length_m: [220, 270]}}}

@@ -1,0 +1,3 @@
+seed: 5
+env:
+graph: ~

@@ -1,0 +1,21 @@
+method:
+  name: marl_cavg
+env:
+  horizon: 600
+  warmup_steps: 1200
+  sim_step_s: 0.1
+  target_speed_mps: 8.333333333333334  # 30 km/h
+  action_min_mps2: -1.5
+  action_max_mps2: 1.5
+traffic:
+  penetration: 0.25
+  max_agents: 24
+scenario:
+  name: merge
+  merge:
+    inflow_vph: 1500
+    ramp_inflow_vph: 100
+    highway_lanes: 1
+    merge_lanes: 1
+    speed_limit_mps: 30
+seed: 1

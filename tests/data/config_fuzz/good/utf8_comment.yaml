@@ -1,0 +1,2 @@
+# Fahrzeug über 30 km/h — été
+seed: 7

@@ -211,6 +211,9 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   const std::string eval_dir = path_join(out, "eval");
   run::Summary s;
   try {
+    // The final evaluation's directory is claimed like any other results directory, so that a
+    // `cavg eval --out RUN/eval` at the same time is refused rather than mixed in.
+    const run::RunDir eval_claim = run::RunDir::claim(eval_dir, run::DirUse::kResults, "--out");
     s = evaluate(out, cfg, *env, eval_dir);
   } catch (const Stopped&) {
     // The training is complete and checkpointed; only the final evaluation is missing, and a

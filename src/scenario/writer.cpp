@@ -349,8 +349,8 @@ GeneratedFiles write_scenario(const ScenarioSpec& spec, const WriteOptions& opti
                        key_in("sumo.netconvert_timeout_s") + ")");
   }
   if (rc != 0 || !fs::exists(net_dir / net))
-    throw RuntimeError("netconvert '" + options.netconvert + "' failed (exit " +
-                       std::to_string(rc) + ") for " + files.nod_xml + " (" +
+    throw RuntimeError("netconvert failed (exit " + std::to_string(rc) + ") for " +
+                       files.nod_xml + " ('" + options.netconvert + "', " +
                        key_in("sumo.netconvert") + "): " + output);
   write_file(files.net_xml, strip_timestamp(read_file(files.net_xml)));
 

@@ -10,6 +10,7 @@ endif()
 
 option(CAVG_NATIVE "Tune for the build machine (-march=native); turn off for portable binaries" ON)
 option(CAVG_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(CAVG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (tools/test.sh: build-asan)" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -56,6 +57,13 @@ if(CAVG_NATIVE)
   target_compile_options(cavg_options INTERFACE -march=native)
 endif()
 target_link_libraries(cavg_options INTERFACE Eigen3::Eigen)
+if(CAVG_SANITIZE)
+  # Every target links cavg_options, so the libraries, the binary and the tests are all
+  # instrumented. Undefined behaviour is fatal (no recovery), like an ASan report.
+  set(cavg_san -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_compile_options(cavg_options INTERFACE ${cavg_san})
+  target_link_options(cavg_options INTERFACE ${cavg_san})
+endif()
 
 # One static library per layer, made of every .cpp in src/<layer>/.
 function(cavg_layer name)

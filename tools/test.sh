@@ -1,8 +1,22 @@
 #!/usr/bin/env bash
 # Install, build and run every test (ctest runs each test in its own process: libsumo allows one
-# simulation per process). Usage: tools/test.sh [extra ctest options]
+# simulation per process), then the same suite built with ASan+UBSan in build-asan (without the
+# MPI tests: Open MPI's own allocations are not ASan-clean). Usage: tools/test.sh [extra ctest
+# options]; CAVG_NO_SANITIZE=1 skips the sanitizer pass.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/setup.sh
 export SUMO_HOME="${SUMO_HOME:-/usr/share/sumo}"
 ctest --test-dir build --output-on-failure -j "$(nproc)" "$@"
+
+if [ "${CAVG_NO_SANITIZE:-0}" != 1 ]; then
+  start=$(date +%s)
+  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCAVG_SANITIZE=ON \
+    ${CAVG_CMAKE_ARGS:-}
+  cmake --build build-asan -j "$(nproc)"
+  # libsumo and SUMO's own allocations at exit are not ours: leaks are not checked.
+  ASAN_OPTIONS="detect_leaks=0:abort_on_error=0:halt_on_error=1" \
+    UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
+    ctest --test-dir build-asan --output-on-failure -j "$(nproc)" -LE mpi "$@"
+  echo "sanitizer build and tests: $(( $(date +%s) - start )) s"
+fi

@@ -14,8 +14,8 @@ if [ "${CAVG_NO_SANITIZE:-0}" != 1 ]; then
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCAVG_SANITIZE=ON \
     ${CAVG_CMAKE_ARGS:-}
   cmake --build build-asan -j "$(nproc)"
-  # libsumo and SUMO's own allocations at exit are not ours: leaks are not checked.
-  ASAN_OPTIONS="detect_leaks=0:abort_on_error=0:halt_on_error=1" \
+  # Leaks are checked, except those of SUMO's XML reader (tools/lsan.supp).
+  ASAN_OPTIONS="detect_leaks=1:halt_on_error=1" LSAN_OPTIONS="suppressions=$PWD/tools/lsan.supp" \
     UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
     ctest --test-dir build-asan --output-on-failure -j "$(nproc)" -LE mpi "$@"
   echo "sanitizer build and tests: $(( $(date +%s) - start )) s"

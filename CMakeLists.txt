@@ -81,9 +81,23 @@ if(CAVG_HAVE_MPI)  # PUBLIC: the CLI and the tests see CAVG_HAVE_MPI and mpi.h t
   target_link_libraries(cavg_rl PUBLIC MPI::MPI_C)
 endif()
 
+# libtraci: the session source compiled a second time, against libtracicpp (SUMO in its own
+# process over a TraCI socket; drives sumo-gui for `cavg replay`).
+find_library(LIBTRACI_LIBRARY tracicpp)
+if(NOT LIBTRACI_LIBRARY)
+  message(FATAL_ERROR "libtraci not found: install Debian's 'sumo' package (tools/setup.sh does)")
+endif()
+add_library(libtraci_imported SHARED IMPORTED)
+set_target_properties(libtraci_imported PROPERTIES
+  IMPORTED_LOCATION "${LIBTRACI_LIBRARY}"
+  INTERFACE_INCLUDE_DIRECTORIES "${LIBSUMO_INCLUDE_DIR}")
+add_library(cavg_sim_traci STATIC ${PROJECT_SOURCE_DIR}/src/sim/libsumo_session.cpp)
+target_compile_definitions(cavg_sim_traci PRIVATE CAVG_SUMO_BACKEND_TRACI=1)
+target_link_libraries(cavg_sim_traci PUBLIC cavg_common libtraci_imported)
+
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(cavg ${cli_srcs})
-target_link_libraries(cavg PRIVATE cavg_rl cavg_run Threads::Threads)
+target_link_libraries(cavg PRIVATE cavg_rl cavg_run cavg_sim_traci Threads::Threads)
 
 if(CAVG_BUILD_TESTS)
   enable_testing()
@@ -137,3 +151,4 @@ if(CAVG_BUILD_TESTS)
     endif()
   endforeach()
 endif()
+

@@ -1,7 +1,19 @@
-// The only translation unit that includes libsumo.
+// The only translation unit that includes the SUMO client headers. It is compiled twice: as
+// LibsumoSession against libsumo (in-process), and with CAVG_SUMO_BACKEND_TRACI as TraciSession
+// against libtraci (the same API over a TraCI socket; can drive sumo-gui).
+#ifdef CAVG_SUMO_BACKEND_TRACI
+#include "cavg/sim/traci_session.hpp"
+
+#include <libsumo/libtraci.h>
+namespace sumo_api = libtraci;
+#define CAVG_SESSION TraciSession
+#else
 #include "cavg/sim/libsumo_session.hpp"
 
 #include <libsumo/libsumo.h>
+namespace sumo_api = libsumo;
+#define CAVG_SESSION LibsumoSession
+#endif
 
 #include <atomic>
 #include <chrono>
@@ -16,7 +28,7 @@ std::atomic<bool> g_session_alive{false};
 
 double safe_time() {
   try {
-    return libsumo::Simulation::getTime();
+    return sumo_api::Simulation::getTime();
   } catch (...) {
     return -1.0;
   }
@@ -54,16 +66,20 @@ class CallTimer {
     rethrow(e, vehicle_id);                       \
   }
 
-LibsumoSession::LibsumoSession() {
+CAVG_SESSION::CAVG_SESSION() {
   bool expected = false;
   if (!g_session_alive.compare_exchange_strong(expected, true)) {
+#ifdef CAVG_SUMO_BACKEND_TRACI
+    throw RuntimeError("a TraCI session is already alive in this process (use separate processes)");
+#else
     throw RuntimeError(
         "a libsumo session is already alive in this process (libsumo runs one simulation per "
         "process; use separate processes)");
+#endif
   }
 }
 
-LibsumoSession::~LibsumoSession() {
+CAVG_SESSION::~CAVG_SESSION() {
   try {
     close();
   } catch (...) {
@@ -71,21 +87,29 @@ LibsumoSession::~LibsumoSession() {
   g_session_alive.store(false);
 }
 
-bool LibsumoSession::session_alive() { return g_session_alive.load(); }
+bool CAVG_SESSION::session_alive() { return g_session_alive.load(); }
 
-void LibsumoSession::start(const std::vector<std::string>& args) {
-  if (args.empty()) throw RuntimeError("LibsumoSession::start: empty argument list");
+void CAVG_SESSION::start(const std::vector<std::string>& args_in) {
+  if (args_in.empty()) throw RuntimeError("SUMO session start: empty argument list");
+#ifdef CAVG_SUMO_BACKEND_TRACI
+  const std::vector<std::string> args = launch_args(args_in);
+#else
+  const std::vector<std::string>& args = args_in;
+#endif
   static const std::string kNone;
   const CallTimer call_timer(timing_ ? &busy_s_ : nullptr);
   try {
     if (running_) {
       // Simulation::load restarts libsumo in-process with a new argument list.
-      libsumo::Simulation::load(std::vector<std::string>(args.begin() + 1, args.end()));
+      sumo_api::Simulation::load(std::vector<std::string>(args.begin() + 1, args.end()));
     } else {
-      libsumo::Simulation::start(args);
+      sumo_api::Simulation::start(args);
     }
-    const std::pair<int, std::string> v = libsumo::Simulation::getVersion();
+    const std::pair<int, std::string> v = sumo_api::Simulation::getVersion();
     version_ = v.second;
+#ifdef CAVG_SUMO_BACKEND_TRACI
+    apply_type_colors();
+#endif
   } catch (const libsumo::TraCIException& e) {
     running_ = false;
     rethrow(e, kNone);
@@ -98,18 +122,18 @@ void LibsumoSession::start(const std::vector<std::string>& args) {
   args_ = args;
 }
 
-void LibsumoSession::close() {
+void CAVG_SESSION::close() {
   if (!running_) return;
   running_ = false;
   static const std::string kNone;
-  CAVG_SUMO_CALL(kNone, libsumo::Simulation::close());
+  CAVG_SUMO_CALL(kNone, sumo_api::Simulation::close());
 }
 
-void LibsumoSession::step() {
+void CAVG_SESSION::step() {
   static const std::string kNone;
   const CallTimer call_timer(timing_ ? &busy_s_ : nullptr);
   try {
-    libsumo::Simulation::step();
+    sumo_api::Simulation::step();
   } catch (const libsumo::TraCIException& e) {
     rethrow(e, kNone);
   } catch (const std::exception& e) {
@@ -117,40 +141,40 @@ void LibsumoSession::step() {
   }
 }
 
-double LibsumoSession::time_s() const {
+double CAVG_SESSION::time_s() const {
   if (!running_) return 0.0;
   const CallTimer call_timer(timing_ ? &busy_s_ : nullptr);
   return safe_time();
 }
 
-void LibsumoSession::add_vehicle(const VehicleInsert& v) {
-  CAVG_SUMO_CALL(v.id, libsumo::Vehicle::add(v.id, v.route_id, v.type_id, "now", v.depart_lane,
+void CAVG_SESSION::add_vehicle(const VehicleInsert& v) {
+  CAVG_SUMO_CALL(v.id, sumo_api::Vehicle::add(v.id, v.route_id, v.type_id, "now", v.depart_lane,
                                              v.depart_pos, v.depart_speed));
 }
 
-double LibsumoSession::speed_mps(const std::string& id) {
-  CAVG_SUMO_CALL(id, return libsumo::Vehicle::getSpeed(id));
+double CAVG_SESSION::speed_mps(const std::string& id) {
+  CAVG_SUMO_CALL(id, return sumo_api::Vehicle::getSpeed(id));
 }
 
-double LibsumoSession::lane_position_m(const std::string& id) {
-  CAVG_SUMO_CALL(id, return libsumo::Vehicle::getLanePosition(id));
+double CAVG_SESSION::lane_position_m(const std::string& id) {
+  CAVG_SUMO_CALL(id, return sumo_api::Vehicle::getLanePosition(id));
 }
 
-void LibsumoSession::lane_id(const std::string& id, std::string& out) {
-  CAVG_SUMO_CALL(id, out = libsumo::Vehicle::getLaneID(id));
+void CAVG_SESSION::lane_id(const std::string& id, std::string& out) {
+  CAVG_SUMO_CALL(id, out = sumo_api::Vehicle::getLaneID(id));
 }
 
-void LibsumoSession::position_xy(const std::string& id, double& x_m, double& y_m) {
+void CAVG_SESSION::position_xy(const std::string& id, double& x_m, double& y_m) {
   CAVG_SUMO_CALL(id, {
-    const libsumo::TraCIPosition p = libsumo::Vehicle::getPosition(id);
+    const libsumo::TraCIPosition p = sumo_api::Vehicle::getPosition(id);
     x_m = p.x;
     y_m = p.y;
   });
 }
 
-double LibsumoSession::leader(const std::string& id, double range_m, std::string& leader_id) {
+double CAVG_SESSION::leader(const std::string& id, double range_m, std::string& leader_id) {
   CAVG_SUMO_CALL(id, {
-    std::pair<std::string, double> r = libsumo::Vehicle::getLeader(id, range_m);
+    std::pair<std::string, double> r = sumo_api::Vehicle::getLeader(id, range_m);
     if (r.first.empty()) {
       leader_id.clear();
       return -1.0;
@@ -160,53 +184,79 @@ double LibsumoSession::leader(const std::string& id, double range_m, std::string
   });
 }
 
-void LibsumoSession::type_id(const std::string& id, std::string& out) {
-  CAVG_SUMO_CALL(id, out = libsumo::Vehicle::getTypeID(id));
+void CAVG_SESSION::type_id(const std::string& id, std::string& out) {
+  CAVG_SUMO_CALL(id, out = sumo_api::Vehicle::getTypeID(id));
 }
 
-double LibsumoSession::type_min_gap_m(const std::string& type_id) {
-  CAVG_SUMO_CALL(type_id, return libsumo::VehicleType::getMinGap(type_id));
+double CAVG_SESSION::type_min_gap_m(const std::string& type_id) {
+  CAVG_SUMO_CALL(type_id, return sumo_api::VehicleType::getMinGap(type_id));
 }
 
-void LibsumoSession::slow_down(const std::string& id, double speed_mps, double duration_s) {
-  CAVG_SUMO_CALL(id, libsumo::Vehicle::slowDown(id, speed_mps, duration_s));
+void CAVG_SESSION::slow_down(const std::string& id, double speed_mps, double duration_s) {
+  CAVG_SUMO_CALL(id, sumo_api::Vehicle::slowDown(id, speed_mps, duration_s));
 }
 
-void LibsumoSession::set_speed(const std::string& id, double speed_mps) {
-  CAVG_SUMO_CALL(id, libsumo::Vehicle::setSpeed(id, speed_mps));
+void CAVG_SESSION::set_speed(const std::string& id, double speed_mps) {
+  CAVG_SUMO_CALL(id, sumo_api::Vehicle::setSpeed(id, speed_mps));
 }
 
-void LibsumoSession::set_speed_mode(const std::string& id, int mode) {
-  CAVG_SUMO_CALL(id, libsumo::Vehicle::setSpeedMode(id, mode));
+void CAVG_SESSION::set_speed_mode(const std::string& id, int mode) {
+  CAVG_SUMO_CALL(id, sumo_api::Vehicle::setSpeedMode(id, mode));
 }
 
-void LibsumoSession::set_lane_change_mode(const std::string& id, int mode) {
-  CAVG_SUMO_CALL(id, libsumo::Vehicle::setLaneChangeMode(id, mode));
+void CAVG_SESSION::set_lane_change_mode(const std::string& id, int mode) {
+  CAVG_SUMO_CALL(id, sumo_api::Vehicle::setLaneChangeMode(id, mode));
 }
 
-void LibsumoSession::set_route_id(const std::string& id, const std::string& route_id) {
-  CAVG_SUMO_CALL(id, libsumo::Vehicle::setRouteID(id, route_id));
+void CAVG_SESSION::set_route_id(const std::string& id, const std::string& route_id) {
+  CAVG_SUMO_CALL(id, sumo_api::Vehicle::setRouteID(id, route_id));
 }
 
-int LibsumoSession::colliding_number() {
+int CAVG_SESSION::colliding_number() {
   static const std::string kNone;
-  CAVG_SUMO_CALL(kNone, return libsumo::Simulation::getCollidingVehiclesNumber());
+  CAVG_SUMO_CALL(kNone, return sumo_api::Simulation::getCollidingVehiclesNumber());
 }
 
-void LibsumoSession::departed_ids(std::vector<std::string>& out) {
+void CAVG_SESSION::departed_ids(std::vector<std::string>& out) {
   static const std::string kNone;
-  CAVG_SUMO_CALL(kNone, out = libsumo::Simulation::getDepartedIDList());
+  CAVG_SUMO_CALL(kNone, out = sumo_api::Simulation::getDepartedIDList());
 }
 
-void LibsumoSession::arrived_ids(std::vector<std::string>& out) {
+void CAVG_SESSION::arrived_ids(std::vector<std::string>& out) {
   static const std::string kNone;
-  CAVG_SUMO_CALL(kNone, out = libsumo::Simulation::getArrivedIDList());
+  CAVG_SUMO_CALL(kNone, out = sumo_api::Simulation::getArrivedIDList());
 }
 
-int LibsumoSession::arrived_number() {
+int CAVG_SESSION::arrived_number() {
   static const std::string kNone;
-  CAVG_SUMO_CALL(kNone, return libsumo::Simulation::getArrivedNumber());
+  CAVG_SUMO_CALL(kNone, return sumo_api::Simulation::getArrivedNumber());
 }
+
+#ifdef CAVG_SUMO_BACKEND_TRACI
+// --- sumo-gui extras ----------------------------------------------------------------------------
+
+std::vector<std::string> CAVG_SESSION::launch_args(const std::vector<std::string>& args) const {
+  std::vector<std::string> out = args;
+  if (!gui_.binary.empty()) out[0] = gui_.binary;
+  out.insert(out.end(), gui_.extra_args.begin(), gui_.extra_args.end());
+  return out;
+}
+
+void CAVG_SESSION::apply_type_colors() {
+  for (const TypeColor& c : gui_.type_colors)
+    sumo_api::VehicleType::setColor(c.type_id, libsumo::TraCIColor(c.r, c.g, c.b, c.a));
+}
+
+void CAVG_SESSION::screenshot(const std::string& file, int width, int height) {
+  static const std::string kNone;
+  CAVG_SUMO_CALL(kNone, sumo_api::GUI::screenshot(gui_.view_id, file, width, height));
+}
+
+void CAVG_SESSION::set_view_boundary(double xmin, double ymin, double xmax, double ymax) {
+  static const std::string kNone;
+  CAVG_SUMO_CALL(kNone, sumo_api::GUI::setBoundary(gui_.view_id, xmin, ymin, xmax, ymax));
+}
+#endif
 
 #undef CAVG_SUMO_CALL
 

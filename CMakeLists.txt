@@ -152,3 +152,5 @@ if(CAVG_BUILD_TESTS)
   endforeach()
 endif()
 
+# The Python module `cavg` (pybind11) and its tests.
+include(${PROJECT_SOURCE_DIR}/python/python.cmake)

@@ -10,6 +10,8 @@ packages=(
   libeigen3-dev libyaml-cpp-dev libspdlog-dev libgtest-dev
   python3 python3-matplotlib      # plots of `cavg report` (tools/plot_report.py)
   libopenmpi-dev openmpi-bin      # optional MPI data-parallel training (`mpirun -np K cavg train`)
+  pybind11-dev python3-dev python3-numpy  # the Python module `cavg` (build/python)
+  xvfb xauth                      # `cavg replay` in sumo-gui headless (xvfb-run), the gui tests
 )
 
 missing=()

@@ -1,0 +1,305 @@
+// The compiled part of the Python package `cavg` (cavg._core): the multi-agent SUMO env and the
+// trained policies, in array form. The PettingZoo-style per-agent dict API is written in Python
+// on top of it (python/cavg/__init__.py).
+//
+// - Env.reset(seed) / Env.step(actions) run with the GIL released and return read-only numpy
+//   views of the env's own buffers (zero-copy; the env writes every buffer in place and never
+//   reallocates it, and each view keeps the Env alive). A view shows the latest step: copy it to
+//   keep a frame.
+// - C++ errors become Python exceptions carrying the C++ message: cavg.ConfigError,
+//   cavg.InputError, cavg.UsageError, cavg.SumoError, all subclasses of cavg.Error
+//   (a RuntimeError).
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <stdlib.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cavg/common/config.hpp"
+#include "cavg/common/error.hpp"
+#include "cavg/common/files.hpp"
+#include "cavg/env/sumo_env.hpp"
+#include "cavg/rl/ddpg.hpp"
+#include "cavg/rl/trainer.hpp"
+#include "cavg/run/episodes.hpp"
+
+namespace py = pybind11;
+
+namespace {
+
+std::string make_temp_dir() {
+  const char* base = std::getenv("TMPDIR");
+  std::string tmpl = std::string(base && *base ? base : "/tmp") + "/cavg-py-XXXXXX";
+  std::vector<char> buf(tmpl.begin(), tmpl.end());
+  buf.push_back('\0');
+  if (!mkdtemp(buf.data())) throw cavg::RuntimeError("cannot create a temporary directory");
+  return buf.data();
+}
+
+// A read-only view of a row-major Eigen buffer owned by `owner`.
+template <typename Mat>
+py::array view2d(const Mat& m, py::handle owner) {
+  using T = typename Mat::Scalar;
+  py::array a(py::dtype::of<T>(), {static_cast<py::ssize_t>(m.rows()), static_cast<py::ssize_t>(m.cols())},
+              {static_cast<py::ssize_t>(m.cols() * sizeof(T)), static_cast<py::ssize_t>(sizeof(T))},
+              m.data(), owner);
+  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  return a;
+}
+
+py::array view1d(const Eigen::VectorXf& v, py::handle owner) {
+  py::array a(py::dtype::of<float>(), {static_cast<py::ssize_t>(v.size())},
+              {static_cast<py::ssize_t>(sizeof(float))}, v.data(), owner);
+  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  return a;
+}
+
+py::dict info_dict(const cavg::env::EnvOutput& o) {
+  py::dict d;
+  d["mean_speed_mps"] = o.info.mean_speed_mps;
+  d["cav_accel_abs_mps2"] = o.info.cav_accel_abs_mps2;
+  d["collisions"] = o.info.collisions;
+  d["arrived"] = o.info.arrived;
+  d["mean_time_headway_s"] = o.info.mean_time_headway_s;
+  d["min_time_headway_s"] = o.info.min_time_headway_s;
+  d["vehicles"] = o.info.vehicles;
+  d["cavs"] = o.info.cavs;
+  d["time_s"] = o.info.time_s;
+  d["step"] = o.step;
+  d["collided"] = o.collided;
+  return d;
+}
+
+class PyEnv {
+ public:
+  PyEnv(const std::string& config, const std::vector<std::string>& sets, std::string work_dir)
+      : cfg_(cavg::load_config(config, sets)) {
+    if (cavg::find_executable(cfg_.sumo.netconvert).empty())
+      throw cavg::InputError("netconvert executable '" + cfg_.sumo.netconvert +
+                             "' not found (key sumo.netconvert; install Debian's 'sumo' package)");
+    if (work_dir.empty())
+      work_dir = cfg_.sumo.network_dir.empty() ? make_temp_dir() : cfg_.sumo.network_dir;
+    cavg::make_dirs(work_dir);
+    work_dir_ = work_dir;
+    env_ = std::make_unique<cavg::env::SumoMultiAgentEnv>(cfg_, work_dir_);
+    actions_ = Eigen::VectorXf::Zero(env_->dims().max_agents);
+  }
+
+  const cavg::env::SumoMultiAgentEnv& env() const { return *env_; }
+  cavg::env::SumoMultiAgentEnv& env() { return *env_; }
+  const cavg::Config& config() const { return cfg_; }
+
+  // (obs, nbr_idx, nbr_w, alive, reward, done) of the latest output, as views.
+  py::tuple arrays(py::handle self) const {
+    const cavg::env::EnvOutput& o = env_->output();
+    return py::make_tuple(view2d(o.obs, self), view2d(o.nbr_idx, self), view2d(o.nbr_w, self),
+                          view1d(o.alive, self), o.reward, o.done);
+  }
+
+  void reset(std::uint64_t seed) {
+    py::gil_scoped_release nogil;
+    env_->reset(seed);
+  }
+
+  void step(py::array_t<float, py::array::c_style | py::array::forcecast> actions) {
+    const int n = env_->dims().max_agents;
+    if (actions.ndim() != 1 || actions.shape(0) != n)
+      throw py::value_error("actions: expected shape (" + std::to_string(n) + ",), got " +
+                            shape_str(actions));
+    const Eigen::Map<const Eigen::VectorXf> a(actions.data(), n);
+    py::gil_scoped_release nogil;
+    env_->step(a);
+  }
+
+  static std::string shape_str(const py::array& a) {
+    std::string s = "(";
+    for (py::ssize_t i = 0; i < a.ndim(); ++i) s += std::to_string(a.shape(i)) + (a.ndim() == 1 ? "," : i + 1 < a.ndim() ? ", " : "");
+    return s + ")";
+  }
+
+ private:
+  cavg::Config cfg_;
+  std::string work_dir_;
+  std::unique_ptr<cavg::env::SumoMultiAgentEnv> env_;
+  Eigen::VectorXf actions_;
+};
+
+// A trained policy of a run directory, deterministic (mean action clipped to the bounds).
+class PyPolicy {
+ public:
+  PyPolicy(const std::string& run_dir, const PyEnv& env) : dims_(env.env().dims()) {
+    const std::string cfg_path = cavg::path_join(run_dir, "config.yaml");
+    if (!cavg::path_exists(cfg_path))
+      throw cavg::InputError(run_dir + ": not a run directory (no config.yaml)");
+    cavg::Config cfg = env.config();
+    const cavg::Config run_cfg = cavg::load_config(cfg_path);
+    cfg.method = run_cfg.method;
+    cfg.model = run_cfg.model;
+    if (cfg.method.name == cavg::MethodName::kIdm)
+      throw cavg::InputError(run_dir + ": method idm has no policy");
+    method_ = cavg::to_string(cfg.method.name);
+    fn_ = cavg::rl::is_off_policy_method(cfg.method.name)
+              ? cavg::rl::load_off_policy(run_dir, cfg, dims_)
+              : cavg::rl::load_policy(run_dir, cfg, dims_);
+    scratch_.obs = cavg::env::RowMatXf::Zero(dims_.max_agents, dims_.obs_dim);
+    scratch_.central_obs = cavg::env::RowMatXf::Zero(1, dims_.central_obs_dim());
+    scratch_.alive = Eigen::VectorXf::Zero(dims_.max_agents);
+    scratch_.nbr_idx = cavg::env::RowMatXi::Constant(dims_.max_agents, dims_.neighbor_slots(), -1);
+    scratch_.nbr_w = cavg::env::RowMatXf::Zero(dims_.max_agents, dims_.neighbor_slots());
+    actions_ = Eigen::VectorXf::Zero(dims_.max_agents);
+  }
+
+  // Actions for the env's latest output.
+  py::array act_env(const PyEnv& env) {
+    {
+      py::gil_scoped_release nogil;
+      fn_(env.env().output(), actions_);
+    }
+    return copy_actions();
+  }
+
+  // Actions for arrays of the env's shapes (e.g. a stored frame).
+  py::array act_arrays(py::array_t<float, py::array::c_style | py::array::forcecast> obs,
+                       py::array_t<float, py::array::c_style | py::array::forcecast> alive,
+                       py::array_t<int, py::array::c_style | py::array::forcecast> nbr_idx,
+                       py::array_t<float, py::array::c_style | py::array::forcecast> nbr_w) {
+    const int n = dims_.max_agents, d = dims_.obs_dim, k = dims_.neighbor_slots();
+    check_shape("obs", obs, n, d);
+    check_shape("alive", alive, n, -1);
+    check_shape("nbr_idx", nbr_idx, n, k);
+    check_shape("nbr_w", nbr_w, n, k);
+    std::copy_n(obs.data(), n * d, scratch_.obs.data());
+    std::copy_n(alive.data(), n, scratch_.alive.data());
+    std::copy_n(nbr_idx.data(), n * k, scratch_.nbr_idx.data());
+    std::copy_n(nbr_w.data(), n * k, scratch_.nbr_w.data());
+    // The centralised observation: every slot's observation flattened, then the alive mask.
+    std::copy_n(obs.data(), n * d, scratch_.central_obs.data());
+    std::copy_n(alive.data(), n, scratch_.central_obs.data() + n * d);
+    {
+      py::gil_scoped_release nogil;
+      fn_(scratch_, actions_);
+    }
+    return copy_actions();
+  }
+
+  const std::string& method() const { return method_; }
+
+ private:
+  template <typename T>
+  static void check_shape(const char* name, const py::array_t<T, py::array::c_style | py::array::forcecast>& a,
+                          int rows, int cols) {
+    const bool ok = cols < 0 ? (a.ndim() == 1 && a.shape(0) == rows)
+                             : (a.ndim() == 2 && a.shape(0) == rows && a.shape(1) == cols);
+    if (!ok)
+      throw py::value_error(std::string(name) + ": expected shape (" + std::to_string(rows) +
+                            (cols < 0 ? "," : ", " + std::to_string(cols)) + "), got " +
+                            PyEnv::shape_str(a));
+  }
+  py::array copy_actions() const {
+    py::array_t<float> out(actions_.size());
+    std::copy_n(actions_.data(), actions_.size(), out.mutable_data());
+    return std::move(out);
+  }
+
+  cavg::env::EnvDims dims_;
+  std::string method_;
+  cavg::run::PolicyFn fn_;
+  cavg::env::EnvOutput scratch_;
+  Eigen::VectorXf actions_;
+};
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "cavg: multi-agent SUMO env (libsumo) and trained policies, array form";
+
+  static py::exception<cavg::Error> error(m, "Error", PyExc_RuntimeError);
+  static py::exception<cavg::ConfigError> config_error(m, "ConfigError", error.ptr());
+  static py::exception<cavg::InputError> input_error(m, "InputError", error.ptr());
+  static py::exception<cavg::UsageError> usage_error(m, "UsageError", error.ptr());
+  static py::exception<cavg::SumoError> sumo_error(m, "SumoError", error.ptr());
+  for (py::handle e : std::initializer_list<py::handle>{error, config_error, input_error,
+                                                        usage_error, sumo_error})
+    e.attr("__module__") = "cavg";
+  // Most derived first: the first matching catch wins.
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const cavg::ConfigError& e) {
+      config_error(e.what());
+    } catch (const cavg::InputError& e) {
+      input_error(e.what());
+    } catch (const cavg::UsageError& e) {
+      usage_error(e.what());
+    } catch (const cavg::SumoError& e) {
+      sumo_error(e.what());
+    } catch (const cavg::Error& e) {
+      error(e.what());
+    }
+  });
+
+  m.def("eval_seeds", &cavg::run::eval_seeds, py::arg("run_seed"), py::arg("episodes"),
+        "The episode seeds cavg eval uses for a run with config seed `run_seed`.");
+
+  py::class_<PyEnv>(m, "Env",
+                    "Env(config, sets=[], work_dir=''): the multi-agent SUMO env of a cavg YAML "
+                    "config (`sets`: 'dotted.key=value' overrides as --set). One per process "
+                    "(libsumo).")
+      .def(py::init<const std::string&, const std::vector<std::string>&, std::string>(),
+           py::arg("config"), py::arg("sets") = std::vector<std::string>{},
+           py::arg("work_dir") = std::string())
+      .def(
+          "reset",
+          [](py::object self, std::uint64_t seed) {
+            PyEnv& e = self.cast<PyEnv&>();
+            e.reset(seed);
+            return e.arrays(self);
+          },
+          py::arg("seed"),
+          "Starts an episode (warm-up included); returns (obs, nbr_idx, nbr_w, alive, reward, "
+          "done) as read-only views.")
+      .def(
+          "step",
+          [](py::object self, py::array_t<float, py::array::c_style | py::array::forcecast> a) {
+            PyEnv& e = self.cast<PyEnv&>();
+            e.step(std::move(a));
+            return e.arrays(self);
+          },
+          py::arg("actions"),
+          "Applies actions (max_agents,) in m/s^2 and advances one decision step; returns "
+          "(obs, nbr_idx, nbr_w, alive, reward, done).")
+      .def("info", [](const PyEnv& e) { return info_dict(e.env().output()); },
+           "Per-step information of the latest output (dict).")
+      .def_property_readonly("obs", [](py::object self) { return view2d(self.cast<PyEnv&>().env().output().obs, self); })
+      .def_property_readonly("central_obs", [](py::object self) { return view2d(self.cast<PyEnv&>().env().output().central_obs, self); })
+      .def_property_readonly("alive", [](py::object self) { return view1d(self.cast<PyEnv&>().env().output().alive, self); })
+      .def_property_readonly("nbr_idx", [](py::object self) { return view2d(self.cast<PyEnv&>().env().output().nbr_idx, self); })
+      .def_property_readonly("nbr_w", [](py::object self) { return view2d(self.cast<PyEnv&>().env().output().nbr_w, self); })
+      .def_property_readonly("reward", [](const PyEnv& e) { return e.env().output().reward; })
+      .def_property_readonly("done", [](const PyEnv& e) { return e.env().output().done; })
+      .def_property_readonly("collided", [](const PyEnv& e) { return e.env().output().collided; })
+      .def_property_readonly("step_count", [](const PyEnv& e) { return e.env().output().step; })
+      .def_property_readonly("max_agents", [](const PyEnv& e) { return e.env().dims().max_agents; })
+      .def_property_readonly("obs_dim", [](const PyEnv& e) { return e.env().dims().obs_dim; })
+      .def_property_readonly("neighbor_slots", [](const PyEnv& e) { return e.env().dims().neighbor_slots(); })
+      .def_property_readonly("action_bounds", [](const PyEnv& e) {
+        return py::make_tuple(e.env().dims().action_min, e.env().dims().action_max);
+      })
+      .def_property_readonly("horizon", [](const PyEnv& e) { return e.env().dims().horizon; })
+      .def_property_readonly("sumo_version", [](const PyEnv& e) { return e.env().sumo_version(); })
+      .def_property_readonly("sumo_args", [](const PyEnv& e) { return e.env().sumo_args(); })
+      .def("set_cav_control", [](PyEnv& e, bool on) { e.env().set_cav_control(on); }, py::arg("enabled"),
+           "False: CAVs drive with the human IDM and the actions are ignored (the IDM baseline).");
+
+  py::class_<PyPolicy>(m, "Policy",
+                       "Policy(run_dir, env): the trained policy of a run directory for env's "
+                       "dims, deterministic (mean action clipped to the bounds).")
+      .def(py::init<const std::string&, const PyEnv&>(), py::arg("run_dir"), py::arg("env"))
+      .def("act", &PyPolicy::act_env, py::arg("env"), "Actions (max_agents,) for env's latest output.")
+      .def("act_arrays", &PyPolicy::act_arrays, py::arg("obs"), py::arg("alive"),
+           py::arg("nbr_idx"), py::arg("nbr_w"), "Actions (max_agents,) for one frame's arrays.")
+      .def_property_readonly("method", &PyPolicy::method);
+}

@@ -152,5 +152,6 @@ if(CAVG_BUILD_TESTS)
   endforeach()
 endif()
 
-# The Python module `cavg` (pybind11) and its tests.
+# The Python module `cavg` (pybind11) and its tests; the sumo-gui replay test.
 include(${PROJECT_SOURCE_DIR}/python/python.cmake)
+include(${PROJECT_SOURCE_DIR}/tests/gui/gui.cmake)

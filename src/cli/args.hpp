@@ -35,5 +35,6 @@ int cmd_eval(int argc, char** argv);
 int cmd_sweep(int argc, char** argv);
 int cmd_report(int argc, char** argv);
 int cmd_bench(int argc, char** argv);
+int cmd_replay(int argc, char** argv);
 
 }  // namespace cavg::cli

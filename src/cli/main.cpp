@@ -23,6 +23,7 @@ const char* kUsage =
     "  sweep     --config SUITE --out DIR run a suite of methods x scenarios x seeds\n"
     "  report    --sweep DIR --out DIR2   tables and plots of a sweep\n"
     "  bench                              print the performance figures (--json)\n"
+    "  replay    --run DIR | --config F   show a trained policy or the IDM baseline in sumo-gui\n"
     "\n"
     "Every command takes --help; commands with --config also take --set key=value.\n";
 
@@ -43,6 +44,7 @@ int main(int argc, char** argv) {
     if (cmd == "sweep") return cavg::cli::cmd_sweep(argc, argv);
     if (cmd == "report") return cavg::cli::cmd_report(argc, argv);
     if (cmd == "bench") return cavg::cli::cmd_bench(argc, argv);
+    if (cmd == "replay") return cavg::cli::cmd_replay(argc, argv);
     std::fprintf(stderr, "cavg: unknown command '%s' (see cavg --help)\n", cmd.c_str());
     return 2;
   } catch (const cavg::Error& e) {

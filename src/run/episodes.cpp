@@ -142,6 +142,7 @@ std::vector<EpisodeMetrics> run_episodes(env::MultiAgentEnv& env, const EpisodeP
     const env::EnvOutput* out = &env.reset(plan.seeds[ep]);
     acc.begin(plan.seeds[ep]);
     int step = 0;
+    if (plan.on_step) plan.on_step(ep, step, *out);
     while (!out->done) {
       const double t_s = step * plan.step_s;
       if (switch_later && t_s + 1e-9 >= plan.automation_on_s) env.set_cav_control(true);
@@ -154,6 +155,7 @@ std::vector<EpisodeMetrics> run_episodes(env::MultiAgentEnv& env, const EpisodeP
       ++step;
       acc.add(*out);
       if (spacetime) spacetime->record(ep, step, step * plan.step_s, env);
+      if (plan.on_step) plan.on_step(ep, step, *out);
     }
     result.push_back(acc.finish(plan.step_s));
   }

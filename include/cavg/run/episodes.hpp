@@ -81,6 +81,8 @@ struct EpisodePlan {
   double automation_on_s = 0.0;      ///< CAV control switches on at this time after warm-up
   bool cav_control = true;           ///< false: CAVs drive as humans throughout (IDM baseline)
   double step_s = 0.1;               ///< decision step (s)
+  /// Optional observer, called after each reset (step 0) and each step (e.g. `cavg replay`).
+  std::function<void(int episode, int step, const env::EnvOutput& out)> on_step;
 };
 
 /// Runs the plan's episodes on `env`, recording into `spacetime` when given.

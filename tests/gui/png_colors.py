@@ -12,7 +12,7 @@ import zlib
 
 CAV_RGB = (230, 25, 25)
 HUMAN_RGB = (40, 110, 255)
-TOLERANCE = 40
+TOLERANCE = 10  # sumo-gui draws flat colours; brake lights (255, 51, 0) stay outside
 
 
 def read_png(path):
@@ -130,6 +130,10 @@ def selftest():
     assert check(blank) and "blank" in check(blank)
     assert check(both) is None
     assert check(one) and "missing" in check(one)
+    brake = os.path.join(d, "brake.png")  # brake lights are not CAVs
+    write_png(brake, 40, 30, lambda x, y: (255, 51, 0) if x < 10 else HUMAN_RGB if x < 20 else
+              (255, 255, 255))
+    assert check(brake) and "missing" in check(brake)
     print("selftest ok")
 
 

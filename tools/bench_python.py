@@ -1,0 +1,198 @@
+#!/usr/bin/env python3
+"""Env steps/s on ring-v2 (22 vehicles, 17 CAVs, zero actions), measured in one run:
+
+  cpp     the C++ env step (SumoMultiAgentEnv on libsumo, cavg_env_probe)
+  python  the same env from Python (cavg.Env.step, array form; and cavg.ParallelEnv, dict form)
+  traci   a Flow-like Python loop over TraCI: SUMO in its own process, per step every vehicle's
+          speed, lane position, edge, position and leader read through traci, Flow's IDM (with
+          noise) for the humans and the CAVs' accelerations applied with setSpeed, the CAVs'
+          observations assembled in numpy, the continuous loop router
+
+Each part runs in its own process (libsumo allows one simulation per process); cpp and python
+alternate for --rounds rounds and the best round of each is reported (a busy machine slows
+rounds unevenly), so the ratio compares like with like.
+
+usage: build/cavg-python tools/bench_python.py [--steps N] [--rounds R] [--traci-steps N] [--json]
+(build/cavg-python runs the interpreter the module was built for, with the module importable.)
+"""
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RING_V2 = os.path.join(ROOT, "experiments", "ring-v2.yaml")
+
+
+def part_python(steps, form):
+    import numpy as np
+    import cavg
+    if form == "arrays":
+        env = cavg.Env(RING_V2, [], tempfile.mkdtemp(prefix="cavg-bench-"))
+        zeros = np.zeros(env.max_agents, dtype=np.float32)
+        env.reset(1)
+        for _ in range(200):  # warm caches as the C++ probe's first steps do
+            env.step(zeros)
+        env.reset(1)
+        busy, t, seed = 0.0, 0, 1
+        clock = time.perf_counter
+        while t < steps:
+            t0 = clock()
+            done = env.step(zeros)[5]
+            busy += clock() - t0
+            t += 1
+            if done:
+                seed += 1
+                env.reset(seed)
+    else:
+        env = cavg.ParallelEnv(RING_V2, [], tempfile.mkdtemp(prefix="cavg-bench-"))
+        env.reset(seed=1)
+        busy, t, seed = 0.0, 0, 1
+        zero = np.zeros(1, dtype=np.float32)
+        clock = time.perf_counter
+        while t < steps:
+            actions = {a: zero for a in env.agents}
+            t0 = clock()
+            env.step(actions)
+            busy += clock() - t0
+            t += 1
+            if not env.agents:
+                seed += 1
+                env.reset(seed=seed)
+    return {"env_step_us": busy / steps * 1e6, "env_steps_per_s": steps / busy}
+
+
+def part_traci(steps):
+    """A Flow-like environment loop over TraCI on the ring-v2 network."""
+    import numpy as np
+    sys.path.append(os.path.join(os.environ.get("SUMO_HOME", "/usr/share/sumo"), "tools"))
+    import traci
+    cfg = os.path.join(ROOT, "sumo_cfg", "ring-v2", "ring.sumocfg")
+    traci.start(["sumo", "-c", cfg, "--step-length", "0.1", "--no-step-log", "true",
+                 "--no-warnings", "true", "--collision.action", "warn"])
+    edges = ["bottom", "right", "top", "left"]
+    length, n, n_cav, dt = 230.0, 22, 17, 0.1
+    edge_len = length / 4
+    cav_ids = set()
+    for i in range(n):
+        x = i * length / n
+        e = min(int(x // edge_len), 3)
+        kind = "cav" if (i * n_cav) // n != ((i + 1) * n_cav) // n else "human"
+        vid = f"{kind}_{i}"
+        if kind == "cav":
+            cav_ids.add(vid)
+        traci.vehicle.add(vid, f"loop_{edges[e]}", typeID=kind, departPos=str(x - e * edge_len),
+                          departSpeed="0")
+    traci.simulationStep()
+    ids = traci.vehicle.getIDList()
+    for v in ids:
+        traci.vehicle.setSpeedMode(v, 1)
+    rng = np.random.default_rng(0)
+    v0, T, a_max, b, delta, s0 = 30.0, 1.0, 1.0, 1.5, 4, 2.0
+
+    def step():
+        ids = traci.vehicle.getIDList()
+        speed, pos, lead, gap, edge, xy = {}, {}, {}, {}, {}, {}
+        for v in ids:  # Flow reads every vehicle's state every step
+            speed[v] = traci.vehicle.getSpeed(v)
+            pos[v] = traci.vehicle.getLanePosition(v)
+            edge[v] = traci.vehicle.getRoadID(v)
+            xy[v] = traci.vehicle.getPosition(v)
+            lv = traci.vehicle.getLeader(v, 100.0)
+            lead[v], gap[v] = (lv if lv else ("", 100.0))
+        obs = np.zeros((n_cav, 6), dtype=np.float32)
+        k = 0
+        for v in ids:
+            vl = speed.get(lead[v], speed[v])
+            if v in cav_ids:
+                obs[k % n_cav] = (speed[v] / 30.0, vl / 30.0, gap[v] / length, pos[v] / length,
+                                  xy[v][0] / length, xy[v][1] / length)
+                k += 1
+                a = 0.0
+            else:  # Flow's IDM with Gaussian noise
+                s_star = s0 + max(0.0, speed[v] * T + speed[v] * (speed[v] - vl) /
+                                  (2 * math.sqrt(a_max * b)))
+                a = a_max * (1 - (speed[v] / v0) ** delta - (s_star / max(gap[v], 0.1)) ** 2)
+                a += 0.2 * math.sqrt(dt) * rng.standard_normal()
+            traci.vehicle.setSpeed(v, max(0.0, speed[v] + a * dt))
+            if traci.vehicle.getRouteIndex(v) >= 7:  # continuous router: last edge of the route
+                traci.vehicle.setRouteID(v, "loop_" + edge[v])
+        traci.simulationStep()
+        return float(np.mean(obs))
+
+    for _ in range(20):
+        step()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        step()
+    busy = time.perf_counter() - t0
+    traci.close()
+    return {"env_step_us": busy / steps * 1e6, "env_steps_per_s": steps / busy}
+
+
+def run_part(args):
+    r = subprocess.run([sys.executable, os.path.abspath(__file__), "--part"] + args,
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit(f"bench_python: part {args[0]} failed: {r.stderr.strip()}")
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def run_cpp(steps):
+    probe = os.environ.get("CAVG_ENV_PROBE") or os.path.join(ROOT, "build", "cavg_env_probe")
+    if not os.path.exists(probe):
+        sys.exit(f"bench_python: {probe} not found (build the project; CAVG_ENV_PROBE names it)")
+    r = subprocess.run([probe, "bench", "--config", RING_V2, "--seed", "1", "--steps", str(steps),
+                        "--work", tempfile.mkdtemp(prefix="cavg-bench-")],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit(f"bench_python: cavg_env_probe failed: {r.stderr.strip()}")
+    f = r.stdout.split()
+    return {"env_step_us": float(f[1]), "env_steps_per_s": float(f[3])}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--steps", type=int, default=5000)
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--traci-steps", type=int, default=300)
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--part", nargs="+", help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    if a.part:
+        kind = a.part[0]
+        res = part_traci(int(a.part[1])) if kind == "traci" else part_python(int(a.part[1]), kind)
+        print(json.dumps(res))
+        return
+    best = {}
+    for _ in range(a.rounds):
+        for name, fn in (("cpp", lambda: run_cpp(a.steps)),
+                         ("python_arrays", lambda: run_part(["arrays", str(a.steps)])),
+                         ("python_dicts", lambda: run_part(["dicts", str(a.steps)]))):
+            r = fn()
+            if name not in best or r["env_steps_per_s"] > best[name]["env_steps_per_s"]:
+                best[name] = r
+    best["traci_flow_like"] = run_part(["traci", str(a.traci_steps)])
+    cpp = best["cpp"]["env_steps_per_s"]
+    result = {k: dict(v, ratio_to_cpp=v["env_steps_per_s"] / cpp) for k, v in best.items()}
+    if a.json:
+        print(json.dumps(result, indent=1))
+        return
+    names = {"cpp": "C++ env step (libsumo)", "python_arrays": "Python cavg.Env.step (arrays)",
+             "python_dicts": "Python cavg.ParallelEnv.step (dicts)",
+             "traci_flow_like": "Flow-like Python loop over TraCI"}
+    print(f"ring-v2 env steps/s (best of {a.rounds} rounds, {a.steps} steps each; "
+          f"TraCI {a.traci_steps} steps)")
+    for k, label in names.items():
+        r = result[k]
+        print(f"  {label:40s} {r['env_steps_per_s']:10.0f} /s  {r['env_step_us']:9.1f} us  "
+              f"x{r['ratio_to_cpp']:.3f} of C++")
+
+
+if __name__ == "__main__":
+    main()

@@ -155,3 +155,4 @@ endif()
 # The Python module `cavg` (pybind11) and its tests; the sumo-gui replay test.
 include(${PROJECT_SOURCE_DIR}/python/python.cmake)
 include(${PROJECT_SOURCE_DIR}/tests/gui/gui.cmake)
+include(${PROJECT_SOURCE_DIR}/tests/plots/plots.cmake)  # the main job's pictures

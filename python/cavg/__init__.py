@@ -72,6 +72,7 @@ class ParallelEnv:
         self._obs_space = Box(-np.inf, np.inf, (self.env.obs_dim,))
         self._act_space = Box(lo, hi, (1,))
         self._actions = np.zeros(n, dtype=np.float32)
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
 
     def observation_space(self, agent):
         return self._obs_space
@@ -91,18 +92,18 @@ class ParallelEnv:
         return obs, infos
 
     def step(self, actions):
-        self._actions[:] = 0.0
+        acts, index = self._actions, self._index
+        acts[:] = 0.0
         for agent, a in actions.items():
-            self._actions[int(agent[4:])] = np.asarray(a, dtype=np.float32).reshape(-1)[0]
-        out = self.env.step(self._actions)
+            acts[index[agent]] = a[0] if hasattr(a, "__len__") else a
+        out = self.env.step(acts)
         obs, infos = self._dicts(out)
         reward = float(out[4])
         done = bool(out[5])
         collided = self.env.collided
-        agents = list(obs)
-        rewards = {a: reward for a in agents}
-        terminations = {a: done and collided for a in agents}
-        truncations = {a: done and not collided for a in agents}
+        rewards = dict.fromkeys(obs, reward)
+        terminations = dict.fromkeys(obs, done and collided)
+        truncations = dict.fromkeys(obs, done and not collided)
         if done:
             self.agents = []
         return obs, rewards, terminations, truncations, infos
@@ -114,14 +115,16 @@ class ParallelEnv:
         obs_a, idx, w, alive, _, _ = out
         info = self.env.info()
         names = self.possible_agents
-        live = np.flatnonzero(alive > 0.5)
+        obs_copy = np.array(obs_a)  # one copy; each agent's observation is a row of it
+        idx_l, w_l = idx.tolist(), w.tolist()
+        live = [i for i, m in enumerate(alive.tolist()) if m > 0.5]
         self.agents = [names[i] for i in live]
         obs, infos = {}, {}
         for i in live:
             name = names[i]
-            obs[name] = obs_a[i].copy()
-            row = idx[i]
-            keep = row >= 0
-            infos[name] = {"neighbors": [names[j] for j in row[keep]],
-                           "weights": w[i][keep].copy(), "env": info}
+            obs[name] = obs_copy[i]
+            row, wr = idx_l[i], w_l[i]
+            nb = [k for k, j in enumerate(row) if j >= 0]
+            infos[name] = {"neighbors": [names[row[k]] for k in nb],
+                           "weights": np.array([wr[k] for k in nb], dtype=np.float32), "env": info}
         return obs, infos

@@ -152,6 +152,10 @@ int cmd_replay(int argc, char** argv) {
   if (find_executable(cfg.sumo.netconvert).empty())
     throw InputError("netconvert executable '" + cfg.sumo.netconvert +
                      "' not found (key sumo.netconvert; install Debian's 'sumo' package)");
+  const char* display = std::getenv("DISPLAY");
+  if (f.gui_binary.find("gui") != std::string::npos && (!display || !*display))
+    throw InputError("cavg replay: no X display (DISPLAY is unset); run it under xvfb-run -a, or "
+                     "from a desktop session");
   if (!f.screenshot_dir.empty()) make_dirs(f.screenshot_dir);
 
   sim::GuiOptions gui;

@@ -44,4 +44,9 @@ err="$("$cavg" replay --config "$src/experiments/ring-v2.yaml" --screenshot-ever
 set -e
 [ "$rc" -eq 2 ] || { echo "expected exit 2, got $rc: $err"; exit 1; }
 [ "$err" = "cavg replay: error: cavg replay: --screenshot-every needs --screenshot-dir D" ] || { echo "unexpected: $err"; exit 1; }
+set +e
+err="$(env -u DISPLAY "$cavg" replay --config "$src/experiments/ring-v2.yaml" 2>&1)"; rc=$?
+set -e
+[ "$rc" -eq 2 ] && [[ "$err" == *"no X display (DISPLAY is unset)"* ]] ||
+  { echo "no display: expected exit 2 naming DISPLAY, got $rc: $err"; exit 1; }
 echo "gui.replay_screenshot: ok"

@@ -6,6 +6,8 @@
 //   views of the env's own buffers (zero-copy; the env writes every buffer in place and never
 //   reallocates it, and each view keeps the Env alive). A view shows the latest step: copy it to
 //   keep a frame.
+// - Threads: reset/step of one Env are serialised by a mutex (another Python thread runs
+//   meanwhile, but a second step on the same Env waits for the first).
 // - C++ errors become Python exceptions carrying the C++ message: cavg.ConfigError,
 //   cavg.InputError, cavg.UsageError, cavg.SumoError, all subclasses of cavg.Error
 //   (a RuntimeError).
@@ -15,6 +17,7 @@
 #include <stdlib.h>
 
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -101,6 +104,7 @@ class PyEnv {
 
   void reset(std::uint64_t seed) {
     py::gil_scoped_release nogil;
+    const std::lock_guard<std::mutex> lock(mu_);
     env_->reset(seed);
   }
 
@@ -111,6 +115,7 @@ class PyEnv {
                             shape_str(actions));
     const Eigen::Map<const Eigen::VectorXf> a(actions.data(), n);
     py::gil_scoped_release nogil;
+    const std::lock_guard<std::mutex> lock(mu_);
     env_->step(a);
   }
 
@@ -125,6 +130,7 @@ class PyEnv {
   std::string work_dir_;
   std::unique_ptr<cavg::env::SumoMultiAgentEnv> env_;
   Eigen::VectorXf actions_;
+  std::mutex mu_;  ///< the GIL is released while the env runs: one reset/step at a time
 };
 
 // A trained policy of a run directory, deterministic (mean action clipped to the bounds).

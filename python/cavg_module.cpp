@@ -88,7 +88,6 @@ class PyEnv {
     cavg::make_dirs(work_dir);
     work_dir_ = work_dir;
     env_ = std::make_unique<cavg::env::SumoMultiAgentEnv>(cfg_, work_dir_);
-    actions_ = Eigen::VectorXf::Zero(env_->dims().max_agents);
   }
 
   const cavg::env::SumoMultiAgentEnv& env() const { return *env_; }
@@ -129,7 +128,6 @@ class PyEnv {
   cavg::Config cfg_;
   std::string work_dir_;
   std::unique_ptr<cavg::env::SumoMultiAgentEnv> env_;
-  Eigen::VectorXf actions_;
   std::mutex mu_;  ///< the GIL is released while the env runs: one reset/step at a time
 };
 
@@ -207,7 +205,7 @@ class PyPolicy {
   py::array copy_actions() const {
     py::array_t<float> out(actions_.size());
     std::copy_n(actions_.data(), actions_.size(), out.mutable_data());
-    return std::move(out);
+    return out;
   }
 
   cavg::env::EnvDims dims_;

@@ -251,11 +251,6 @@ void CAVG_SESSION::screenshot(const std::string& file, int width, int height) {
   static const std::string kNone;
   CAVG_SUMO_CALL(kNone, sumo_api::GUI::screenshot(gui_.view_id, file, width, height));
 }
-
-void CAVG_SESSION::set_view_boundary(double xmin, double ymin, double xmax, double ymax) {
-  static const std::string kNone;
-  CAVG_SUMO_CALL(kNone, sumo_api::GUI::setBoundary(gui_.view_id, xmin, ymin, xmax, ymax));
-}
 #endif
 
 #undef CAVG_SUMO_CALL

@@ -69,10 +69,8 @@ class TraciSession final : public TrafficSim {
 
   // --- sumo-gui ---------------------------------------------------------------------------
   /// Asks sumo-gui to save the view as `file` (PNG by extension); SUMO writes it during the next
-  /// step() (or close()). width/height -1 = the window's size.
+  /// step(). width/height -1 = the window's size.
   void screenshot(const std::string& file, int width = -1, int height = -1);
-  /// Zooms the view onto the rectangle (network coordinates, m).
-  void set_view_boundary(double xmin, double ymin, double xmax, double ymax);
   const GuiOptions& gui() const { return gui_; }
 
   static bool session_alive();

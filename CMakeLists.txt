@@ -152,7 +152,8 @@ if(CAVG_BUILD_TESTS)
   endforeach()
 endif()
 
-# The Python module `cavg` (pybind11) and its tests; the sumo-gui replay test.
+# The Python module `cavg` (pybind11) and its tests; the sumo-gui replay test; the main job's
+# pictures.
 include(${PROJECT_SOURCE_DIR}/python/python.cmake)
 include(${PROJECT_SOURCE_DIR}/tests/gui/gui.cmake)
-include(${PROJECT_SOURCE_DIR}/tests/plots/plots.cmake)  # the main job's pictures
+include(${PROJECT_SOURCE_DIR}/tests/plots/plots.cmake)

@@ -16,6 +16,7 @@
 #include <pybind11/stl.h>
 #include <stdlib.h>
 
+#include <atomic>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -104,6 +105,7 @@ class PyEnv {
   void reset(std::uint64_t seed) {
     py::gil_scoped_release nogil;
     const std::lock_guard<std::mutex> lock(mu_);
+    const Busy busy(busy_);
     env_->reset(seed);
   }
 
@@ -115,6 +117,7 @@ class PyEnv {
     const Eigen::Map<const Eigen::VectorXf> a(actions.data(), n);
     py::gil_scoped_release nogil;
     const std::lock_guard<std::mutex> lock(mu_);
+    const Busy busy(busy_);
     env_->step(a);
   }
 
@@ -124,11 +127,19 @@ class PyEnv {
     return s + ")";
   }
 
+  bool busy() const { return busy_.load(); }
+
  private:
   cavg::Config cfg_;
   std::string work_dir_;
   std::unique_ptr<cavg::env::SumoMultiAgentEnv> env_;
+  struct Busy {  // marks a reset/step in progress (visible to other Python threads)
+    explicit Busy(std::atomic<bool>& f) : f_(f) { f_.store(true); }
+    ~Busy() { f_.store(false); }
+    std::atomic<bool>& f_;
+  };
   std::mutex mu_;  ///< the GIL is released while the env runs: one reset/step at a time
+  std::atomic<bool> busy_{false};
 };
 
 // A trained policy of a run directory, deterministic (mean action clipped to the bounds).
@@ -275,6 +286,9 @@ PYBIND11_MODULE(_core, m) {
           py::arg("actions"),
           "Applies actions (max_agents,) in m/s^2 and advances one decision step; returns "
           "(obs, nbr_idx, nbr_w, alive, reward, done).")
+      .def_property_readonly("busy", &PyEnv::busy,
+                             "True while reset()/step() runs (seen from another Python thread: "
+                             "the GIL is released meanwhile).")
       .def("info", [](const PyEnv& e) { return info_dict(e.env().output()); },
            "Per-step information of the latest output (dict).")
       .def_property_readonly("obs", [](py::object self) { return view2d(self.cast<PyEnv&>().env().output().obs, self); })

@@ -1,5 +1,6 @@
 """Array form of cavg.Env: shapes, views, determinism by seed."""
 
+import threading
 import unittest
 
 import numpy as np
@@ -86,6 +87,27 @@ class EnvArrays(unittest.TestCase):
         a = self.rollout(30, np.zeros((40, 17), dtype=np.float32))
         b = self.rollout(30, np.full((40, 17), 1.0, dtype=np.float32))
         self.assertFalse(np.array_equal(a[-1][0], b[-1][0]))
+
+    def test_gil_released_during_step(self):
+        # Python code in this thread observes env.busy == True only if it runs while another
+        # thread is inside the C++ step, i.e. only if the step released the GIL.
+        self.env.reset(31)
+        zeros = np.zeros(17, dtype=np.float32)
+        steps = self.env.horizon - 1
+
+        def worker():
+            for _ in range(steps):
+                self.env.step(zeros)
+
+        t = threading.Thread(target=worker)
+        seen = 0
+        t.start()
+        while t.is_alive():
+            seen += self.env.busy
+        t.join()
+        self.assertEqual(self.env.step_count, steps)
+        self.assertGreater(seen, 0)
+        self.assertFalse(self.env.busy)
 
 
 if __name__ == "__main__":

@@ -89,12 +89,26 @@ if(CAVG_HAVE_MPI)  # PUBLIC: the CLI and the tests see CAVG_HAVE_MPI and mpi.h t
   target_link_libraries(cavg_rl PUBLIC MPI::MPI_C)
 endif()
 
+# libtraci: the session source compiled a second time, against libtracicpp (SUMO in its own
+# process over a TraCI socket; drives sumo-gui for `cavg replay`).
+find_library(LIBTRACI_LIBRARY tracicpp)
+if(NOT LIBTRACI_LIBRARY)
+  message(FATAL_ERROR "libtraci not found: install Debian's 'sumo' package (tools/setup.sh does)")
+endif()
+add_library(libtraci_imported SHARED IMPORTED)
+set_target_properties(libtraci_imported PROPERTIES
+  IMPORTED_LOCATION "${LIBTRACI_LIBRARY}"
+  INTERFACE_INCLUDE_DIRECTORIES "${LIBSUMO_INCLUDE_DIR}")
+add_library(cavg_sim_traci STATIC ${PROJECT_SOURCE_DIR}/src/sim/libsumo_session.cpp)
+target_compile_definitions(cavg_sim_traci PRIVATE CAVG_SUMO_BACKEND_TRACI=1)
+target_link_libraries(cavg_sim_traci PUBLIC cavg_common libtraci_imported)
+
 # The command line as a library (the cli tests call cavg::cli::run_main in forked children), and
 # the binary, whose main() only calls it.
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
 list(REMOVE_ITEM cli_srcs ${PROJECT_SOURCE_DIR}/src/cli/main.cpp)
 add_library(cavg_cli STATIC ${cli_srcs})
-target_link_libraries(cavg_cli PUBLIC cavg_rl cavg_run Threads::Threads)
+target_link_libraries(cavg_cli PUBLIC cavg_rl cavg_run cavg_sim_traci Threads::Threads)
 add_executable(cavg ${PROJECT_SOURCE_DIR}/src/cli/main.cpp)
 target_link_libraries(cavg PRIVATE cavg_cli)
 
@@ -150,3 +164,9 @@ if(CAVG_BUILD_TESTS)
     endif()
   endforeach()
 endif()
+
+# The Python module `cavg` (pybind11) and its tests; the sumo-gui replay test; the main job's
+# pictures.
+include(${PROJECT_SOURCE_DIR}/python/python.cmake)
+include(${PROJECT_SOURCE_DIR}/tests/gui/gui.cmake)
+include(${PROJECT_SOURCE_DIR}/tests/plots/plots.cmake)

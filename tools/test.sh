@@ -7,16 +7,22 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/setup.sh
 export SUMO_HOME="${SUMO_HOME:-/usr/share/sumo}"
+# The sumo-gui replay test (xvfb-run) and the Python module's tests must be part of the run.
+for label in gui python; do
+  ctest --test-dir build -N -L "$label" | grep -q "Total Tests: [1-9]" ||
+    { echo "tools/test.sh: no '$label' tests registered (see cmake's 'cavg:' lines)" >&2; exit 1; }
+done
 ctest --test-dir build --output-on-failure -j "$(nproc)" "$@"
 
 if [ "${CAVG_NO_SANITIZE:-0}" != 1 ]; then
   start=$(date +%s)
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCAVG_SANITIZE=ON \
+    -DCAVG_PYTHON_MODULE=OFF \
     ${CAVG_CMAKE_ARGS:-}
   cmake --build build-asan -j "$(nproc)"
   # Leaks are checked, except those of SUMO's XML reader (tools/lsan.supp).
   ASAN_OPTIONS="detect_leaks=1:halt_on_error=1" LSAN_OPTIONS="suppressions=$PWD/tools/lsan.supp" \
     UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
-    ctest --test-dir build-asan --output-on-failure -j "$(nproc)" -LE mpi "$@"
+    ctest --test-dir build-asan --output-on-failure -j "$(nproc)" -LE "mpi|gui|python|plots" "$@"
   echo "sanitizer build and tests: $(( $(date +%s) - start )) s"
 fi

@@ -84,6 +84,8 @@ struct EpisodePlan {
   /// Polled every step; when it returns true, run_episodes() throws cavg::Stopped (nothing is
   /// committed). May be empty.
   std::function<bool()> stop_requested;
+  /// Optional observer, called after each reset (step 0) and each step (e.g. `cavg replay`).
+  std::function<void(int episode, int step, const env::EnvOutput& out)> on_step;
 };
 
 /// Runs the plan's episodes on `env`, recording into `spacetime` when given.

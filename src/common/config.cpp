@@ -503,7 +503,6 @@ void apply_scenario_defaults(Config& c, const std::set<std::string>& given) {
       // Calibrated against Flow's figure-eight benchmark (scenarios.md section 7).
       def("human.vtype.min_gap_m", c.human.vtype.min_gap_m, kEightHumanMinGapM);
       def("human.speed_mode", c.human.speed_mode, kEightHumanSpeedMode);
-      def("env.action_mode", c.env.action_mode, ActionMode::kIdmResidual);
       break;
     case ScenarioName::kMerge:
       def("traffic.penetration", c.traffic.penetration, 0.25);

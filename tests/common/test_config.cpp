@@ -65,7 +65,7 @@ TEST(Config, CalibratedHumansAndActionModePerScenario) {
   EXPECT_EQ(eight.traffic.cav_speed_mode, 1);
   EXPECT_DOUBLE_EQ(eight.human.vtype.min_gap_m, 2.5);
   EXPECT_DOUBLE_EQ(eight.human.vtype.accel_mps2, 1.0);
-  EXPECT_EQ(eight.env.action_mode, ActionMode::kIdmResidual);
+  EXPECT_EQ(eight.env.action_mode, ActionMode::kAccel);
   const Config merge = parse_config("scenario: {name: merge}", "t");
   EXPECT_EQ(merge.human.controller, HumanController::kSumo);
   EXPECT_EQ(merge.human.speed_mode, 9);

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -214,8 +216,10 @@ TEST(OffPolicyTrainer, TheLearnerSeesScaledRewardsAndMetricsStayUnscaled) {
   EXPECT_DOUBLE_EQ(half, 0.5 * full);
 }
 
-TEST(OffPolicyTrainer, WarmStartActionsAreUniformInTheBounds) {
-  TempDir tmp("uniform");
+/// The actions applied by 20 DDPG episodes of 50 steps that never leave the warm start, with
+/// bounds [-3, 1]; `uniform` = train.warm_start_uniform.
+std::vector<float> warm_start_actions(bool uniform) {
+  TempDir tmp(uniform ? "warm_uniform" : "warm_actor");
   FakeSettings s;
   s.churn = false;
   s.action_min = -3.0f;
@@ -225,46 +229,38 @@ TEST(OffPolicyTrainer, WarmStartActionsAreUniformInTheBounds) {
   Config cfg = small_config(MethodName::kDdpg);
   cfg.train.episodes = 20;
   cfg.train.warm_start_steps = 1000;  // never leaves the warm start
-  cfg.train.warm_start_uniform = true;
+  cfg.train.warm_start_uniform = uniform;
   train_off_policy(cfg, env, options_for(tmp.sub("run")));
-  const std::vector<float>& a = env.applied();
-  ASSERT_EQ(a.size(), 4000u);
-  double mean = 0, var = 0;
-  float lo = 1e9f, hi = -1e9f;
-  for (float x : a) {
-    mean += x / a.size();
-    lo = std::min(lo, x);
-    hi = std::max(hi, x);
-  }
+  return env.applied();
+}
+
+void mean_var(const std::vector<float>& a, double& mean, double& var) {
+  mean = var = 0;
+  for (float x : a) mean += x / a.size();
   for (float x : a) var += (x - mean) * (x - mean) / a.size();
+}
+
+TEST(OffPolicyTrainer, WarmStartActionsAreUniformInTheBounds) {
+  const std::vector<float> a = warm_start_actions(true);
+  ASSERT_EQ(a.size(), 4000u);
+  double mean, var;
+  mean_var(a, mean, var);
   EXPECT_NEAR(mean, -1.0, 0.06);             // U(-3, 1)
   EXPECT_NEAR(var, 16.0 / 12.0, 0.08);       // (b - a)^2 / 12
-  EXPECT_GE(lo, -3.0f);
-  EXPECT_LT(lo, -2.95f);
-  EXPECT_LE(hi, 1.0f);
-  EXPECT_GT(hi, 0.95f);
+  EXPECT_GE(*std::min_element(a.begin(), a.end()), -3.0f);
+  EXPECT_LT(*std::min_element(a.begin(), a.end()), -2.95f);
+  EXPECT_LE(*std::max_element(a.begin(), a.end()), 1.0f);
+  EXPECT_GT(*std::max_element(a.begin(), a.end()), 0.95f);
 }
 
 // The default warm start (method.md "Exploration in traffic") acts with the untrained actor, whose
 // output is near the action centre, plus the exploration noise: not uniform over the bounds.
 TEST(OffPolicyTrainer, DefaultWarmStartIsTheActorPlusExplorationNoise) {
-  TempDir tmp("warm_actor");
-  FakeSettings s;
-  s.churn = false;
-  s.action_min = -3.0f;
-  s.action_max = 1.0f;
-  s.horizon = 50;
-  FakeEnv env(s);
-  Config cfg = small_config(MethodName::kDdpg);
-  cfg.train.episodes = 20;
-  cfg.train.warm_start_steps = 1000;  // never leaves the warm start
-  ASSERT_FALSE(cfg.train.warm_start_uniform);
-  train_off_policy(cfg, env, options_for(tmp.sub("run")));
-  const std::vector<float>& a = env.applied();
+  ASSERT_FALSE(small_config(MethodName::kDdpg).train.warm_start_uniform);
+  const std::vector<float> a = warm_start_actions(false);
   ASSERT_EQ(a.size(), 4000u);
-  double mean = 0, var = 0;
-  for (float x : a) mean += x / a.size();
-  for (float x : a) var += (x - mean) * (x - mean) / a.size();
+  double mean, var;
+  mean_var(a, mean, var);
   // Noise std exploration_std * half range = 0.2 * 2 = 0.4 about an actor output near the centre
   // (-1); uniform actions would have variance 16 / 12.
   EXPECT_NEAR(mean, -1.0, 0.3);

@@ -399,7 +399,6 @@ const EnvOutput& SumoMultiAgentEnv::step(const Eigen::Ref<const Eigen::VectorXf>
 void SumoMultiAgentEnv::sim_step(const Eigen::Ref<const Eigen::VectorXf>* actions) {
   const bool policy = actions != nullptr && controlling_ && cav_control_;
   const double noise_std = sim::idm_noise_std(idm_, dt_s_);
-  bool any_sumo_driven = false;
   for (const int r : active_) {
     Veh& h = vehs_[r];
     h.commanded = false;
@@ -419,18 +418,19 @@ void SumoMultiAgentEnv::sim_step(const Eigen::Ref<const Eigen::VectorXf>* action
         h.speed_held = false;
       }
       h.sumo_driven = !internal;
-      any_sumo_driven = any_sumo_driven || h.sumo_driven;
       continue;
     }
     double a;
     const bool has_leader = h.leader >= 0;
+    const double a_idm =
+        policy_driven && !idm_residual_
+            ? 0.0
+            : sim::idm_accel(idm_, h.v, has_leader ? vehs_[h.leader].v : 0.0, h.gap, has_leader);
     if (policy_driven) {
-      a = static_cast<double>((*actions)[h.slot]);
-      if (idm_residual_)
-        a += sim::idm_accel(idm_, h.v, has_leader ? vehs_[h.leader].v : 0.0, h.gap, has_leader);
-      a = std::clamp(a, cfg_.env.action_min_mps2, cfg_.env.action_max_mps2);
+      a = std::clamp(static_cast<double>((*actions)[h.slot]) + a_idm, cfg_.env.action_min_mps2,
+                     cfg_.env.action_max_mps2);
     } else {
-      a = sim::idm_accel(idm_, h.v, has_leader ? vehs_[h.leader].v : 0.0, h.gap, has_leader);
+      a = a_idm;
       if (noise_std > 0.0) a += noise_std * normal_(noise_rng_);
     }
     // setSpeed is persistent: a command equal to the one in force is not sent again.
@@ -454,15 +454,6 @@ void SumoMultiAgentEnv::sim_step(const Eigen::Ref<const Eigen::VectorXf>* action
     register_departed();
   }
   read_state();
-  if (any_sumo_driven) {
-    // The acceleration statistics of a vehicle SUMO drives are of its realised acceleration.
-    for (const int r : active_) {
-      Veh& h = vehs_[r];
-      if (!h.sumo_driven) continue;
-      h.a_cmd = (h.v - h.v_prev) / dt_s_;
-      h.commanded = true;
-    }
-  }
   if (controlling_) assign_new_slots();
 }
 
@@ -513,6 +504,11 @@ void SumoMultiAgentEnv::read_state() {
     const double old_pos = h.lane_pos;
     h.v_prev = h.v;
     h.v = sim_->speed_mps(id);
+    if (h.sumo_driven) {
+      // The acceleration statistics of a vehicle SUMO drives are of its realised acceleration.
+      h.a_cmd = (h.v - h.v_prev) / dt_s_;
+      h.commanded = true;
+    }
     h.lane_pos = sim_->lane_position_m(id);
     // Single-lane edges: still on the lane iff the position advanced by exactly v_new * dt (a
     // lane change shifts it by at least the shortest lane length, 0.1 m).

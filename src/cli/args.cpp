@@ -42,9 +42,10 @@ Args parse_args(int argc, char** argv, const std::string& command,
     }
     if (std::find(allowed.begin(), allowed.end(), flag) == allowed.end())
       throw UsageError("cavg " + command + ": unknown option '--" + flag + "' (see --help)");
-    if (flag == "json" || flag == "dry-run") {
+    if (flag == "json" || flag == "dry-run" || flag == "slurm" || flag == "wait") {
       if (has_value) throw UsageError("cavg " + command + ": --" + flag + " takes no value");
-      (flag == "json" ? a.json : a.dry_run) = true;
+      (flag == "json" ? a.json : flag == "dry-run" ? a.dry_run : flag == "slurm" ? a.slurm : a.wait) =
+          true;
       continue;
     }
     if (!has_value) {
@@ -62,6 +63,9 @@ Args parse_args(int argc, char** argv, const std::string& command,
     else if (flag == "episodes") a.episodes = to_int(flag, value);
     else if (flag == "only") a.only = value;
     else if (flag == "variant") a.variant = value;
+    else if (flag == "slurm-args") a.slurm_args = value;
+    else if (flag == "suite") a.suite = value;
+    else if (flag == "reps") a.reps = to_int(flag, value);
   }
   return a;
 }

@@ -19,6 +19,11 @@ struct Args {
   int episodes = -1;           ///< --episodes N (-1 = from the config)
   std::string only;            ///< bench --only <part>
   std::string variant;         ///< netgen --variant NAME
+  bool slurm = false;          ///< sweep --slurm: submit as a SLURM job array
+  bool wait = false;           ///< sweep --slurm --wait: return when the array has ended
+  std::string slurm_args;      ///< sweep --slurm-args "ARGS": extra sbatch arguments
+  std::string suite;           ///< bench --suite FILE
+  int reps = -1;               ///< bench --reps N (-1 = default)
 };
 
 /// Parses argv[2..] for `command`; `allowed` lists the long flags it takes (without "--").

@@ -43,6 +43,7 @@
 #include "cavg/common/config.hpp"
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/common/process.hpp"
 
 namespace fs = std::filesystem;
 
@@ -125,13 +126,6 @@ bool all_outputs_exist(const std::vector<RunStep>& steps) {
   return true;
 }
 
-std::string own_executable() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw RuntimeError("cannot resolve /proc/self/exe: " + ec.message());
-  return p.string();
-}
-
 // A running run: its lock, remaining steps, current child.
 struct Job {
   std::size_t run = 0;
@@ -143,43 +137,9 @@ struct Job {
   std::string log_path;
 };
 
-// Starts `step` as a child: stdout and stderr appended to `log_path`, stdin from /dev/null, the
-// run's lock descriptor inherited (every other descriptor of ours is close-on-exec).
 pid_t spawn(const std::string& exe, const RunStep& step, const std::string& log_path,
             int lock_fd) {
-  {
-    std::FILE* f = std::fopen(log_path.c_str(), "a");
-    if (!f) throw RuntimeError("cannot open " + log_path + ": " + std::strerror(errno));
-    std::fprintf(f, "$ %s", exe.c_str());
-    for (const auto& a : step.argv) std::fprintf(f, " %s", a.c_str());
-    std::fprintf(f, "\n");
-    std::fclose(f);
-  }
-  std::vector<char*> argv;
-  std::string exe_copy = exe;
-  argv.push_back(exe_copy.data());
-  std::vector<std::string> args = step.argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  std::fflush(nullptr);
-  const pid_t pid = fork();
-  if (pid < 0) throw RuntimeError(std::string("fork failed: ") + std::strerror(errno));
-  if (pid == 0) {
-    // Child: only async-signal-safe calls until exec.
-    const int log_fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    const int null_fd = open("/dev/null", O_RDONLY);
-    if (log_fd < 0 || null_fd < 0) _exit(126);
-    dup2(null_fd, 0);
-    dup2(log_fd, 1);
-    dup2(log_fd, 2);
-    fcntl(lock_fd, F_SETFD, 0);  // keep the run's lock across exec
-    execv(exe_copy.c_str(), argv.data());
-    const char msg[] = "cavg sweep: exec failed\n";
-    ssize_t ignored = write(2, msg, sizeof msg - 1);
-    (void)ignored;
-    _exit(127);
-  }
-  return pid;
+  return spawn_logged(exe, step.argv, log_path, lock_fd);
 }
 
 // Writes `path` through a temp file private to this process ("<path>.<pid>.partial"), then renames
@@ -211,6 +171,83 @@ void remove_stale_index_temps(const std::string& out_dir) {
       std::error_code ec;
       fs::remove(e.path(), ec);
     }
+  }
+}
+
+// <out>/.outcomes/<run>: "status<TAB>wall_s<TAB>note" of the run's last finish, so that
+// processes sharing one sweep directory (SLURM array tasks) see each other's results.
+std::string outcome_path(const std::string& out_dir, const std::string& run) {
+  return path_join(path_join(out_dir, ".outcomes"), run);
+}
+
+void write_outcome(const std::string& out_dir, const std::string& run, const RunOutcome& o) {
+  make_dirs(path_join(out_dir, ".outcomes"));
+  char wall[32];
+  std::snprintf(wall, sizeof wall, "%.3f", o.wall_s);
+  std::string note = o.note;
+  for (char& c : note)
+    if (c == '\t' || c == '\n') c = ' ';
+  write_index_atomic(outcome_path(out_dir, run),
+                     std::string(to_string(o.status)) + "\t" + wall + "\t" + note + "\n");
+}
+
+// The state of `run` as the disk shows it: complete when every output exists (with the wall time
+// of the process that finished it, when known), failed when the last finish failed and the
+// outputs are missing, pending otherwise.
+RunOutcome outcome_from_disk(const Suite& suite, const RunSpec& run, const std::string& out_dir) {
+  RunOutcome o;
+  const bool complete = all_outputs_exist(run_steps(suite, run, out_dir));
+  std::string status, wall, note;
+  if (std::FILE* f = std::fopen(outcome_path(out_dir, run.name).c_str(), "r")) {
+    char buf[4096];
+    const std::size_t n = std::fread(buf, 1, sizeof buf - 1, f);
+    std::fclose(f);
+    std::string text(buf, n);
+    if (!text.empty() && text.back() == '\n') text.pop_back();
+    const auto t1 = text.find('\t');
+    const auto t2 = t1 == std::string::npos ? t1 : text.find('\t', t1 + 1);
+    if (t2 != std::string::npos) {
+      status = text.substr(0, t1);
+      wall = text.substr(t1 + 1, t2 - t1 - 1);
+      note = text.substr(t2 + 1);
+    }
+  }
+  if (complete) {
+    o.status = RunStatus::kComplete;
+    if (status == "complete") o.wall_s = std::strtod(wall.c_str(), nullptr);
+    else o.skipped = true;
+  } else if (status == "failed") {
+    o.status = RunStatus::kFailed;
+    o.wall_s = std::strtod(wall.c_str(), nullptr);
+    o.note = note;
+  }
+  return o;
+}
+
+// Holds an exclusive flock on <out>/.locks/index.lock for its lifetime.
+class IndexLock {
+ public:
+  explicit IndexLock(const std::string& out_dir) {
+    const std::string p = path_join(path_join(out_dir, ".locks"), "index.lock");
+    fd_ = open(p.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw RuntimeError("cannot open " + p + ": " + std::strerror(errno));
+    while (flock(fd_, LOCK_EX) != 0 && errno == EINTR) {
+    }
+  }
+  ~IndexLock() { close(fd_); }
+  IndexLock(const IndexLock&) = delete;
+  IndexLock& operator=(const IndexLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+void count_outcomes(SweepResult& res) {
+  res.complete = res.failed = res.skipped = 0;
+  for (const auto& o : res.outcomes) {
+    res.complete += o.status == RunStatus::kComplete;
+    res.failed += o.status == RunStatus::kFailed;
+    res.skipped += o.skipped;
   }
 }
 
@@ -467,22 +504,39 @@ SweepResult run_sweep(const Suite& suite, const std::vector<RunSpec>& runs,
   res.outcomes.assign(runs.size(), RunOutcome{});
   const std::string index_path = path_join(out_dir, "index.csv");
   remove_stale_index_temps(out_dir);
-  auto write_index = [&] { write_index_atomic(index_path, index_csv(suite, runs, res.outcomes)); };
+  // Runs whose outcome this invocation decided (finished, or found complete); in a shared index
+  // every other row comes from the disk.
+  std::vector<bool> mine(runs.size(), false);
+  auto write_index = [&] {
+    if (!opt.shared_index) {
+      write_index_atomic(index_path, index_csv(suite, runs, res.outcomes));
+      return;
+    }
+    IndexLock lock(out_dir);
+    std::vector<RunOutcome> rows = res.outcomes;
+    for (std::size_t i = 0; i < runs.size(); ++i)
+      if (!mine[i]) rows[i] = outcome_from_disk(suite, runs[i], out_dir);
+    write_index_atomic(index_path, index_csv(suite, runs, rows));
+  };
+  const std::set<std::string> only(opt.only.begin(), opt.only.end());
 
   // Fast pass: runs already complete need no lock (complete runs are never modified).
   std::vector<std::size_t> pending;
   for (std::size_t i = 0; i < runs.size(); ++i) {
+    if (!only.empty() && !only.count(runs[i].name)) continue;
     if (all_outputs_exist(run_steps(suite, runs[i], out_dir))) {
       res.outcomes[i].status = RunStatus::kComplete;
       res.outcomes[i].skipped = true;
+      mine[i] = !opt.shared_index;  // a shared index shows who finished it
     } else {
       pending.push_back(i);
     }
   }
   write_index();
-  log("sweep " + suite.name + ": " + std::to_string(runs.size()) + " runs, " +
-      std::to_string(runs.size() - pending.size()) + " already complete, " +
-      std::to_string(jobs) + " jobs");
+  if (only.empty())
+    log("sweep " + suite.name + ": " + std::to_string(runs.size()) + " runs, " +
+        std::to_string(runs.size() - pending.size()) + " already complete, " +
+        std::to_string(jobs) + " jobs");
 
   std::vector<Job> running;
   const auto poll = std::chrono::duration<double>(opt.poll_s);
@@ -506,6 +560,8 @@ SweepResult run_sweep(const Suite& suite, const std::vector<RunSpec>& runs,
     o.status = status;
     o.note = note;
     o.wall_s = now_s() - j.start_s;
+    mine[j.run] = true;
+    write_outcome(out_dir, runs[j.run].name, o);
     close(j.lock_fd);
     j.lock_fd = -1;
     write_index();
@@ -541,6 +597,8 @@ SweepResult run_sweep(const Suite& suite, const std::vector<RunSpec>& runs,
         write_index();
         continue;
       }
+      std::error_code ec;
+      fs::remove(outcome_path(out_dir, runs[i].name), ec);  // an earlier failure is being redone
       log("start  " + runs[i].name);
       launch_next(j);
       running.push_back(std::move(j));
@@ -559,9 +617,8 @@ SweepResult run_sweep(const Suite& suite, const std::vector<RunSpec>& runs,
       reaped_any = true;
       std::string note;
       if (r < 0) note = std::string("waitpid: ") + std::strerror(errno);
-      else if (WIFSIGNALED(st)) note = "killed by signal " + std::to_string(WTERMSIG(st));
-      else if (WEXITSTATUS(st) != 0) note = "exit " + std::to_string(WEXITSTATUS(st));
-      else if (!path_exists(it->steps[it->next].output))
+      else note = describe_wait_status(st);
+      if (note.empty() && !path_exists(it->steps[it->next].output))
         note = "exited 0 without writing " + it->steps[it->next].output;
       if (!note.empty()) {
         finish(*it, RunStatus::kFailed, note + "; see " + it->log_path);
@@ -579,12 +636,21 @@ SweepResult run_sweep(const Suite& suite, const std::vector<RunSpec>& runs,
     if (!started_any && !reaped_any) std::this_thread::sleep_for(poll);
   }
 
-  for (const auto& o : res.outcomes) {
-    res.complete += o.status == RunStatus::kComplete;
-    res.failed += o.status == RunStatus::kFailed;
-    res.skipped += o.skipped;
-  }
+  count_outcomes(res);
   write_index();
+  return res;
+}
+
+SweepResult refresh_index(const Suite& suite, const std::vector<RunSpec>& runs,
+                          const std::string& out_dir_in) {
+  const std::string out_dir = fs::absolute(fs::path(out_dir_in)).lexically_normal().string();
+  make_dirs(path_join(out_dir, ".locks"));
+  SweepResult res;
+  res.runs = runs;
+  IndexLock lock(out_dir);
+  for (const RunSpec& r : runs) res.outcomes.push_back(outcome_from_disk(suite, r, out_dir));
+  write_index_atomic(path_join(out_dir, "index.csv"), index_csv(suite, runs, res.outcomes));
+  count_outcomes(res);
   return res;
 }
 

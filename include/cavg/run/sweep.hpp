@@ -107,6 +107,13 @@ struct SweepOptions {
   double poll_s = 0.02;    ///< child polling interval
   /// Progress lines ("" = silent); default prints to stderr.
   std::function<void(const std::string&)> log;
+  /// Names of the runs this invocation may start (empty = all); the others only appear in
+  /// index.csv. A SLURM array task runs one run this way.
+  std::vector<std::string> only;
+  /// index.csv is shared with other processes (SLURM array tasks): every write holds an flock on
+  /// <out>/.locks/index.lock, and the rows of runs this invocation has not finished come from the
+  /// disk (the run's outputs and <out>/.outcomes/<run>, which every finished run writes).
+  bool shared_index = false;
 };
 
 struct SweepResult {
@@ -120,6 +127,12 @@ struct SweepResult {
 /// outcomes; never throws for a failed run (only for setup failures such as an unwritable out_dir).
 SweepResult run_sweep(const Suite& suite, const std::vector<RunSpec>& runs,
                       const std::string& out_dir, const SweepOptions& opt);
+
+/// Rewrites <out_dir>/index.csv (under the index lock) from the disk alone: complete when every
+/// output exists, failed when the run's last finish failed and its outputs are missing, pending
+/// otherwise. Returns the counts.
+SweepResult refresh_index(const Suite& suite, const std::vector<RunSpec>& runs,
+                          const std::string& out_dir);
 
 /// index.csv header: run,scenario,method,sweep_key,sweep_value,seed,status,wall_s,summary,
 /// eval_key,eval_values,note (eval_values separated by ';'; summary relative to the sweep dir).

@@ -1,0 +1,37 @@
+// Child processes: the one place that forks and execs (sweep workers, SLURM submission, the
+// benchmark's child runs, mpirun).
+#pragma once
+
+#include <sys/types.h>
+
+#include <string>
+#include <vector>
+
+namespace cavg {
+
+/// The absolute path of this process's executable (/proc/self/exe). RuntimeError if unknown.
+std::string own_executable();
+
+/// Starts `exe` with `args` (argv[1..]) as a child: stdin from /dev/null, stdout and stderr
+/// appended to `log_path` (created if missing), after a first line "$ exe args..." written to the
+/// log. `keep_fd` (>= 0) is inherited across exec; every other descriptor of ours is close-on-exec.
+/// Returns the child's pid. RuntimeError if the log cannot be opened or fork fails.
+pid_t spawn_logged(const std::string& exe, const std::vector<std::string>& args,
+                   const std::string& log_path, int keep_fd = -1);
+
+/// How a child ended: "" for exit 0, else "exit N" or "killed by signal N".
+std::string describe_wait_status(int status);
+
+/// The result of run_captured().
+struct CapturedRun {
+  int status = 0;      ///< waitpid status
+  bool ok = false;     ///< exited with 0
+  std::string output;  ///< stdout and stderr, interleaved as written
+  std::string why;     ///< "" when ok; else describe_wait_status() or the start failure
+};
+
+/// Runs `exe args...` to completion, capturing stdout+stderr (stdin from /dev/null). `exe` is a
+/// path or a name looked up on PATH. Never throws for the child's failure; `why` says it.
+CapturedRun run_captured(const std::string& exe, const std::vector<std::string>& args);
+
+}  // namespace cavg

@@ -9,6 +9,10 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/json.hpp"
+#include "cavg/common/process.hpp"
+#include "cavg/common/spread.hpp"
+#include "cavg/run/suite_bench.hpp"
+#include "cavg/run/sweep.hpp"
 #include "cavg/env/bench.hpp"
 #include "cavg/env/sumo_env.hpp"
 #include "cavg/nn/bench.hpp"
@@ -20,7 +24,10 @@ namespace cavg::cli {
 
 namespace {
 const char* kBenchUsage =
-    "usage: cavg bench [--json] [--only env|nn|train|train-mpi] [--out DIR]\n"
+    "usage: cavg bench [--json] [--only env|nn|train|train-mpi] [--reps N] [--out DIR]\n"
+    "       cavg bench --suite FILE [--jobs N] [--out DIR]\n"
+    "Every figure is the median, with min-max, of N repetitions (default 5; env: 7 interleaved\n"
+    "env and bare-SUMO blocks); ratios are taken within each repetition.\n"
     "  env    ring-v2 env step (22 vehicles, 17 CAVs, observations, adjacency, human IDM) vs a\n"
     "         bare libsumo step of the same network under SUMO's own IDM, their ratio, steps/s\n"
     "  nn     forward+backward of the CAVG actor-critic at minibatch 4096: samples/s, GFLOP/s,\n"
@@ -34,7 +41,16 @@ const char* kBenchUsage =
     "         --only train-mpi`) and the speed-up of 2 ranks over 1\n"
     "  train-mpi  the training figure of this process group; run it under mpirun (rank 0\n"
     "         prints the group's env steps/s, every rank collecting its own episodes)\n"
-    "Generated networks go to --out DIR (default: a temporary directory).\n";
+    "  --suite FILE  the projected wall time of the whole suite run by `cavg sweep --jobs N`:\n"
+    "         one probe per (scenario, method) trains 3 episodes and evaluates 1 (idm: simulates\n"
+    "         1), N probes at a time; each run of the suite is projected from its probe with its\n"
+    "         own episodes, and the runs are scheduled on N workers in suite order\n"
+    "Generated networks and probe runs go to --out DIR (default: a temporary directory).\n";
+
+JsonObject spread_json(const Spread& s) {
+  return JsonObject().set("median", s.median).set("min", s.min).set("max", s.max).set(
+      "n", static_cast<long long>(s.n));
+}
 
 // The training benchmark's config: MARL-CAVG on ring-v2, one 1000-step episode per update.
 Config train_bench_config() {
@@ -56,32 +72,50 @@ Config merge_train_bench_config() {
       "bench:merge-v2");
 }
 
-// Runs the training benchmark of one scenario, prints its line (unless json) and returns its
-// JSON object (the per-env-step breakdown in microseconds).
+// Runs the training benchmark of one scenario `reps` times, prints its line (unless json) and
+// returns its JSON object (medians of the per-env-step breakdown in microseconds, and the spread
+// of the throughput). `r` gets the repetition of median throughput.
 JsonObject bench_train_scenario(const Config& cfg, const std::string& name,
-                                const std::string& work, bool json, rl::TrainBenchResult& r) {
-  {  // the env (and its SUMO) closes before anything else starts a simulation
+                                const std::string& work, bool json, int reps,
+                                rl::TrainBenchResult& r) {
+  std::vector<rl::TrainBenchResult> all;
+  std::vector<double> per_s, update_us;
+  for (int k = 0; k < reps; ++k) {
+    // the env (and its SUMO) closes before anything else starts a simulation
     env::SumoMultiAgentEnv e(cfg, work);
     rl::TrainBenchSettings ts;
     ts.updates = 2;
-    r = rl::bench_training(cfg, e, ts);
+    all.push_back(rl::bench_training(cfg, e, ts));
+    per_s.push_back(all.back().env_steps_per_s);
+    update_us.push_back(all.back().env_steps > 0 ? 1e6 * all.back().update_s / all.back().env_steps
+                                                 : 0.0);
   }
+  const Spread thr = spread_of(per_s), upd = spread_of(update_us);
+  std::vector<std::size_t> order(all.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return per_s[a] < per_s[b]; });
+  r = all[order[order.size() / 2]];
   const double per = r.env_steps > 0 ? 1e6 / r.env_steps : 0;
   const double other_s =
       std::max(0.0, r.total_s - r.sim_s - r.inference_s - r.update_s);
   const char* largest = rl::largest_cost(r);
   if (!json)
     std::printf(
-        "training (marl_cavg, %s): %.0f env steps/s incl. updates; per env step: simulation "
-        "%.1f us, env %.1f us, inference %.1f us, update %.1f us, reset %.1f us, other %.1f us; "
-        "largest: %s\n",
-        name.c_str(), r.env_steps_per_s, r.sumo_s * per, r.env_s * per, r.inference_s * per,
+        "training (marl_cavg, %s): %s env steps/s incl. updates (median, min-max of %d); update "
+        "%s us per env step; in the median run, per env step: simulation %.1f us, env %.1f us, "
+        "inference %.1f us, update %.1f us, reset %.1f us, other %.1f us; largest: %s\n",
+        name.c_str(), format_spread(thr, "%.0f").c_str(), reps,
+        format_spread(upd, "%.1f").c_str(), r.sumo_s * per, r.env_s * per, r.inference_s * per,
         r.update_s * per, r.reset_s * per, other_s * per, largest);
   return JsonObject()
       .set("scenario", name)
       .set("updates", r.updates)
+      .set("reps", static_cast<long long>(reps))
       .set("env_steps", static_cast<long long>(r.env_steps))
-      .set("env_steps_per_s", r.env_steps_per_s)
+      .set("env_steps_per_s", thr.median)
+      .set("env_steps_per_s_spread", spread_json(thr))
+      .set("update_us_per_step_spread", spread_json(upd))
       .set("sim_us_per_step", r.sim_s * per)
       .set("inference_us_per_step", r.inference_s * per)
       .set("update_us_per_step", r.update_s * per)
@@ -140,24 +174,15 @@ double two_rank_train_figure(const std::string& work, std::string& why) {
     why = "no mpirun/mpiexec on PATH";
     return -1;
   }
-  std::error_code ec;
-  const std::string self = std::filesystem::read_symlink("/proc/self/exe", ec).string();
-  if (ec) {
-    why = "cannot locate the cavg binary";
-    return -1;
-  }
-  std::string cmd = "'" + launcher + "' -np 2";
-  for (const std::string& f : rl::mpi_oversubscribe_flags()) cmd += " " + f;
-  cmd += " '" + self + "' bench --only train-mpi --json --out '" + work + "' 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) {
-    why = "cannot start " + launcher;
-    return -1;
-  }
-  std::string text;
-  char buf[4096];
-  for (std::size_t n; (n = std::fread(buf, 1, sizeof(buf), pipe)) > 0;) text.append(buf, n);
-  const int status = pclose(pipe);
+  std::vector<std::string> args = {"-np", "2"};
+  for (const std::string& f : rl::mpi_oversubscribe_flags()) args.push_back(f);
+  for (const std::string& x :
+       {own_executable(), std::string("bench"), std::string("--only"), std::string("train-mpi"),
+        std::string("--json"), std::string("--out"), work})
+    args.push_back(x);
+  const CapturedRun run = run_captured(launcher, args);
+  const std::string& text = run.output;
+  const int status = run.ok ? 0 : 1;
   // The child's JSON: {"train_mpi": {flat object}} (possibly pretty-printed).
   const std::string::size_type key = text.rfind("\"train_mpi\"");
   const std::string::size_type at = key == std::string::npos ? key : text.find('{', key);
@@ -177,62 +202,148 @@ double two_rank_train_figure(const std::string& work, std::string& why) {
   return num["env_steps_per_s"];
 }
 
+// --suite FILE [--jobs N]: probes every (scenario, method) of the suite and prints the projected
+// wall time of the whole sweep.
+int bench_suite_command(const Args& a, const std::string& work) {
+  const run::Suite suite = run::load_suite(a.suite);
+  const std::vector<run::RunSpec> runs = run::expand_suite(suite, /*validate=*/true);
+  run::SuiteBenchOptions opt;
+  opt.jobs = a.jobs > 0 ? a.jobs : 1;
+  opt.work_dir = path_join(work, "suite");
+  if (!a.json) opt.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+  const run::SuiteBenchResult r = run::bench_suite(suite, runs, opt);
+  JsonObject probes;  // keyed "scenario/method"
+  if (!a.json)
+    std::printf("%-14s %-10s %5s %10s %12s %10s %12s\n", "scenario", "method", "runs",
+                "setup s", "s/episode", "eval s", "s/run");
+  for (const auto& p : r.probes) {
+    probes.set(p.scenario + "/" + p.method, JsonObject()
+                    .set("scenario", p.scenario)
+                    .set("method", p.method)
+                    .set("runs", static_cast<long long>(p.runs))
+                    .set("train_first_s", p.train_first_s)
+                    .set("train_episode_s", p.train_episode_s)
+                    .set("probe_total_s", p.probe_total_s)
+                    .set("eval_episode_s", p.eval_episode_s)
+                    .set("projected_run_s", p.projected_run_s));
+    if (!a.json)
+      std::printf("%-14s %-10s %5d %10.2f %12.3f %10.2f %12.1f\n", p.scenario.c_str(),
+                  p.method.c_str(), p.runs, p.train_first_s, p.train_episode_s, p.eval_episode_s,
+                  p.projected_run_s);
+  }
+  if (a.json) {
+    std::puts(JsonObject()
+                  .set("suite", suite.name)
+                  .set("runs", static_cast<long long>(runs.size()))
+                  .set("jobs", static_cast<long long>(r.jobs))
+                  .set("cpu_s", r.cpu_s)
+                  .set("projected_wall_s", r.wall_s)
+                  .set("probe_wall_s", r.probe_wall_s)
+                  .set("probes", probes)
+                  .dump()
+                  .c_str());
+  } else {
+    std::printf(
+        "suite %s: %d runs; projected wall time with %d jobs: %.0f s (%.2f h); sum of run times "
+        "%.0f s (%.2f h); probing took %.0f s\n",
+        suite.name.c_str(), static_cast<int>(runs.size()), r.jobs, r.wall_s, r.wall_s / 3600,
+        r.cpu_s, r.cpu_s / 3600, r.probe_wall_s);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int cmd_bench(int argc, char** argv) {
-  const Args a = parse_args(argc, argv, "bench", {"json", "only", "out"});
+  const Args a = parse_args(argc, argv, "bench", {"json", "only", "out", "reps", "suite", "jobs"});
   if (print_help_if_asked(a, kBenchUsage)) return 0;
   if (!a.only.empty() && a.only != "env" && a.only != "nn" && a.only != "train" &&
       a.only != "train-mpi")
     throw UsageError("cavg bench: --only takes env, nn, train or train-mpi, not '" + a.only + "'");
+  if (!a.suite.empty() && !a.only.empty())
+    throw UsageError("cavg bench: --suite and --only exclude each other");
+  if (a.suite.empty() && a.jobs > 0) throw UsageError("cavg bench: --jobs needs --suite");
+  if (a.reps == 0) throw UsageError("cavg bench: --reps must be at least 1");
   if (a.only == "train-mpi") return bench_train_group(a);
-  const bool all = a.only.empty();
   const std::string work =
       a.out.empty() ? (std::filesystem::temp_directory_path() /
                        ("cavg_bench_" + std::to_string(getpid())))
                           .string()
                     : a.out;
   make_dirs(work);
+  if (!a.suite.empty()) {
+    const int rc = bench_suite_command(a, work);
+    if (a.out.empty()) std::filesystem::remove_all(work);
+    return rc;
+  }
+  const bool all = a.only.empty();
+  const int reps = a.reps > 0 ? a.reps : 5;
   JsonObject j;
 
   if (all || a.only == "env") {
-    const env::EnvBenchResult r = env::run_env_bench(path_join(work, "env"));
+    const int env_reps = a.reps > 0 ? a.reps : 7;
+    const env::EnvBenchResult r =
+        env::run_env_bench(path_join(work, "env"), 3000, 300, "netconvert", env_reps);
     j.set("env", JsonObject()
                      .set("steps", r.steps)
+                     .set("reps", r.reps)
                      .set("env_step_us", r.env_step_us)
                      .set("sumo_step_us", r.sumo_step_us)
                      .set("ratio", r.ratio)
                      .set("env_steps_per_s", r.env_steps_per_s)
+                     .set("env_step_us_spread", spread_json(r.env_us))
+                     .set("sumo_step_us_spread", spread_json(r.sumo_us))
+                     .set("ratio_spread", spread_json(r.ratios))
+                     .set("env_steps_per_s_spread", spread_json(r.steps_per_s))
                      .set("sumo_version", r.sumo_version));
     if (!a.json)
       std::printf(
-          "env step (ring-v2, 22 veh, 17 CAVs): %.2f us   bare SUMO step: %.2f us   ratio %.3f"
-          "   %.0f env steps/s   (targets: ratio <= 1.5, >= 10000 steps/s)\n",
-          r.env_step_us, r.sumo_step_us, r.ratio, r.env_steps_per_s);
+          "env step (ring-v2, 22 veh, 17 CAVs; median, min-max of %d interleaved blocks of %d "
+          "steps): %s us   bare SUMO step: %s us   ratio %s   %s env steps/s   (targets: ratio "
+          "<= 1.25, >= 10000 steps/s)\n",
+          r.reps, r.steps, format_spread(r.env_us).c_str(), format_spread(r.sumo_us).c_str(),
+          format_spread(r.ratios, "%.3f").c_str(), format_spread(r.steps_per_s, "%.0f").c_str());
   }
   if (all || a.only == "nn") {
     nn::BenchSettings s;
     s.batch = 4096;
     s.frame_agents = 17;
-    const nn::BenchResult r = nn::bench_actor_critic(s);
+    std::vector<nn::BenchResult> rs;
+    std::vector<double> sps, model, gemm, ratio;
+    for (int k = 0; k < reps; ++k) {
+      rs.push_back(nn::bench_actor_critic(s));
+      sps.push_back(rs.back().samples_per_s);
+      model.push_back(rs.back().model_gflops);
+      gemm.push_back(rs.back().gemm_gflops);
+      ratio.push_back(rs.back().ratio);
+    }
+    const nn::BenchResult& r = rs.front();
+    const Spread sp = spread_of(sps), mp = spread_of(model), gp = spread_of(gemm),
+                 rp = spread_of(ratio);
     j.set("nn", JsonObject()
                     .set("batch", r.batch)
                     .set("heads", r.heads)
-                    .set("samples_per_s", r.samples_per_s)
-                    .set("model_gflops", r.model_gflops)
-                    .set("gemm_gflops", r.gemm_gflops)
-                    .set("ratio", r.ratio));
+                    .set("reps", static_cast<long long>(reps))
+                    .set("samples_per_s", sp.median)
+                    .set("model_gflops", mp.median)
+                    .set("gemm_gflops", gp.median)
+                    .set("ratio", rp.median)
+                    .set("samples_per_s_spread", spread_json(sp))
+                    .set("model_gflops_spread", spread_json(mp))
+                    .set("gemm_gflops_spread", spread_json(gp))
+                    .set("ratio_spread", spread_json(rp)));
     if (!a.json)
       std::printf(
-          "CAVG actor-critic fwd+bwd (batch %d, %d heads): %.0f samples/s, %.2f GFLOP/s   plain "
-          "GEMM %dx%dx%d: %.2f GFLOP/s   ratio %.3f (target >= 0.30)\n",
-          r.batch, r.heads, r.samples_per_s, r.model_gflops, r.gemm_m, r.gemm_n, r.gemm_k,
-          r.gemm_gflops, r.ratio);
+          "CAVG actor-critic fwd+bwd (batch %d, %d heads; median, min-max of %d): %s samples/s, "
+          "%s GFLOP/s   plain GEMM %dx%dx%d: %s GFLOP/s   ratio %s (target >= 0.30)\n",
+          r.batch, r.heads, reps, format_spread(sp, "%.0f").c_str(), format_spread(mp).c_str(),
+          r.gemm_m, r.gemm_n, r.gemm_k, format_spread(gp).c_str(),
+          format_spread(rp, "%.3f").c_str());
   }
   if (all || a.only == "train") {
     rl::TrainBenchResult r, merge;
     j.set("train", bench_train_scenario(train_bench_config(), "ring-v2", path_join(work, "train"),
-                                        a.json, r));
+                                        a.json, reps, r));
     if (rl::mpi_built() && !rl::launched_by_mpi()) {
       // The 2-rank figure, measured right after the 1-rank one (same config and updates; each
       // rank collects its own episode per update, so 2 ranks take twice the env steps).
@@ -247,15 +358,15 @@ int cmd_bench(int argc, char** argv) {
                                .set("speedup", speedup));
         if (!a.json)
           std::printf(
-              "training with 2 MPI ranks: %.0f env steps/s incl. updates   speed-up over 1 "
-              "rank %.2fx (target >= 1.7 on 2 cores)\n",
+              "training with 2 MPI ranks: %.0f env steps/s incl. updates   speed-up over the "
+              "median 1-rank run %.2fx (target >= 1.7 on 2 cores)\n",
               two, speedup);
       } else if (!a.json) {
         std::printf("training with 2 MPI ranks: not measured (%s)\n", why.c_str());
       }
     }
     j.set("train_merge", bench_train_scenario(merge_train_bench_config(), "merge-v2",
-                                              path_join(work, "train_merge"), a.json, merge));
+                                              path_join(work, "train_merge"), a.json, reps, merge));
   }
   if (a.json) std::fputs(j.dump().c_str(), stdout);
   if (a.out.empty()) std::filesystem::remove_all(work);

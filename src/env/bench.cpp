@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <stdexcept>
 
 #include "cavg/common/config.hpp"
 #include "cavg/env/sumo_env.hpp"
@@ -10,9 +11,11 @@
 
 namespace cavg::env {
 
-EnvBenchResult run_env_bench(const std::string& work_dir, int steps, int warmup_steps,
-                             const std::string& netconvert) {
-  using Clock = std::chrono::steady_clock;
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+Config ring_v2_bench_config(int steps, int warmup_steps, const std::string& netconvert) {
   Config cfg;
   cfg.scenario.name = ScenarioName::kRing;
   cfg.scenario.ring.length_min_m = cfg.scenario.ring.length_max_m = 230.0;
@@ -23,68 +26,107 @@ EnvBenchResult run_env_bench(const std::string& work_dir, int steps, int warmup_
   cfg.env.warmup_steps = warmup_steps;
   cfg.env.horizon = steps;
   cfg.sumo.netconvert = netconvert;
+  return cfg;
+}
+
+// One env block: a fresh env, reset (with its warm-up), `steps` timed steps of zero actions.
+// Returns microseconds per step; fills the SUMO arguments and version on the way.
+double env_block(const Config& cfg, const std::string& work_dir, int steps,
+                 std::vector<std::string>& args, std::string& version) {
+  SumoMultiAgentEnv env(cfg, work_dir);
+  env.reset(1);
+  args = env.sumo_args();
+  version = env.sumo_version();
+  const Eigen::VectorXf actions = Eigen::VectorXf::Zero(env.dims().max_agents);
+  const auto t0 = Clock::now();
+  for (int k = 0; k < steps; ++k) env.step(actions);
+  return std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / steps;
+}
+
+// One bare-SUMO block on the env's network and initial vehicles: SUMO's IDM drives everyone,
+// only Simulation::step is timed.
+double bare_block(const std::vector<std::string>& args, const scenario::ScenarioSpec& spec,
+                  int steps, int warmup_steps) {
+  sim::LibsumoSession s;
+  s.start(args);
+  for (const auto& v : spec.vehicles) {
+    sim::VehicleInsert ins;
+    ins.id = v.id;
+    ins.route_id = v.route_id;
+    ins.type_id = v.cav ? "cav" : "human";
+    ins.depart_lane = std::to_string(v.lane);
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%.6f", v.pos_m);
+    ins.depart_pos = buf;
+    s.add_vehicle(ins);
+  }
+  // The routes go twice round the ring; without re-routing the vehicles would leave the network
+  // after about two laps and the bare step would be timed on an emptying ring. Every
+  // kRerouteEvery steps (untimed) each vehicle on a normal edge gets the loop route starting at
+  // its edge, so all of them stay for the whole run (lane_id throws if one has left).
+  constexpr int kRerouteEvery = 50;
+  std::string lane;
+  auto reroute = [&] {
+    for (const auto& v : spec.vehicles) {
+      s.lane_id(v.id, lane);
+      if (lane.empty() || lane[0] == ':') continue;
+      const auto loop = spec.loop_route_of_edge.find(lane.substr(0, lane.rfind('_')));
+      if (loop != spec.loop_route_of_edge.end()) s.set_route_id(v.id, loop->second);
+    }
+  };
+  for (int k = 0; k < warmup_steps + 1; ++k) {
+    if (k % kRerouteEvery == 0) reroute();
+    s.step();
+  }
+  double timed_us = 0.0;
+  for (int k = 0; k < steps;) {
+    reroute();
+    const int n = std::min(kRerouteEvery, steps - k);
+    const auto t0 = Clock::now();
+    for (int i = 0; i < n; ++i) s.step();
+    timed_us += std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+    k += n;
+  }
+  reroute();
+  s.close();
+  return timed_us / steps;
+}
+
+}  // namespace
+
+EnvBenchResult run_env_bench(const std::string& work_dir, int steps, int warmup_steps,
+                             const std::string& netconvert, int reps) {
+  if (reps < 1 || steps < 1)
+    throw std::invalid_argument("run_env_bench: reps and steps must be >= 1");
+  const Config cfg = ring_v2_bench_config(steps, warmup_steps, netconvert);
+  const scenario::ScenarioSpec spec = scenario::build_ring(cfg, 230.0);
   EnvBenchResult res;
   res.steps = steps;
+  res.reps = reps;
   std::vector<std::string> args;
-  scenario::ScenarioSpec spec;
-  {
-    SumoMultiAgentEnv env(cfg, work_dir);
-    env.reset(1);
-    args = env.sumo_args();
-    res.sumo_version = env.sumo_version();
-    const Eigen::VectorXf actions = Eigen::VectorXf::Zero(env.dims().max_agents);
-    const auto t0 = Clock::now();
-    for (int k = 0; k < steps; ++k) env.step(actions);
-    res.env_step_us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / steps;
-    spec = scenario::build_ring(cfg, 230.0);
+  std::vector<double> ratios, per_s;
+  for (int r = 0; r < reps; ++r) {
+    double env_us = 0.0, bare_us = 0.0;
+    if (r % 2 == 0) {
+      env_us = env_block(cfg, work_dir, steps, args, res.sumo_version);
+      bare_us = bare_block(args, spec, steps, warmup_steps);
+    } else {
+      bare_us = bare_block(args, spec, steps, warmup_steps);
+      env_us = env_block(cfg, work_dir, steps, args, res.sumo_version);
+    }
+    res.env_us_reps.push_back(env_us);
+    res.sumo_us_reps.push_back(bare_us);
+    ratios.push_back(env_us / bare_us);
+    per_s.push_back(1e6 / env_us);
   }
-  {
-    sim::LibsumoSession s;
-    s.start(args);
-    for (const auto& v : spec.vehicles) {
-      sim::VehicleInsert ins;
-      ins.id = v.id;
-      ins.route_id = v.route_id;
-      ins.type_id = v.cav ? "cav" : "human";
-      ins.depart_lane = std::to_string(v.lane);
-      char buf[32];
-      std::snprintf(buf, sizeof(buf), "%.6f", v.pos_m);
-      ins.depart_pos = buf;
-      s.add_vehicle(ins);
-    }
-    // The routes go twice round the ring; without re-routing the vehicles would leave the network
-    // after about two laps and the bare step would be timed on an emptying ring. Every
-    // kRerouteEvery steps (untimed) each vehicle on a normal edge gets the loop route starting at
-    // its edge, so all of them stay for the whole run (lane_id throws if one has left).
-    constexpr int kRerouteEvery = 50;
-    std::string lane;
-    auto reroute = [&] {
-      for (const auto& v : spec.vehicles) {
-        s.lane_id(v.id, lane);
-        if (lane.empty() || lane[0] == ':') continue;
-        const auto loop = spec.loop_route_of_edge.find(lane.substr(0, lane.rfind('_')));
-        if (loop != spec.loop_route_of_edge.end()) s.set_route_id(v.id, loop->second);
-      }
-    };
-    for (int k = 0; k < warmup_steps + 1; ++k) {
-      if (k % kRerouteEvery == 0) reroute();
-      s.step();
-    }
-    double timed_us = 0.0;
-    for (int k = 0; k < steps;) {
-      reroute();
-      const int n = std::min(kRerouteEvery, steps - k);
-      const auto t0 = Clock::now();
-      for (int i = 0; i < n; ++i) s.step();
-      timed_us += std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
-      k += n;
-    }
-    reroute();
-    res.sumo_step_us = timed_us / steps;
-    s.close();
-  }
-  res.ratio = res.env_step_us / res.sumo_step_us;
-  res.env_steps_per_s = 1e6 / res.env_step_us;
+  res.env_us = spread_of(res.env_us_reps);
+  res.sumo_us = spread_of(res.sumo_us_reps);
+  res.ratios = spread_of(ratios);
+  res.steps_per_s = spread_of(per_s);
+  res.env_step_us = res.env_us.median;
+  res.sumo_step_us = res.sumo_us.median;
+  res.ratio = res.ratios.median;
+  res.env_steps_per_s = res.steps_per_s.median;
   return res;
 }
 

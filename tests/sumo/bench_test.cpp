@@ -2,6 +2,7 @@
 // targets are reported, not enforced, since the machine is shared).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -12,14 +13,31 @@
 namespace cavg {
 namespace {
 
-TEST(EnvBench, MeasuresEnvAndBareSumoStep) {
-  const env::EnvBenchResult r = env::run_env_bench(testing::scratch_dir(), 3000, 300);
-  std::printf("env step %.2f us, bare SUMO step %.2f us, ratio %.3f, %.0f env steps/s (%s)\n",
-              r.env_step_us, r.sumo_step_us, r.ratio, r.env_steps_per_s, r.sumo_version.c_str());
-  EXPECT_GT(r.env_step_us, 0.0);
-  EXPECT_GT(r.sumo_step_us, 0.0);
-  EXPECT_TRUE(std::isfinite(r.ratio));
+TEST(EnvBench, InterleavedBlocksGiveMedianAndSpreadOfEveryFigure) {
+  const env::EnvBenchResult r = env::run_env_bench(testing::scratch_dir(), 500, 50, "netconvert", 3);
+  std::printf("env step %s us, bare SUMO step %s us, ratio %s (%s)\n",
+              format_spread(r.env_us).c_str(), format_spread(r.sumo_us).c_str(),
+              format_spread(r.ratios, "%.3f").c_str(), r.sumo_version.c_str());
+  ASSERT_EQ(r.reps, 3);
+  ASSERT_EQ(r.env_us_reps.size(), 3u);
+  ASSERT_EQ(r.sumo_us_reps.size(), 3u);
+  std::vector<double> ratios;
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_GT(r.env_us_reps[i], 0.0);
+    EXPECT_GT(r.sumo_us_reps[i], 0.0);
+    ratios.push_back(r.env_us_reps[i] / r.sumo_us_reps[i]);
+  }
+  std::sort(ratios.begin(), ratios.end());
+  EXPECT_DOUBLE_EQ(r.ratio, ratios[1]);  // the median of the per-repetition ratios
+  EXPECT_DOUBLE_EQ(r.ratios.min, ratios[0]);
+  EXPECT_DOUBLE_EQ(r.ratios.max, ratios[2]);
+  EXPECT_LE(r.env_us.min, r.env_step_us);
+  EXPECT_GE(r.env_us.max, r.env_step_us);
+  EXPECT_DOUBLE_EQ(r.env_steps_per_s, r.steps_per_s.median);
+  EXPECT_NEAR(r.steps_per_s.median, 1e6 / r.env_step_us, 1e-6 * r.steps_per_s.median);
   EXPECT_NE(r.sumo_version.find("1.15"), std::string::npos);
+  EXPECT_THROW(env::run_env_bench(testing::scratch_dir(), 500, 50, "netconvert", 0),
+               std::invalid_argument);
 }
 
 // The breakdown of `cavg bench`: sim_busy_s() counts only while timing is on, grows with the

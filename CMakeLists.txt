@@ -83,6 +83,7 @@ cavg_layer(sim cavg_scenario libsumo_imported)              # the only layer tha
 cavg_layer(env cavg_sim)                                    # multi-agent env, graph, rewards
 cavg_layer(nn cavg_common)                                  # layers, Adam, checkpoints
 cavg_layer(run cavg_env)                                    # episodes, metrics, space-time, summaries
+cavg_layer(suite cavg_common)                               # sweeps, SLURM arrays, reports: no libsumo
 cavg_layer(rl cavg_nn cavg_run)                             # buffers, GAE, PPO, policies, trainer
 if(CAVG_HAVE_MPI)  # PUBLIC: the CLI and the tests see CAVG_HAVE_MPI and mpi.h too
   target_compile_definitions(cavg_rl PUBLIC CAVG_HAVE_MPI=1)
@@ -108,7 +109,7 @@ target_link_libraries(cavg_sim_traci PUBLIC cavg_common libtraci_imported)
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
 list(REMOVE_ITEM cli_srcs ${PROJECT_SOURCE_DIR}/src/cli/main.cpp)
 add_library(cavg_cli STATIC ${cli_srcs})
-target_link_libraries(cavg_cli PUBLIC cavg_rl cavg_run cavg_sim_traci Threads::Threads)
+target_link_libraries(cavg_cli PUBLIC cavg_rl cavg_run cavg_suite cavg_sim_traci Threads::Threads)
 add_executable(cavg ${PROJECT_SOURCE_DIR}/src/cli/main.cpp)
 target_link_libraries(cavg PRIVATE cavg_cli)
 
@@ -160,6 +161,13 @@ if(CAVG_BUILD_TESTS)
         endif()
         gtest_discover_tests(test_${group} TEST_PREFIX "${group}." DISCOVERY_TIMEOUT 60
           PROPERTIES LABELS ${group} TIMEOUT 600)
+        if(group STREQUAL "suite")
+          # The suite layer (sweeps, SLURM arrays, reports) depends on common only: its test
+          # binary must not load libsumo.
+          add_test(NAME suite.LayerDoesNotLinkLibsumo
+                   COMMAND sh -c "! ldd \"$1\" | grep -i sumo" sh $<TARGET_FILE:test_suite>)
+          set_tests_properties(suite.LayerDoesNotLinkLibsumo PROPERTIES LABELS suite)
+        endif()
       endif()
     endif()
   endforeach()

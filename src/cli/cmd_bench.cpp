@@ -11,8 +11,8 @@
 #include "cavg/common/json.hpp"
 #include "cavg/common/process.hpp"
 #include "cavg/common/spread.hpp"
-#include "cavg/run/suite_bench.hpp"
-#include "cavg/run/sweep.hpp"
+#include "cavg/suite/suite_bench.hpp"
+#include "cavg/suite/sweep.hpp"
 #include "cavg/env/bench.hpp"
 #include "cavg/env/sumo_env.hpp"
 #include "cavg/nn/bench.hpp"
@@ -205,13 +205,13 @@ double two_rank_train_figure(const std::string& work, std::string& why) {
 // --suite FILE [--jobs N]: probes every (scenario, method) of the suite and prints the projected
 // wall time of the whole sweep.
 int bench_suite_command(const Args& a, const std::string& work) {
-  const run::Suite suite = run::load_suite(a.suite);
-  const std::vector<run::RunSpec> runs = run::expand_suite(suite, /*validate=*/true);
-  run::SuiteBenchOptions opt;
+  const suite::Suite suite = suite::load_suite(a.suite);
+  const std::vector<suite::RunSpec> runs = suite::expand_suite(suite, /*validate=*/true);
+  suite::SuiteBenchOptions opt;
   opt.jobs = a.jobs > 0 ? a.jobs : 1;
   opt.work_dir = path_join(work, "suite");
   if (!a.json) opt.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
-  const run::SuiteBenchResult r = run::bench_suite(suite, runs, opt);
+  const suite::SuiteBenchResult r = suite::bench_suite(suite, runs, opt);
   JsonObject probes;  // keyed "scenario/method"
   if (!a.json)
     std::printf("%-14s %-10s %5s %10s %12s %10s %12s\n", "scenario", "method", "runs",

@@ -3,7 +3,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
-#include "cavg/run/report.hpp"
+#include "cavg/suite/report.hpp"
 #include "cli/args.hpp"
 
 namespace cavg::cli {
@@ -28,7 +28,7 @@ int cmd_report(int argc, char** argv) {
   if (print_help_if_asked(a, kReportUsage)) return 0;
   if (a.sweep.empty()) throw UsageError("cavg report: --sweep DIR is required");
   if (a.out.empty()) throw UsageError("cavg report: --out DIR2 is required");
-  run::write_report(a.sweep, a.out, run::ReportOptions{});
+  suite::write_report(a.sweep, a.out, suite::ReportOptions{});
   std::printf("report: %s, %s\n", path_join(a.out, "tables.md").c_str(),
               path_join(a.out, "tables.csv").c_str());
   return 0;

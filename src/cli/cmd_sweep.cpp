@@ -4,8 +4,8 @@
 #include <sstream>
 
 #include "cavg/common/error.hpp"
-#include "cavg/run/slurm.hpp"
-#include "cavg/run/sweep.hpp"
+#include "cavg/suite/slurm.hpp"
+#include "cavg/suite/sweep.hpp"
 #include "cli/args.hpp"
 
 namespace cavg::cli {
@@ -38,7 +38,7 @@ std::vector<std::string> split_words(const std::string& s) {
   return out;
 }
 
-void print_counts(const run::Suite& suite, const run::SweepResult& res, const std::string& out) {
+void print_counts(const suite::Suite& suite, const suite::SweepResult& res, const std::string& out) {
   std::printf("sweep %s: %d runs, %d complete (%d already), %d failed; index: %s/index.csv\n",
               suite.name.c_str(), static_cast<int>(res.runs.size()), res.complete, res.skipped,
               res.failed, out.c_str());
@@ -55,46 +55,46 @@ int cmd_sweep(int argc, char** argv) {
   if (!a.slurm && (a.wait || !a.slurm_args.empty()))
     throw UsageError("cavg sweep: --wait and --slurm-args need --slurm");
   if (a.slurm && !a.run.empty()) throw UsageError("cavg sweep: --run and --slurm exclude each other");
-  const run::Suite suite = run::load_suite(a.config);
+  const suite::Suite suite = suite::load_suite(a.config);
   // A task of an array runs one run; the submitter validated every config already.
-  const std::vector<run::RunSpec> runs = run::expand_suite(suite, /*validate=*/a.run.empty());
+  const std::vector<suite::RunSpec> runs = suite::expand_suite(suite, /*validate=*/a.run.empty());
 
   if (!a.run.empty()) {
     bool found = false;
     for (const auto& r : runs) found = found || r.name == a.run;
     if (!found)
       throw InputError("cavg sweep: run '" + a.run + "' is not in the suite " + a.config);
-    run::SweepOptions opt;
+    suite::SweepOptions opt;
     opt.jobs = 1;
     opt.only = {a.run};
     opt.shared_index = true;
-    const run::SweepResult res = run::run_sweep(suite, runs, a.out, opt);
+    const suite::SweepResult res = suite::run_sweep(suite, runs, a.out, opt);
     return res.failed > 0 ? 1 : 0;
   }
 
   if (a.slurm) {
-    run::SlurmOptions so;
+    suite::SlurmOptions so;
     so.extra_args = split_words(a.slurm_args);
     so.max_parallel = a.jobs;
     so.wait = a.wait;
     so.suite_path = a.config;
-    const run::SlurmSubmission sub = run::submit_slurm(suite, runs, a.out, so);
+    const suite::SlurmSubmission sub = suite::submit_slurm(suite, runs, a.out, so);
     if (sub.tasks == 0) {
-      print_counts(suite, run::refresh_index(suite, runs, a.out), a.out);
+      print_counts(suite, suite::refresh_index(suite, runs, a.out), a.out);
       std::printf("sweep %s: nothing to submit\n", suite.name.c_str());
       return 0;
     }
     std::printf("sweep %s: submitted %d runs as SLURM job array %s (script %s)\n",
                 suite.name.c_str(), sub.tasks, sub.job_id.c_str(), sub.script.c_str());
     if (!a.wait) return 0;
-    const run::SweepResult res = run::refresh_index(suite, runs, a.out);
+    const suite::SweepResult res = suite::refresh_index(suite, runs, a.out);
     print_counts(suite, res, a.out);
     return res.failed > 0 || res.complete < static_cast<int>(res.runs.size()) ? 1 : 0;
   }
 
-  run::SweepOptions opt;
+  suite::SweepOptions opt;
   opt.jobs = a.jobs;
-  const run::SweepResult res = run::run_sweep(suite, runs, a.out, opt);
+  const suite::SweepResult res = suite::run_sweep(suite, runs, a.out, opt);
   print_counts(suite, res, a.out);
   return res.failed > 0 ? 1 : 0;
 }

@@ -10,8 +10,8 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
-#include "cavg/run/report.hpp"
-#include "cavg/run/sweep.hpp"
+#include "cavg/suite/report.hpp"
+#include "cavg/suite/sweep.hpp"
 
 namespace fs = std::filesystem;
 using namespace cavg;
@@ -58,10 +58,10 @@ std::string summary(const FakeRun& r, double ret) {
   return s.str();
 }
 
-// Writes the run directories and index.csv (the format of run::index_csv).
+// Writes the run directories and index.csv (the format of suite::index_csv).
 void fabricate(const std::string& dir, const std::vector<FakeRun>& runs,
                const std::string& eval_key = "", const std::string& eval_values = "") {
-  std::string index = std::string(run::kIndexHeader) + "\n";
+  std::string index = std::string(suite::kIndexHeader) + "\n";
   for (const auto& r : runs) {
     const std::string rel = r.name() + (r.method == "idm" ? "/summary.json" : "/eval/summary.json");
     if (r.status == "complete") write(dir + "/" + rel, summary(r, r.ret));
@@ -101,15 +101,15 @@ double d(const std::string& s) { return s.empty() ? NAN : std::stod(s); }
 
 TEST(Report, MeanAndSampleStd) {
   // {1, 2, 6}: mean 3, squared deviations 4 + 1 + 9 = 14, sample variance 14 / 2 = 7.
-  const run::Stat s = run::mean_std({1.0, 2.0, NAN, 6.0});
+  const suite::Stat s = suite::mean_std({1.0, 2.0, NAN, 6.0});
   EXPECT_EQ(s.n, 3);
   EXPECT_DOUBLE_EQ(s.mean, 3.0);
   EXPECT_NEAR(s.std, std::sqrt(7.0), 1e-12);
-  const run::Stat one = run::mean_std({5.0});
+  const suite::Stat one = suite::mean_std({5.0});
   EXPECT_EQ(one.n, 1);
   EXPECT_DOUBLE_EQ(one.mean, 5.0);
   EXPECT_TRUE(std::isnan(one.std));
-  EXPECT_EQ(run::mean_std({}).n, 0);
+  EXPECT_EQ(suite::mean_std({}).n, 0);
 }
 
 TEST(Report, MainTableHandComputedMeansAndStdsBesideThePaper) {
@@ -151,10 +151,10 @@ TEST(Report, MainTableHandComputedMeansAndStdsBesideThePaper) {
   }
   fabricate(dir, runs);
 
-  const run::SweepData sw = run::load_sweep(dir);
+  const suite::SweepData sw = suite::load_sweep(dir);
   ASSERT_EQ(sw.runs.size(), 7u);
   EXPECT_FALSE(sw.runs[4].complete);
-  const run::Tables t = run::build_tables(sw);
+  const suite::Tables t = suite::build_tables(sw);
   auto rows = csv_rows(t.csv);
   // velocity {3, 3.5, 4}: mean 3.5, sample std sqrt((0.25 + 0 + 0.25) / 2) = 0.5
   auto v = rows.at("main|ring|marl_cavg|||velocity_mps");
@@ -220,7 +220,7 @@ TEST(Report, SweptKeyAndExtraEvaluationTables) {
       runs.push_back(r);
     }
   fabricate(dir, runs, "env.target_speed_mps", "5;11.1");
-  const run::Tables t = run::build_tables(run::load_sweep(dir));
+  const suite::Tables t = suite::build_tables(suite::load_sweep(dir));
   auto rows = csv_rows(t.csv);
   auto h8 = rows.at("sweep|ring|marl_cavg|8||return");
   EXPECT_NEAR(d(h8[8]), 21.5, 1e-9);
@@ -254,7 +254,7 @@ TEST(Report, LearningCurvesAverageAcrossSeedsPerEpisode) {
       "collisions,policy_loss\n";
   write(dir + "/ring__mappo__s1/metrics.csv", head + "1,1,10,0.1,-5,3,0.1,0,0.5\n2,2,20,0.2,1,3,0.1,0,0.5\n");
   write(dir + "/ring__mappo__s2/metrics.csv", head + "1,1,10,0.1,-3,3,0.1,0,0.5\n2,2,20,0.2,5,3,0.1,0,0.5\n");
-  const std::string csv = run::learning_curves_csv(run::load_sweep(dir));
+  const std::string csv = suite::learning_curves_csv(suite::load_sweep(dir));
   // episode 1: {-5, -3} -> mean -4, std sqrt(2); episode 2: {1, 5} -> 3, std sqrt(8)
   EXPECT_EQ(csv,
             "scenario,sweep_value,method,episodes,return_mean,return_std,n\n"
@@ -300,9 +300,9 @@ TEST(Report, WritesTablesAndNonBlankPlots) {
         }
     write(dir + "/sweep/ring__marl_cavg__s" + std::to_string(s) + "/eval/spacetime.csv", st);
   }
-  run::ReportOptions opt;
+  suite::ReportOptions opt;
   opt.plot_script = std::string(CAVG_SOURCE_DIR) + "/tools/plot_report.py";
-  run::write_report(dir + "/sweep", out, opt);
+  suite::write_report(dir + "/sweep", out, opt);
   EXPECT_TRUE(fs::exists(out + "/tables.md"));
   EXPECT_TRUE(fs::exists(out + "/tables.csv"));
   // Only episode 0 of the lowest seed goes into the automation plots: 200 steps x 22 vehicles.
@@ -334,5 +334,5 @@ TEST(Report, WritesTablesAndNonBlankPlots) {
 
 TEST(Report, MissingIndexIsAnInputError) {
   const std::string dir = tmpdir("missing");
-  EXPECT_THROW(run::load_sweep(dir), InputError);
+  EXPECT_THROW(suite::load_sweep(dir), InputError);
 }

@@ -9,8 +9,8 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/process.hpp"
-#include "cavg/run/slurm.hpp"
-#include "cavg/run/sweep.hpp"
+#include "cavg/suite/slurm.hpp"
+#include "cavg/suite/sweep.hpp"
 #include "sweep_fixture.hpp"
 
 using namespace sweep_test;
@@ -30,7 +30,7 @@ TEST(SlurmScript, EachTaskRunsItsLineOfTheTaskListWithQuotedPaths) {
   const std::string root = tmpdir("slurm_script");
   const std::string dir = root + "/it's here";
   write(dir + "/tasks.txt", "ring__idm__s1\nring__idm__s2\nring__marl_cavg__s1\n");
-  const std::string script = run::slurm_array_script("/bin/echo", dir + "/suite.yaml",
+  const std::string script = suite::slurm_array_script("/bin/echo", dir + "/suite.yaml",
                                                      dir + "/out", dir + "/tasks.txt");
   write(root + "/array.sh", script);
   setenv("SLURM_ARRAY_TASK_ID", "1", 1);
@@ -51,14 +51,14 @@ TEST(SlurmScript, EachTaskRunsItsLineOfTheTaskListWithQuotedPaths) {
 
 TEST(SharedIndex, OneRunTasksKeepEveryRowAndRecordFailures) {
   Fixture f = make_fixture("shared_index", 2);
-  const run::Suite s = run::load_suite(f.suite_path);
-  const auto runs = run::expand_suite(s, true);
+  const suite::Suite s = suite::load_suite(f.suite_path);
+  const auto runs = suite::expand_suite(s, true);
   ASSERT_EQ(runs.size(), 4u);
   auto task = [&](const std::string& name) {
-    run::SweepOptions o = options(f, 1);
+    suite::SweepOptions o = options(f, 1);
     o.only = {name};
     o.shared_index = true;
-    return run::run_sweep(s, runs, f.out, o);
+    return suite::run_sweep(s, runs, f.out, o);
   };
   // One task: its run complete, every other row still in the index, pending.
   const auto r1 = task(runs[2].name);
@@ -79,14 +79,14 @@ TEST(SharedIndex, OneRunTasksKeepEveryRowAndRecordFailures) {
   EXPECT_NE(rows[1].at("note").find("signal 9"), std::string::npos) << rows[1].at("note");
   EXPECT_EQ(row_status(rows, runs[2].name), "complete");  // from the disk, with its wall time
   EXPECT_NE(rows[2].at("wall_s"), "");
-  const auto mid = run::refresh_index(s, runs, f.out);
+  const auto mid = suite::refresh_index(s, runs, f.out);
   EXPECT_EQ(mid.complete, 2);
   EXPECT_EQ(mid.failed, 1);
 
   // The rest, and the failed one again: complete, each run exactly once.
   EXPECT_EQ(task(runs[3].name).complete, 1);
   EXPECT_EQ(task(runs[1].name).complete, 1);
-  const auto end = run::refresh_index(s, runs, f.out);
+  const auto end = suite::refresh_index(s, runs, f.out);
   EXPECT_EQ(end.complete, 4);
   EXPECT_EQ(end.failed, 0);
   expect_all_complete(f, runs);
@@ -98,23 +98,23 @@ TEST(SharedIndex, OneRunTasksKeepEveryRowAndRecordFailures) {
 
 TEST(SlurmSubmit, OnlyMissingRunsGoIntoOneThrottledArray) {
   Fixture f = make_fixture("slurm_submit", 2);
-  const run::Suite s = run::load_suite(f.suite_path);
-  const auto runs = run::expand_suite(s, true);
+  const suite::Suite s = suite::load_suite(f.suite_path);
+  const auto runs = suite::expand_suite(s, true);
   {
-    run::SweepOptions o = options(f, 1);
+    suite::SweepOptions o = options(f, 1);
     o.only = {runs[0].name};
-    run::run_sweep(s, runs, f.out, o);
+    suite::run_sweep(s, runs, f.out, o);
   }
   const std::string sbatch = f.root + "/fake_sbatch.sh";
   write(sbatch, "#!/bin/sh\nprintf '%s\\n' \"$@\" > \"" + f.root +
                     "/sbatch_args.txt\"\necho '4242;cluster'\n");
   fs::permissions(sbatch, fs::perms::owner_all);
-  run::SlurmOptions so;
+  suite::SlurmOptions so;
   so.sbatch = sbatch;
   so.max_parallel = 2;
   so.executable = f.script;
   so.extra_args = {"--partition=cpu"};
-  const run::SlurmSubmission sub = run::submit_slurm(s, runs, f.out, so);
+  const suite::SlurmSubmission sub = suite::submit_slurm(s, runs, f.out, so);
   EXPECT_EQ(sub.job_id, "4242");
   EXPECT_EQ(sub.tasks, 3);
   const auto names = read_lines(sub.task_list);
@@ -135,16 +135,16 @@ TEST(SlurmSubmit, OnlyMissingRunsGoIntoOneThrottledArray) {
 
 TEST(SlurmSubmit, FailureNamesSbatchAndItsMessageAndNothingMissingSubmitsNothing) {
   Fixture f = make_fixture("slurm_fail", 1);
-  const run::Suite s = run::load_suite(f.suite_path);
-  const auto runs = run::expand_suite(s, true);
+  const suite::Suite s = suite::load_suite(f.suite_path);
+  const auto runs = suite::expand_suite(s, true);
   const std::string sbatch = f.root + "/bad_sbatch.sh";
   write(sbatch, "#!/bin/sh\necho 'sbatch: error: invalid partition specified: gpu' >&2\nexit 1\n");
   fs::permissions(sbatch, fs::perms::owner_all);
-  run::SlurmOptions so;
+  suite::SlurmOptions so;
   so.sbatch = sbatch;
   so.executable = f.script;
   try {
-    run::submit_slurm(s, runs, f.out, so);
+    suite::submit_slurm(s, runs, f.out, so);
     FAIL() << "expected a RuntimeError";
   } catch (const cavg::RuntimeError& e) {
     const std::string m = e.what();
@@ -152,8 +152,8 @@ TEST(SlurmSubmit, FailureNamesSbatchAndItsMessageAndNothingMissingSubmitsNothing
     EXPECT_NE(m.find("invalid partition specified: gpu"), std::string::npos) << m;
   }
   so.sbatch = f.root + "/no_such_sbatch";
-  EXPECT_THROW(run::submit_slurm(s, runs, f.out, so), cavg::RuntimeError);
-  run::run_sweep(s, runs, f.out, options(f, 2));
+  EXPECT_THROW(suite::submit_slurm(s, runs, f.out, so), cavg::RuntimeError);
+  suite::run_sweep(s, runs, f.out, options(f, 2));
   so.sbatch = sbatch;  // would fail if it were called
-  EXPECT_EQ(run::submit_slurm(s, runs, f.out, so).tasks, 0);
+  EXPECT_EQ(suite::submit_slurm(s, runs, f.out, so).tasks, 0);
 }

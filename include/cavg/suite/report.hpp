@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-namespace cavg::run {
+namespace cavg::suite {
 
 /// Mean and sample standard deviation of the finite values of a list.
 struct Stat {
@@ -108,4 +108,4 @@ struct ReportOptions {
 void write_report(const std::string& sweep_dir, const std::string& out_dir,
                   const ReportOptions& opt);
 
-}  // namespace cavg::run
+}  // namespace cavg::suite

@@ -19,7 +19,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/json.hpp"
-#include "cavg/run/sweep.hpp"
+#include "cavg/suite/sweep.hpp"
 #include "sweep_fixture.hpp"
 
 namespace fs = std::filesystem;
@@ -42,11 +42,11 @@ TEST(Suite, ExpandsScenariosMethodsSweptValuesSeedsWithOverridesInOrder) {
         "seeds: [3, 7]\n"
         "set:\n  train.episodes: 5\n  scenario.ring.length_m: [220, 270]\n"
         "sweep: {key: model.heads, values: [0, 4]}\n");
-  const run::Suite s = run::load_suite(root + "/suite.yaml");
+  const suite::Suite s = suite::load_suite(root + "/suite.yaml");
   EXPECT_EQ(s.name, "heads");
   ASSERT_EQ(s.scenarios.size(), 2u);
   EXPECT_EQ(s.scenarios[1].config_path, fs::path(root + "/configs/eight.yaml").string());
-  const auto runs = run::expand_suite(s, /*validate=*/true);
+  const auto runs = suite::expand_suite(s, /*validate=*/true);
   ASSERT_EQ(runs.size(), 2u * 2u * 2u * 2u);
   EXPECT_EQ(runs[0].name, "ring__idm__heads-0__s3");
   EXPECT_EQ(runs[1].name, "ring__idm__heads-0__s7");
@@ -61,13 +61,13 @@ TEST(Suite, ExpandsScenariosMethodsSweptValuesSeedsWithOverridesInOrder) {
   EXPECT_EQ(runs[15].sweep_value, "4");
 
   // Steps: train + extra evals for learned methods, simulate for idm.
-  run::Suite se = s;
+  suite::Suite se = s;
   se.eval_key = "env.target_speed_mps";
   se.eval_values = {"11.1"};
   se.eval_sets = {"eval.episodes=2"};
-  run::RunSpec r = runs[15];
+  suite::RunSpec r = runs[15];
   r.eval_values = se.eval_values;
-  const auto steps = run::run_steps(se, r, "/x");
+  const auto steps = suite::run_steps(se, r, "/x");
   ASSERT_EQ(steps.size(), 2u);
   EXPECT_EQ(steps[0].argv[0], "train");
   EXPECT_EQ(steps[0].output, "/x/eight__marl_cavg__heads-4__s7/eval/summary.json");
@@ -76,9 +76,9 @@ TEST(Suite, ExpandsScenariosMethodsSweptValuesSeedsWithOverridesInOrder) {
       "/x/eight__marl_cavg__heads-4__s7/eval_11.1", "--set", "eval.episodes=2", "--set",
       "env.target_speed_mps=11.1"};
   EXPECT_EQ(steps[1].argv, eval_argv);
-  run::RunSpec ri = runs[0];
+  suite::RunSpec ri = runs[0];
   ri.eval_values = se.eval_values;
-  const auto isteps = run::run_steps(se, ri, "/x");
+  const auto isteps = suite::run_steps(se, ri, "/x");
   EXPECT_EQ(isteps[0].argv[0], "simulate");
   EXPECT_EQ(isteps[0].output, "/x/ring__idm__heads-0__s3/summary.json");
   EXPECT_EQ(isteps[1].argv[0], "simulate");
@@ -88,13 +88,13 @@ TEST(Suite, ExpandsScenariosMethodsSweptValuesSeedsWithOverridesInOrder) {
 TEST(Suite, SeedCountAndErrorsNameTheKey) {
   const std::string root = tmpdir("errors");
   write(root + "/ring.yaml", "seed: 1\nscenario:\n  name: ring\n");
-  const run::Suite s =
-      run::parse_suite("scenarios: {ring: ring.yaml}\nmethods: [ppo]\nseeds: 3\n", "s.yaml", root);
+  const suite::Suite s =
+      suite::parse_suite("scenarios: {ring: ring.yaml}\nmethods: [ppo]\nseeds: 3\n", "s.yaml", root);
   const std::vector<std::uint64_t> seeds = {1, 2, 3};
   EXPECT_EQ(s.seeds, seeds);
   auto err = [&](const std::string& text) -> std::string {
     try {
-      run::expand_suite(run::parse_suite(text, "s.yaml", root), true);
+      suite::expand_suite(suite::parse_suite(text, "s.yaml", root), true);
     } catch (const Error& e) {
       return e.what();
     }
@@ -122,10 +122,10 @@ TEST(Suite, SeedCountAndErrorsNameTheKey) {
 
 TEST(Sweep, RunsEverythingOnceThenSkipsCompleteRuns) {
   Fixture f = make_fixture("skip", 3, "eval: {key: env.target_speed_mps, values: [5, 11.1]}\n");
-  const run::Suite s = run::load_suite(f.suite_path);
-  const auto runs = run::expand_suite(s, true);
+  const suite::Suite s = suite::load_suite(f.suite_path);
+  const auto runs = suite::expand_suite(s, true);
   ASSERT_EQ(runs.size(), 6u);
-  const auto r1 = run::run_sweep(s, runs, f.out, options(f, 2));
+  const auto r1 = suite::run_sweep(s, runs, f.out, options(f, 2));
   EXPECT_EQ(r1.complete, 6);
   EXPECT_EQ(r1.failed, 0);
   EXPECT_EQ(r1.skipped, 0);
@@ -145,14 +145,14 @@ TEST(Sweep, RunsEverythingOnceThenSkipsCompleteRuns) {
   EXPECT_EQ(log[0].rfind("$ " + f.script + " train", 0), 0u);
 
   // Second invocation: nothing runs again.
-  const auto r2 = run::run_sweep(s, runs, f.out, options(f, 2));
+  const auto r2 = suite::run_sweep(s, runs, f.out, options(f, 2));
   EXPECT_EQ(r2.complete, 6);
   EXPECT_EQ(r2.skipped, 6);
   for (const auto& [k, n] : counts(f)) EXPECT_EQ(n, 1) << k;
 
   // A missing extra evaluation is redone alone, without retraining.
   fs::remove_all(f.out + "/ring__marl_cavg__s1/eval_5");
-  const auto r3 = run::run_sweep(s, runs, f.out, options(f, 2));
+  const auto r3 = suite::run_sweep(s, runs, f.out, options(f, 2));
   EXPECT_EQ(r3.skipped, 5);
   c = counts(f);
   EXPECT_EQ(c["ring__marl_cavg__s1+eval_5"], 2);
@@ -163,9 +163,9 @@ TEST(Sweep, RunsEverythingOnceThenSkipsCompleteRuns) {
 TEST(Sweep, KilledRunIsRecordedFailedThenRedoneFromScratch) {
   Fixture f = make_fixture("failed", 2);
   setenv("FAKE_FAIL", "ring__marl_cavg__s1", 1);
-  const run::Suite s = run::load_suite(f.suite_path);
-  const auto runs = run::expand_suite(s, true);
-  const auto r1 = run::run_sweep(s, runs, f.out, options(f, 2));
+  const suite::Suite s = suite::load_suite(f.suite_path);
+  const auto runs = suite::expand_suite(s, true);
+  const auto r1 = suite::run_sweep(s, runs, f.out, options(f, 2));
   EXPECT_EQ(r1.failed, 1);
   EXPECT_EQ(r1.complete, 3);  // the others still ran
   const auto rows = read_index(f.out);
@@ -175,7 +175,7 @@ TEST(Sweep, KilledRunIsRecordedFailedThenRedoneFromScratch) {
   EXPECT_NE(rows[2].at("note").find("signal 9"), std::string::npos);
   EXPECT_TRUE(fs::exists(f.out + "/ring__marl_cavg__s1/junk.txt"));
 
-  const auto r2 = run::run_sweep(s, runs, f.out, options(f, 2));  // fails only once
+  const auto r2 = suite::run_sweep(s, runs, f.out, options(f, 2));  // fails only once
   EXPECT_EQ(r2.failed, 0);
   EXPECT_EQ(r2.skipped, 3);
   expect_all_complete(f, runs);
@@ -187,14 +187,14 @@ TEST(Sweep, KilledRunIsRecordedFailedThenRedoneFromScratch) {
 TEST(Sweep, KillNineMidwayThenRerunCompletesEveryRunExactlyOnce) {
   Fixture f = make_fixture("kill9", 6);  // 12 runs
   setenv("FAKE_SLEEP", "0.25", 1);
-  const run::Suite s = run::load_suite(f.suite_path);
-  const auto runs = run::expand_suite(s, true);
+  const suite::Suite s = suite::load_suite(f.suite_path);
+  const auto runs = suite::expand_suite(s, true);
   ASSERT_EQ(runs.size(), 12u);
 
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
-    const auto r = run::run_sweep(s, runs, f.out, options(f, 2));
+    const auto r = suite::run_sweep(s, runs, f.out, options(f, 2));
     _exit(r.failed ? 1 : 0);
   }
   // Kill the sweep once 3 runs have completed.
@@ -216,7 +216,7 @@ TEST(Sweep, KillNineMidwayThenRerunCompletesEveryRunExactlyOnce) {
   EXPECT_LT(at_kill, 12) << "the sweep finished before it was killed: the test tested nothing";
 
   // Rerun the same sweep: it waits for the killed sweep's orphans instead of duplicating them.
-  const auto r = run::run_sweep(s, runs, f.out, options(f, 2));
+  const auto r = suite::run_sweep(s, runs, f.out, options(f, 2));
   wait_for_locks(f.out);
   EXPECT_EQ(r.failed, 0);
   EXPECT_EQ(r.complete, 12);
@@ -231,12 +231,12 @@ TEST(Sweep, KillNineMidwayThenRerunCompletesEveryRunExactlyOnce) {
 TEST(Sweep, ConcurrentSweepsOnOneDirectoryShareTheWork) {
   Fixture f = make_fixture("concurrent", 4);
   setenv("FAKE_SLEEP", "0.1", 1);
-  const run::Suite s = run::load_suite(f.suite_path);
-  const auto runs = run::expand_suite(s, true);
+  const suite::Suite s = suite::load_suite(f.suite_path);
+  const auto runs = suite::expand_suite(s, true);
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
-  if (pid == 0) _exit(run::run_sweep(s, runs, f.out, options(f, 2)).failed ? 1 : 0);
-  const auto r = run::run_sweep(s, runs, f.out, options(f, 2));
+  if (pid == 0) _exit(suite::run_sweep(s, runs, f.out, options(f, 2)).failed ? 1 : 0);
+  const auto r = suite::run_sweep(s, runs, f.out, options(f, 2));
   int st = 0;
   ASSERT_EQ(waitpid(pid, &st, 0), pid);
   EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
@@ -252,8 +252,8 @@ TEST(Suite, EveryPaperSuiteExpandsAndValidates) {
   std::map<std::string, std::size_t> sizes;
   for (const auto& e : fs::recursive_directory_iterator(dir)) {
     if (e.path().extension() != ".yaml") continue;
-    const run::Suite s = run::load_suite(e.path().string());
-    const auto runs = run::expand_suite(s, /*validate=*/true);
+    const suite::Suite s = suite::load_suite(e.path().string());
+    const auto runs = suite::expand_suite(s, /*validate=*/true);
     sizes[fs::relative(e.path(), dir).string()] = runs.size();
   }
   EXPECT_EQ(sizes.at("tables.yaml"), 180u);

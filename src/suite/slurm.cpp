@@ -1,4 +1,4 @@
-#include "cavg/run/slurm.hpp"
+#include "cavg/suite/slurm.hpp"
 
 #include <unistd.h>
 
@@ -13,7 +13,7 @@
 
 namespace fs = std::filesystem;
 
-namespace cavg::run {
+namespace cavg::suite {
 
 namespace {
 
@@ -123,4 +123,4 @@ SlurmSubmission submit_slurm(const Suite& suite, const std::vector<RunSpec>& run
   return sub;
 }
 
-}  // namespace cavg::run
+}  // namespace cavg::suite

@@ -22,7 +22,7 @@
 //
 // Override values are YAML scalars (or flow lists such as [220, 270]) passed verbatim as
 // `--set key=value`. Run directories are named scenario__method[__<last key part>-<value>]__s<seed>.
-#include "cavg/run/sweep.hpp"
+#include "cavg/suite/sweep.hpp"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -47,7 +47,7 @@
 
 namespace fs = std::filesystem;
 
-namespace cavg::run {
+namespace cavg::suite {
 
 const char* const kIndexHeader =
     "run,scenario,method,sweep_key,sweep_value,seed,status,wall_s,summary,eval_key,eval_values,"
@@ -654,4 +654,4 @@ SweepResult refresh_index(const Suite& suite, const std::vector<RunSpec>& runs,
   return res;
 }
 
-}  // namespace cavg::run
+}  // namespace cavg::suite

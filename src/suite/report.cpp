@@ -1,5 +1,5 @@
 // Sweep reports: tables (Markdown, CSV), plot data, and the call of tools/plot_report.py.
-#include "cavg/run/report.hpp"
+#include "cavg/suite/report.hpp"
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -20,7 +20,7 @@
 
 namespace fs = std::filesystem;
 
-namespace cavg::run {
+namespace cavg::suite {
 
 namespace {
 
@@ -609,4 +609,4 @@ void write_report(const std::string& sweep_dir, const std::string& out_dir,
                        "python3-matplotlib)");
 }
 
-}  // namespace cavg::run
+}  // namespace cavg::suite

@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "cavg/run/sweep.hpp"
+#include "cavg/suite/sweep.hpp"
 
-namespace cavg::run {
+namespace cavg::suite {
 
 struct SuiteBenchOptions {
   int jobs = 1;            ///< probes run this many at a time, as the projected sweep would
@@ -58,4 +58,4 @@ double project_run(const ProbeResult& p, bool idm, int probe_episodes, int episo
 SuiteBenchResult bench_suite(const Suite& suite, const std::vector<RunSpec>& runs,
                              const SuiteBenchOptions& opt);
 
-}  // namespace cavg::run
+}  // namespace cavg::suite

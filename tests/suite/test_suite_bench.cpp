@@ -1,11 +1,11 @@
 // The suite projection's arithmetic, computed by hand.
 #include <gtest/gtest.h>
 
-#include "cavg/run/suite_bench.hpp"
+#include "cavg/suite/suite_bench.hpp"
 
-using cavg::run::ProbeResult;
-using cavg::run::project_run;
-using cavg::run::project_wall;
+using cavg::suite::ProbeResult;
+using cavg::suite::project_run;
+using cavg::suite::project_wall;
 
 TEST(SuiteBench, WallTimeSchedulesRunsInOrderOnTheFirstFreeWorker) {
   // Workers: [5], [3]; 2 -> second (5); 4 -> first free at 5 (9); 1 -> second (6).

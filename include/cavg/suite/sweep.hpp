@@ -1,6 +1,6 @@
 // Sweeps: a suite file (YAML) expands into runs of methods x scenarios x seeds (x one swept key),
 // which run as child processes of the cavg binary, N at a time, and are recorded in index.csv.
-// The suite format is documented at the top of src/run/sweep.cpp and in experiments/paper/README.md.
+// The suite format is documented at the top of src/suite/sweep.cpp and in experiments/paper/README.md.
 //
 // Robustness contract:
 // - A run is complete when every output file it is expected to produce exists (each is written
@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-namespace cavg::run {
+namespace cavg::suite {
 
 /// One base scenario of a suite.
 struct SuiteScenario {
@@ -142,4 +142,4 @@ extern const char* const kIndexHeader;
 std::string index_csv(const Suite& suite, const std::vector<RunSpec>& runs,
                       const std::vector<RunOutcome>& outcomes);
 
-}  // namespace cavg::run
+}  // namespace cavg::suite

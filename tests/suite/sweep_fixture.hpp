@@ -19,7 +19,7 @@
 
 #include "cavg/common/files.hpp"
 #include "cavg/common/json.hpp"
-#include "cavg/run/sweep.hpp"
+#include "cavg/suite/sweep.hpp"
 
 namespace sweep_test {
 
@@ -106,8 +106,8 @@ inline Fixture make_fixture(const std::string& name, int n_seeds, const std::str
   return f;
 }
 
-inline run::SweepOptions options(const Fixture& f, int jobs) {
-  run::SweepOptions o;
+inline suite::SweepOptions options(const Fixture& f, int jobs) {
+  suite::SweepOptions o;
   o.executable = f.script;
   o.jobs = jobs;
   o.poll_s = 0.005;
@@ -144,7 +144,7 @@ inline std::vector<std::map<std::string, std::string>> read_index(const std::str
   EXPECT_FALSE(lines.empty());
   std::vector<std::map<std::string, std::string>> rows;
   if (lines.empty()) return rows;
-  EXPECT_EQ(lines[0], run::kIndexHeader);
+  EXPECT_EQ(lines[0], suite::kIndexHeader);
   auto split = [](const std::string& s) {
     std::vector<std::string> v;
     std::stringstream ss(s);
@@ -164,9 +164,9 @@ inline std::vector<std::map<std::string, std::string>> read_index(const std::str
 }
 
 // Every run of `runs` is complete: summary parses, no partial files anywhere.
-inline void expect_all_complete(const Fixture& f, const std::vector<run::RunSpec>& runs) {
+inline void expect_all_complete(const Fixture& f, const std::vector<suite::RunSpec>& runs) {
   for (const auto& r : runs) {
-    const std::string p = f.out + "/" + r.name + "/" + run::summary_relpath(r);
+    const std::string p = f.out + "/" + r.name + "/" + suite::summary_relpath(r);
     ASSERT_TRUE(fs::exists(p)) << p;
     std::map<std::string, double> nums;
     std::map<std::string, std::string> strs;

@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "cavg/run/sweep.hpp"
+#include "cavg/suite/sweep.hpp"
 
-namespace cavg::run {
+namespace cavg::suite {
 
 struct SlurmOptions {
   std::string sbatch = "sbatch";        ///< the submission program: a path or a name on PATH
@@ -49,4 +49,4 @@ SlurmSubmission submit_slurm(const Suite& suite, const std::vector<RunSpec>& run
 /// Single-quotes `s` for a POSIX shell.
 std::string shell_quote(const std::string& s);
 
-}  // namespace cavg::run
+}  // namespace cavg::suite

@@ -1,4 +1,4 @@
-#include "cavg/run/suite_bench.hpp"
+#include "cavg/suite/suite_bench.hpp"
 
 #include <sys/wait.h>
 
@@ -15,7 +15,7 @@
 #include "cavg/common/files.hpp"
 #include "cavg/common/process.hpp"
 
-namespace cavg::run {
+namespace cavg::suite {
 
 namespace {
 
@@ -215,4 +215,4 @@ SuiteBenchResult bench_suite(const Suite& suite, const std::vector<RunSpec>& run
   return res;
 }
 
-}  // namespace cavg::run
+}  // namespace cavg::suite

@@ -16,6 +16,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(Threads REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)                # Debian: libcli11-dev (the CLI's flag parser)
 
 # MPI data-parallel training (optional): AUTO enables it when an MPI C library is found.
 set(CAVG_MPI AUTO CACHE STRING "MPI data-parallel training: AUTO (when found), ON (required), OFF")
@@ -109,7 +110,8 @@ target_link_libraries(cavg_sim_traci PUBLIC cavg_common libtraci_imported)
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
 list(REMOVE_ITEM cli_srcs ${PROJECT_SOURCE_DIR}/src/cli/main.cpp)
 add_library(cavg_cli STATIC ${cli_srcs})
-target_link_libraries(cavg_cli PUBLIC cavg_rl cavg_run cavg_suite cavg_sim_traci Threads::Threads)
+target_link_libraries(cavg_cli PUBLIC cavg_rl cavg_run cavg_suite cavg_sim_traci CLI11::CLI11
+                      Threads::Threads)
 add_executable(cavg ${PROJECT_SOURCE_DIR}/src/cli/main.cpp)
 target_link_libraries(cavg PRIVATE cavg_cli)
 

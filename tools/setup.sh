@@ -8,6 +8,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   sumo sumo-tools                 # SUMO 1.15: sumo, netconvert, libsumo (libsumocpp.so + headers)
   libeigen3-dev libyaml-cpp-dev libspdlog-dev libgtest-dev
+  libcli11-dev                    # the command line's flag parser (header-only)
   python3 python3-matplotlib      # plots of `cavg report` (tools/plot_report.py)
   libopenmpi-dev openmpi-bin      # optional MPI data-parallel training (`mpirun -np K cavg train`)
   pybind11-dev python3-dev python3-numpy  # the Python module `cavg` (build/python)

@@ -1,4 +1,9 @@
+// The subcommands' flags, parsed with CLI11. Each flag is declared once, in kFlags (its name, its
+// kind and the Args member it fills); a subcommand lists the names it accepts. The errors keep
+// the CLI's one-line form: "cavg <command>: ..." (a UsageError, exit code 2).
 #include "cli/args.hpp"
+
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <charconv>
@@ -10,6 +15,45 @@ namespace cavg::cli {
 
 namespace {
 
+enum class Kind { kText, kCount, kSwitch, kList };
+
+struct FlagSpec {
+  const char* name;
+  Kind kind;
+  std::string Args::*text = nullptr;
+  int Args::*count = nullptr;
+  bool Args::*on = nullptr;
+  std::vector<std::string> Args::*list = nullptr;
+};
+
+FlagSpec text(const char* n, std::string Args::*m) { return {n, Kind::kText, m}; }
+FlagSpec count(const char* n, int Args::*m) { return {n, Kind::kCount, nullptr, m}; }
+FlagSpec on(const char* n, bool Args::*m) { return {n, Kind::kSwitch, nullptr, nullptr, m}; }
+
+const std::vector<FlagSpec>& flags() {
+  static const std::vector<FlagSpec> kFlags = {
+      text("config", &Args::config),
+      text("out", &Args::out),
+      text("run", &Args::run),
+      text("resume", &Args::resume),
+      text("sweep", &Args::sweep),
+      {"set", Kind::kList, nullptr, nullptr, nullptr, &Args::sets},
+      on("json", &Args::json),
+      on("dry-run", &Args::dry_run),
+      count("jobs", &Args::jobs),
+      count("spacetime-every", &Args::spacetime_every),
+      count("episodes", &Args::episodes),
+      text("only", &Args::only),
+      text("variant", &Args::variant),
+      on("slurm", &Args::slurm),
+      on("wait", &Args::wait),
+      text("slurm-args", &Args::slurm_args),
+      text("suite", &Args::suite),
+      count("reps", &Args::reps),
+  };
+  return kFlags;
+}
+
 int to_int(const std::string& flag, const std::string& v) {
   int out = 0;
   auto res = std::from_chars(v.data(), v.data() + v.size(), out);
@@ -18,55 +62,77 @@ int to_int(const std::string& flag, const std::string& v) {
   return out;
 }
 
+// The flag name of a command-line word: "--out=x" -> "out", "-h" -> "h".
+std::string flag_name(const std::string& word) {
+  std::string f = word.substr(word.find_first_not_of('-'));
+  return f.substr(0, f.find('='));
+}
+
 }  // namespace
 
 Args parse_args(int argc, char** argv, const std::string& command,
                 const std::vector<std::string>& allowed) {
   Args a;
   a.command = command;
-  for (int i = 2; i < argc; ++i) {
-    std::string flag = argv[i];
-    if (flag == "-h" || flag == "--help") {
-      a.help = true;
-      continue;
+  const std::string who = "cavg " + command + ": ";
+  for (const auto& name : allowed)
+    if (std::none_of(flags().begin(), flags().end(),
+                     [&](const FlagSpec& f) { return name == f.name; }))
+      throw RuntimeError(who + "internal: undeclared flag '--" + name + "'");
+
+  CLI::App app("cavg " + command);
+  app.set_help_flag();  // --help is an ordinary switch: each subcommand prints its own usage
+  app.add_flag("-h,--help", a.help);
+  app.allow_extras();   // unknown words are reported below, in the CLI's own words
+  std::vector<std::string> count_text(flags().size());  // checked after parsing
+  for (std::size_t i = 0; i < flags().size(); ++i) {
+    const FlagSpec& f = flags()[i];
+    if (std::find(allowed.begin(), allowed.end(), f.name) == allowed.end()) continue;
+    const std::string opt = std::string("--") + f.name;
+    switch (f.kind) {
+      case Kind::kText:  // given twice: the last one counts
+        app.add_option(opt, a.*(f.text))->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+        break;
+      case Kind::kCount:
+        app.add_option(opt, count_text[i])->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+        break;
+      case Kind::kSwitch: app.add_flag(opt, a.*(f.on))->disable_flag_override(); break;
+      case Kind::kList:
+        app.add_option(opt, a.*(f.list))  // one value per --set
+            ->allow_extra_args(false)
+            ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+        break;
     }
-    if (flag.rfind("--", 0) != 0)
-      throw UsageError("cavg " + command + ": unexpected argument '" + flag + "' (see --help)");
-    flag = flag.substr(2);
-    std::string value;
-    bool has_value = false;
-    if (const auto eq = flag.find('='); eq != std::string::npos && flag.rfind("set", 0) != 0) {
-      value = flag.substr(eq + 1);
-      flag = flag.substr(0, eq);
-      has_value = true;
-    }
-    if (std::find(allowed.begin(), allowed.end(), flag) == allowed.end())
-      throw UsageError("cavg " + command + ": unknown option '--" + flag + "' (see --help)");
-    if (flag == "json" || flag == "dry-run" || flag == "slurm" || flag == "wait") {
-      if (has_value) throw UsageError("cavg " + command + ": --" + flag + " takes no value");
-      (flag == "json" ? a.json : flag == "dry-run" ? a.dry_run : flag == "slurm" ? a.slurm : a.wait) =
-          true;
-      continue;
-    }
-    if (!has_value) {
-      if (i + 1 >= argc) throw UsageError("cavg " + command + ": --" + flag + " needs a value");
-      value = argv[++i];
-    }
-    if (flag == "config") a.config = value;
-    else if (flag == "out") a.out = value;
-    else if (flag == "run") a.run = value;
-    else if (flag == "resume") a.resume = value;
-    else if (flag == "sweep") a.sweep = value;
-    else if (flag == "set") a.sets.push_back(value);
-    else if (flag == "jobs") a.jobs = to_int(flag, value);
-    else if (flag == "spacetime-every") a.spacetime_every = to_int(flag, value);
-    else if (flag == "episodes") a.episodes = to_int(flag, value);
-    else if (flag == "only") a.only = value;
-    else if (flag == "variant") a.variant = value;
-    else if (flag == "slurm-args") a.slurm_args = value;
-    else if (flag == "suite") a.suite = value;
-    else if (flag == "reps") a.reps = to_int(flag, value);
   }
+  try {
+    app.parse(argc - 1, argv + 1);
+  } catch (const CLI::ParseError& e) {
+    // The word CLI11 stopped at: a flag missing its value, or a switch given one.
+    for (int i = 2; i < argc; ++i) {
+      const std::string w = argv[i];
+      if (w.rfind("--", 0) != 0) continue;
+      const std::string name = flag_name(w);
+      const auto it = std::find_if(flags().begin(), flags().end(),
+                                   [&](const FlagSpec& f) { return name == f.name; });
+      if (it == flags().end()) continue;
+      if (it->kind == Kind::kSwitch && w.find('=') != std::string::npos)
+        throw UsageError(who + "--" + name + " takes no value");
+      if (it->kind != Kind::kSwitch && w.find('=') == std::string::npos &&
+          (i + 1 >= argc || std::string(argv[i + 1]).rfind("--", 0) == 0))
+        throw UsageError(who + "--" + name + " needs a value");
+    }
+    throw UsageError(who + e.what());
+  }
+  const std::vector<std::string> extras = app.remaining();
+  if (!extras.empty()) {
+    const std::string& w = extras.front();
+    if (w.rfind("-", 0) == 0)
+      throw UsageError(who + "unknown option '--" + flag_name(w) + "' (see --help)");
+    throw UsageError(who + "unexpected argument '" + w + "' (see --help)");
+  }
+  for (std::size_t i = 0; i < flags().size(); ++i)
+    if (flags()[i].kind == Kind::kCount && !count_text[i].empty())
+      a.*(flags()[i].count) = to_int(flags()[i].name, count_text[i]);
   return a;
 }
 

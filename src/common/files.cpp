@@ -57,14 +57,19 @@ std::string path_join(const std::string& a, const std::string& b) {
 }
 
 std::string find_executable(const std::string& name) {
+  auto ok = [](const std::string& p) {
+    std::error_code ec;
+    return std::filesystem::is_regular_file(p, ec) && access(p.c_str(), X_OK) == 0;
+  };
+  auto absolute = [](const std::string& p) { return std::filesystem::absolute(p).string(); };
   if (name.empty()) return "";
-  if (name.find('/') != std::string::npos) return access(name.c_str(), X_OK) == 0 ? name : "";
+  if (name.find('/') != std::string::npos) return ok(name) ? absolute(name) : "";
   const char* path = std::getenv("PATH");
   if (!path) return "";
   std::stringstream ss(path);
   for (std::string dir; std::getline(ss, dir, ':');) {
     const std::string full = path_join(dir.empty() ? "." : dir, name);
-    if (access(full.c_str(), X_OK) == 0 && !is_directory(full)) return full;
+    if (ok(full)) return absolute(full);
   }
   return "";
 }

@@ -1,13 +1,18 @@
 #include "cavg/common/process.hpp"
 
 #include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <thread>
 
 #include "cavg/common/error.hpp"
 
@@ -66,6 +71,23 @@ pid_t spawn_logged(const std::string& exe, const std::vector<std::string>& args,
   return pid;
 }
 
+int run_inheriting(const std::vector<std::string>& args) {
+  std::vector<std::string> storage = args;
+  std::vector<char*> argv = make_argv(storage);
+  std::fflush(nullptr);
+  const pid_t pid = fork();
+  if (pid < 0) throw RuntimeError(std::string("fork failed: ") + std::strerror(errno));
+  if (pid == 0) {
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  int st = 0;
+  while (waitpid(pid, &st, 0) < 0)
+    if (errno != EINTR) throw RuntimeError(std::string("waitpid failed: ") + std::strerror(errno));
+  if (WIFSIGNALED(st)) return 128 + WTERMSIG(st);
+  return WEXITSTATUS(st);
+}
+
 std::string describe_wait_status(int status) {
   if (WIFSIGNALED(status)) return "killed by signal " + std::to_string(WTERMSIG(status));
   if (WIFEXITED(status) && WEXITSTATUS(status) != 0)
@@ -73,48 +95,79 @@ std::string describe_wait_status(int status) {
   return "";
 }
 
-CapturedRun run_captured(const std::string& exe, const std::vector<std::string>& args) {
+CapturedRun run_captured(const std::string& exe, const std::vector<std::string>& args,
+                         const std::string& workdir, double timeout_s) {
+  using Clock = std::chrono::steady_clock;
   CapturedRun r;
   int fds[2];
-  if (pipe2(fds, O_CLOEXEC) != 0) {
-    r.why = std::string("pipe failed: ") + std::strerror(errno);
-    return r;
-  }
+  if (pipe2(fds, O_CLOEXEC) != 0)
+    throw RuntimeError(std::string("pipe failed: ") + std::strerror(errno));
   std::vector<std::string> storage{exe};
   storage.insert(storage.end(), args.begin(), args.end());
   std::vector<char*> argv = make_argv(storage);
   std::fflush(nullptr);
   const pid_t pid = fork();
   if (pid < 0) {
-    r.why = std::string("fork failed: ") + std::strerror(errno);
     close(fds[0]);
     close(fds[1]);
-    return r;
+    throw RuntimeError(std::string("fork failed: ") + std::strerror(errno));
   }
   if (pid == 0) {
+    // Child: only async-signal-safe calls until exec.
     const int null_fd = open("/dev/null", O_RDONLY);
     if (null_fd >= 0) dup2(null_fd, 0);
     dup2(fds[1], 1);
     dup2(fds[1], 2);
+    if (!workdir.empty() && chdir(workdir.c_str()) != 0) _exit(126);
     execvp(argv[0], argv.data());
-    const char msg[] = "exec failed\n";
-    ssize_t ignored = write(2, msg, sizeof msg - 1);
-    (void)ignored;
     _exit(127);
   }
   close(fds[1]);
+  const bool limited = timeout_s > 0.0;
+  const auto deadline =
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                         std::chrono::duration<double>(limited ? timeout_s : 0.0));
+  auto ms_left = [&]() -> long long {
+    if (!limited) return 1000;
+    return std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
+  };
   char buf[4096];
   for (;;) {
+    const long long left = ms_left();
+    if (left <= 0) {
+      r.timed_out = true;
+      break;
+    }
+    pollfd pfd{fds[0], POLLIN, 0};
+    const int pr = poll(&pfd, 1, static_cast<int>(std::min<long long>(left, 1000)));
+    if (pr <= 0) continue;  // timeout of this poll, or EINTR
     const ssize_t n = read(fds[0], buf, sizeof buf);
     if (n > 0) r.output.append(buf, static_cast<std::size_t>(n));
-    else if (n == 0 || errno != EINTR) break;
+    else if (n == 0 || errno != EINTR) break;  // the child closed its output (normally: exited)
   }
   close(fds[0]);
-  while (waitpid(pid, &r.status, 0) < 0 && errno == EINTR) {
+  // The output ended; the child should be exiting, but it may hold on: wait until the deadline.
+  while (!r.timed_out) {
+    const pid_t w = waitpid(pid, &r.status, limited ? WNOHANG : 0);
+    if (w == pid) break;
+    if (w < 0 && errno != EINTR) break;
+    if (limited && ms_left() <= 0) r.timed_out = true;
+    else if (limited) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  if (r.timed_out) {
+    kill(pid, SIGKILL);
+    while (waitpid(pid, &r.status, 0) < 0 && errno == EINTR) {
+    }
+    char t[64];
+    std::snprintf(t, sizeof t, "timed out after %g s", timeout_s);
+    r.why = t;
+    return r;
   }
   r.why = describe_wait_status(r.status);
-  if (WIFEXITED(r.status) && WEXITSTATUS(r.status) == 127 && r.output.find("exec failed") != std::string::npos)
+  if (WIFEXITED(r.status) && WEXITSTATUS(r.status) == 127 && r.output.empty()) {
+    r.not_started = true;
     r.why = "cannot run " + exe;
+  }
   r.ok = r.why.empty();
   return r;
 }

@@ -17,6 +17,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/json.hpp"
+#include "cavg/common/process.hpp"
 
 namespace fs = std::filesystem;
 
@@ -155,25 +156,6 @@ std::string md_rule(std::size_t n) {
 
 std::string spacetime_path(const RunEntry& r) {
   return path_join(r.dir, r.method == "idm" ? "spacetime.csv" : "eval/spacetime.csv");
-}
-
-// Runs argv (argv[0] = program path), inheriting stdout/stderr. Returns the exit status.
-int run_program(const std::vector<std::string>& args) {
-  std::vector<std::string> copy = args;
-  std::vector<char*> argv;
-  for (auto& a : copy) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  std::fflush(nullptr);
-  const pid_t pid = fork();
-  if (pid < 0) throw RuntimeError(std::string("fork failed: ") + std::strerror(errno));
-  if (pid == 0) {
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  int st = 0;
-  if (waitpid(pid, &st, 0) < 0) throw RuntimeError("waitpid failed");
-  if (WIFSIGNALED(st)) return 128 + WTERMSIG(st);
-  return WEXITSTATUS(st);
 }
 
 std::string exe_dir() {
@@ -602,7 +584,7 @@ void write_report(const std::string& sweep_dir, const std::string& out_dir,
   }
   if (!path_exists(script))
     throw InputError("cavg report: plot script not found: " + script + " (set CAVG_PLOT_SCRIPT)");
-  const int rc = run_program({python, script, "--data", data, "--out", out_dir});
+  const int rc = run_inheriting({python, script, "--data", data, "--out", out_dir});
   if (rc != 0)
     throw RuntimeError("cavg report: " + script + " failed with exit code " + std::to_string(rc) +
                        " (an empty or blank plot, or matplotlib missing: apt-get install "

@@ -17,7 +17,8 @@ std::string read_text_file(const std::string& path);
 void write_file_atomic(const std::string& path, const std::string& content);
 /// Joins two path components with one '/'.
 std::string path_join(const std::string& a, const std::string& b);
-/// Looks `name` up on PATH (or checks it directly when it contains '/'); "" if not executable.
+/// The absolute path of the executable `name`, looked up on PATH (or checked directly when it
+/// contains '/'); "" if it is not an executable regular file.
 std::string find_executable(const std::string& name);
 
 /// An output stream whose file appears under its final name only after commit(). If the object is

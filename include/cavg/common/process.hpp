@@ -19,19 +19,30 @@ std::string own_executable();
 pid_t spawn_logged(const std::string& exe, const std::vector<std::string>& args,
                    const std::string& log_path, int keep_fd = -1);
 
+/// Runs `argv` (argv[0] a path) to completion with our stdin, stdout and stderr. Returns its exit
+/// code, or 128 + the signal that killed it. RuntimeError if fork fails.
+int run_inheriting(const std::vector<std::string>& argv);
+
 /// How a child ended: "" for exit 0, else "exit N" or "killed by signal N".
 std::string describe_wait_status(int status);
 
 /// The result of run_captured().
 struct CapturedRun {
-  int status = 0;      ///< waitpid status
-  bool ok = false;     ///< exited with 0
-  std::string output;  ///< stdout and stderr, interleaved as written
-  std::string why;     ///< "" when ok; else describe_wait_status() or the start failure
+  int status = 0;          ///< waitpid status
+  bool ok = false;         ///< exited with 0
+  bool timed_out = false;  ///< still running at the timeout, then killed
+  bool not_started = false;  ///< exec failed (exit status 127 and no output of the program)
+  std::string output;      ///< stdout and stderr, interleaved as written
+  std::string why;         ///< "" when ok; else describe_wait_status(), "timed out after N s" or
+                           ///< "cannot run EXE"
 };
 
 /// Runs `exe args...` to completion, capturing stdout+stderr (stdin from /dev/null). `exe` is a
-/// path or a name looked up on PATH. Never throws for the child's failure; `why` says it.
-CapturedRun run_captured(const std::string& exe, const std::vector<std::string>& args);
+/// path or a name looked up on PATH. The child runs in `workdir` ("" = ours); with `timeout_s`
+/// > 0 it is killed (SIGKILL) once that many seconds have passed, including a child that closed
+/// its output but hangs. Never throws for the child's failure; `why` says it. RuntimeError if
+/// the pipe or fork fails.
+CapturedRun run_captured(const std::string& exe, const std::vector<std::string>& args,
+                         const std::string& workdir = "", double timeout_s = 0.0);
 
 }  // namespace cavg

@@ -74,9 +74,10 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name,
     std::printf(
         "training (marl_cavg, %s): %.0f env steps/s incl. updates; per env step: simulation "
         "%.1f us, env %.1f us, inference %.1f us, update %.1f us, reset %.1f us, other %.1f us; "
-        "largest: %s\n",
+        "largest: %s; update GEMM %.1f GFLOP/s = %.3f of a plain GEMM (%.1f GFLOP/s)\n",
         name.c_str(), r.env_steps_per_s, r.sumo_s * per, r.env_s * per, r.inference_s * per,
-        r.update_s * per, r.reset_s * per, other_s * per, largest);
+        r.update_s * per, r.reset_s * per, other_s * per, largest, r.update_gflops,
+        r.update_gemm_ratio, r.gemm_gflops);
   return JsonObject()
       .set("scenario", name)
       .set("updates", r.updates)
@@ -89,7 +90,9 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name,
       .set("env_us_per_step", r.env_s * per)
       .set("reset_us_per_step", r.reset_s * per)
       .set("other_us_per_step", other_s * per)
-      .set("largest", largest);
+      .set("largest", largest)
+      .set("update_gflops", r.update_gflops)
+      .set("update_gemm_ratio", r.update_gemm_ratio);
 }
 
 // --only train-mpi: the training benchmark on every rank of this process group.

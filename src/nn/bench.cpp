@@ -46,7 +46,43 @@ void make_graph(int n, int kk, int frame, std::mt19937_64& rng, MatI& idx, Mat& 
   }
 }
 
+// Runs `fn` for at least `secs` and returns (iterations, seconds).
+template <typename Fn>
+std::pair<int, double> timed(double secs, const Fn& fn) {
+  int iters = 0;
+  const Clock::time_point t0 = Clock::now();
+  do {
+    fn();
+    ++iters;
+  } while (seconds_since(t0) < secs);
+  return {iters, seconds_since(t0)};
+}
+
 }  // namespace
+
+double plain_gemm_gflops(int m, int k, int n, double seconds, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  Mat a(m, k), b(k, n), c(m, n);
+  fill_uniform(a, 1.0f, rng);
+  fill_uniform(b, 1.0f, rng);
+  auto gemm = [&](bool panels) {
+    if (panels) {
+      for (int r0 = 0; r0 < m; r0 += 128) {
+        const int rows = std::min(128, m - r0);
+        c.middleRows(r0, rows).noalias() = a.middleRows(r0, rows) * b;
+      }
+    } else {
+      c.noalias() = a * b;
+    }
+    b(0, 0) += 1e-7f * c(0, 0);  // keep the product live
+  };
+  gemm(false);
+  gemm(true);
+  const double flops = 2.0 * m * n * k;
+  const auto [wi, ws] = timed(0.5 * seconds, [&]() { gemm(false); });
+  const auto [pi, ps] = timed(0.5 * seconds, [&]() { gemm(true); });
+  return std::max(flops * wi / ws, flops * pi / ps) * 1e-9;
+}
 
 BenchResult bench_actor_critic(const BenchSettings& s) {
   std::mt19937_64 rng(s.seed);

@@ -271,8 +271,8 @@ MultiHeadAttention::MultiHeadAttention(ParamStore& store, const std::string& nam
       heads_(heads),
       head_dim_(heads > 0 ? model_dim / heads : 0),
       out_dim_(out_dim) {
-  if (heads < 1 || model_dim < 1 || model_dim % heads != 0) {
-    throw std::invalid_argument("MultiHeadAttention: need heads >= 1 dividing model_dim (heads=" +
+  if (heads < 1 || heads > 64 || model_dim < 1 || model_dim % heads != 0) {
+    throw std::invalid_argument("MultiHeadAttention: need 1 <= heads <= 64 dividing model_dim (heads=" +
                                 std::to_string(heads) + ", model_dim=" +
                                 std::to_string(model_dim) + ")");
   }
@@ -285,15 +285,40 @@ MultiHeadAttention::MultiHeadAttention(ParamStore& store, const std::string& nam
 
 namespace {
 
-// Row loops of the attention, templated on the head width so that the per-head inner loops have
-// a compile-time trip count and vectorise (HD = 0: run-time width hd_dyn).
-template <int HD>
-void attention_rows_forward(Eigen::Index hd_dyn, Eigen::Index nh, const RowMatI& idx,
+// The attention works internally in a head-interleaved column order: within each of the Q, K
+// and V blocks (and in O = concat_heads(...)), working column t * heads + h holds the parameter
+// column h * head_dim + t (head h, component t). The per-slot loops then run over all heads at
+// once with a contiguous, vectorisable inner loop over the heads (a dot product per head becomes
+// an element-wise multiply-add across heads), instead of head_dim-long horizontal reductions.
+// Each head still sums its components t in ascending order and its slots in ascending order, so
+// the arithmetic of every score, weight and output is that of the head-major formulation.
+// The parameters keep their head-major layout; the forward builds interleaved copies of Wqkv and
+// Wo (a few KB) and the backward scatters the gradients back.
+
+// Largest head count with stack accumulators (the config allows at most 64 heads).
+constexpr Eigen::Index kMaxHeads = 64;
+
+// Row loops of the attention, templated on the head count so that every operation across the
+// heads is one fixed-size Eigen array expression (one AVX register at 8 heads; NH = 0: run-time
+// count nh_dyn). Accumulators live in stack buffers of kMaxHeads floats.
+template <int NH>
+struct HeadVec {
+  using Arr = Eigen::Array<float, NH == 0 ? Eigen::Dynamic : NH, 1>;
+  using Map = Eigen::Map<Arr>;
+  using CMap = Eigen::Map<const Arr>;
+};
+
+template <int NH>
+void attention_rows_forward(Eigen::Index nh_dyn, Eigen::Index hd, const RowMatI& idx,
                             const Eigen::VectorXf& present, const RowMat& qkv, RowMat& phi_m,
-                            RowMat& o_m, float* mx, float* sum) {
-  const Eigen::Index hd = HD > 0 ? HD : hd_dyn;
+                            RowMat& o_m) {
+  using Map = typename HeadVec<NH>::Map;
+  using CMap = typename HeadVec<NH>::CMap;
+  const Eigen::Index nh = NH > 0 ? NH : nh_dyn;
   const Eigen::Index a = nh * hd, row = 3 * a, kk = idx.cols(), n = idx.rows();
   const float scale = 1.0f / std::sqrt(static_cast<float>(hd));
+  alignas(64) float s_buf[kMaxHeads], mx_buf[kMaxHeads], sum_buf[kMaxHeads];
+  Map s(s_buf, nh), mx(mx_buf, nh), sum(sum_buf, nh);
   for (Eigen::Index i = 0; i < n; ++i) {
     if (present(i) == 0.0f) continue;
     const int* slots = idx.data() + i * kk;
@@ -303,62 +328,52 @@ void attention_rows_forward(Eigen::Index hd_dyn, Eigen::Index nh, const RowMatI&
       const int j = slots[k];
       if (j < 0) continue;
       const float* kj = qkv.data() + j * row + a;
-      for (Eigen::Index hh = 0; hh < nh; ++hh) {
-        float s = 0.0f;
-        for (Eigen::Index t = 0; t < hd; ++t) s += qi[hh * hd + t] * kj[hh * hd + t];
-        phi[k * nh + hh] = s * scale;
-      }
+      s.setZero();
+      for (Eigen::Index t = 0; t < hd; ++t) s += CMap(qi + t * nh, nh) * CMap(kj + t * nh, nh);
+      Map(phi + k * nh, nh) = s * scale;
     }
-    // Softmax over the valid slots of each head, slots outer and heads inner (phi's heads are
-    // contiguous per slot, so the max, sum and scaling loops run over contiguous memory; each
-    // head still sums its slots in ascending order).
-    for (Eigen::Index hh = 0; hh < nh; ++hh) {
-      mx[hh] = -std::numeric_limits<float>::infinity();
-      sum[hh] = 0.0f;
+    // Softmax over the valid slots of each head (each head sums its slots in ascending order).
+    mx.setConstant(-std::numeric_limits<float>::infinity());
+    sum.setZero();
+    for (Eigen::Index k = 0; k < kk; ++k) {
+      if (slots[k] < 0) continue;
+      mx = mx.max(CMap(phi + k * nh, nh));
     }
     for (Eigen::Index k = 0; k < kk; ++k) {
       if (slots[k] < 0) continue;
-      const float* pk = phi + k * nh;
-      for (Eigen::Index hh = 0; hh < nh; ++hh) mx[hh] = std::max(mx[hh], pk[hh]);
+      Map pk(phi + k * nh, nh);
+      for (Eigen::Index hh = 0; hh < nh; ++hh) pk[hh] = std::exp(pk[hh] - mx[hh]);
+      sum += pk;
     }
+    sum = sum.inverse();
     for (Eigen::Index k = 0; k < kk; ++k) {
       if (slots[k] < 0) continue;
-      float* pk = phi + k * nh;
-      for (Eigen::Index hh = 0; hh < nh; ++hh) {
-        const float e = std::exp(pk[hh] - mx[hh]);
-        pk[hh] = e;
-        sum[hh] += e;
-      }
-    }
-    for (Eigen::Index hh = 0; hh < nh; ++hh) sum[hh] = 1.0f / sum[hh];
-    for (Eigen::Index k = 0; k < kk; ++k) {
-      if (slots[k] < 0) continue;
-      float* pk = phi + k * nh;
-      for (Eigen::Index hh = 0; hh < nh; ++hh) pk[hh] *= sum[hh];
+      Map(phi + k * nh, nh) *= sum;
     }
     float* oi = o_m.data() + i * a;
     for (Eigen::Index k = 0; k < kk; ++k) {
       const int j = slots[k];
       if (j < 0) continue;
       const float* vj = qkv.data() + j * row + 2 * a;
-      for (Eigen::Index hh = 0; hh < nh; ++hh) {
-        const float p = phi[k * nh + hh];
-        for (Eigen::Index t = 0; t < hd; ++t) oi[hh * hd + t] += p * vj[hh * hd + t];
-      }
+      const CMap pk(phi + k * nh, nh);
+      for (Eigen::Index t = 0; t < hd; ++t) Map(oi + t * nh, nh) += pk * CMap(vj + t * nh, nh);
     }
   }
 }
 
-// Backward of attention_rows_forward: from dO (N x a) to dQKV (N x 3a, zeroed by the caller).
-// `ds` is scratch of kk * nh floats, `c` of nh floats.
-template <int HD>
-void attention_rows_backward(Eigen::Index hd_dyn, Eigen::Index nh, const RowMatI& idx,
+// Backward of attention_rows_forward: from dO (N x a) to dQKV (N x 3a, zeroed by the caller),
+// both interleaved. `ds` is scratch of kk * nh floats.
+template <int NH>
+void attention_rows_backward(Eigen::Index nh_dyn, Eigen::Index hd, const RowMatI& idx,
                              const Eigen::VectorXf& present, const RowMat& qkv,
-                             const RowMat& phi_m, const RowMat& do_m, RowMat& dqkv, float* ds,
-                             float* c) {
-  const Eigen::Index hd = HD > 0 ? HD : hd_dyn;
+                             const RowMat& phi_m, const RowMat& do_m, RowMat& dqkv, float* ds) {
+  using Map = typename HeadVec<NH>::Map;
+  using CMap = typename HeadVec<NH>::CMap;
+  const Eigen::Index nh = NH > 0 ? NH : nh_dyn;
   const Eigen::Index a = nh * hd, row = 3 * a, kk = idx.cols(), n = idx.rows();
   const float scale = 1.0f / std::sqrt(static_cast<float>(hd));
+  alignas(64) float s_buf[kMaxHeads], c_buf[kMaxHeads];
+  Map s(s_buf, nh), c(c_buf, nh);
   for (Eigen::Index i = 0; i < n; ++i) {
     if (present(i) == 0.0f) continue;
     const int* slots = idx.data() + i * kk;
@@ -372,42 +387,35 @@ void attention_rows_backward(Eigen::Index hd_dyn, Eigen::Index nh, const RowMatI
       if (j < 0) continue;
       const float* vj = qkv.data() + j * row + 2 * a;
       float* dvj = dqkv.data() + j * row + 2 * a;
-      for (Eigen::Index hh = 0; hh < nh; ++hh) {
-        float s = 0.0f;
-        const float p = phi[k * nh + hh];
-        for (Eigen::Index t = 0; t < hd; ++t) {
-          s += doi[hh * hd + t] * vj[hh * hd + t];
-          dvj[hh * hd + t] += p * doi[hh * hd + t];
-        }
-        ds[k * nh + hh] = s;
+      const CMap pk(phi + k * nh, nh);
+      s.setZero();
+      for (Eigen::Index t = 0; t < hd; ++t) {
+        const CMap dt(doi + t * nh, nh);
+        s += dt * CMap(vj + t * nh, nh);
+        Map(dvj + t * nh, nh) += pk * dt;
       }
+      Map(ds + k * nh, nh) = s;
     }
-    // Softmax backward: d(score) = phi (d(phi) - sum phi d(phi)), times the 1/sqrt(d) scale
-    // (slots outer, heads inner, as in the forward; each head sums its slots in order).
-    for (Eigen::Index hh = 0; hh < nh; ++hh) c[hh] = 0.0f;
+    // Softmax backward: d(score) = phi (d(phi) - sum phi d(phi)), times the 1/sqrt(d) scale.
+    c.setZero();
     for (Eigen::Index k = 0; k < kk; ++k) {
       if (slots[k] < 0) continue;
-      const float* pk = phi + k * nh;
-      const float* dk = ds + k * nh;
-      for (Eigen::Index hh = 0; hh < nh; ++hh) c[hh] += pk[hh] * dk[hh];
+      c += CMap(phi + k * nh, nh) * CMap(ds + k * nh, nh);
     }
     for (Eigen::Index k = 0; k < kk; ++k) {
       if (slots[k] < 0) continue;
-      const float* pk = phi + k * nh;
-      float* dk = ds + k * nh;
-      for (Eigen::Index hh = 0; hh < nh; ++hh) dk[hh] = scale * pk[hh] * (dk[hh] - c[hh]);
+      Map dk(ds + k * nh, nh);
+      dk = scale * CMap(phi + k * nh, nh) * (dk - c);
     }
     for (Eigen::Index k = 0; k < kk; ++k) {
       const int j = slots[k];
       if (j < 0) continue;
       const float* kj = qkv.data() + j * row + a;
       float* dkj = dqkv.data() + j * row + a;
-      for (Eigen::Index hh = 0; hh < nh; ++hh) {
-        const float g = ds[k * nh + hh];
-        for (Eigen::Index t = 0; t < hd; ++t) {
-          dqi[hh * hd + t] += g * kj[hh * hd + t];
-          dkj[hh * hd + t] += g * qi[hh * hd + t];
-        }
+      const CMap g(ds + k * nh, nh);
+      for (Eigen::Index t = 0; t < hd; ++t) {
+        Map(dqi + t * nh, nh) += g * CMap(kj + t * nh, nh);
+        Map(dkj + t * nh, nh) += g * CMap(qi + t * nh, nh);
       }
     }
   }
@@ -423,29 +431,39 @@ void MultiHeadAttention::bind_params(ParamStore& store) {
 
 const Mat& MultiHeadAttention::forward(const Eigen::Ref<const Mat>& h,
                                        const Eigen::Ref<const MatI>& nbr_idx) {
-  const Eigen::Index n = h.rows(), kk = nbr_idx.cols();
+  const Eigen::Index n = h.rows();
   const Eigen::Index a = model_dim_, nh = heads_, hd = head_dim_;
   if (h.cols() != in_dim_ || nbr_idx.rows() != n) {
     throw std::invalid_argument("MultiHeadAttention::forward: shape mismatch");
   }
   resolve_slots(nbr_idx, idx_, present_, "MultiHeadAttention::forward");
+  // Interleaved copies of the weights (see the comment above the row loops).
+  wqkv_il_.resize(in_dim_, 3 * a);
+  wo_il_.resize(a, out_dim_);
+  for (Eigen::Index hh = 0; hh < nh; ++hh) {
+    for (Eigen::Index t = 0; t < hd; ++t) {
+      const Eigen::Index c = t * nh + hh, p = hh * hd + t;
+      for (Eigen::Index blk = 0; blk < 3; ++blk) {
+        wqkv_il_.col(blk * a + c) = wqkv_->value.col(blk * a + p);
+      }
+      wo_il_.row(c) = wo_->value.row(p);
+    }
+  }
   h_ = h;
   qkv_.resize(n, 3 * a);
-  gemm_rows(qkv_, h_, wqkv_->value, false);
-  phi_.setZero(n, kk * nh);
+  gemm_rows(qkv_, h_, wqkv_il_, false);
+  phi_.setZero(n, idx_.cols() * nh);
   o_.setZero(n, a);
-  softmax_scratch_.resize(2 * nh);  // per-row max, then sum, of each head
-  float* mx = softmax_scratch_.data();
-  float* sum = softmax_scratch_.data() + nh;
-  switch (hd) {
-    case 4: attention_rows_forward<4>(hd, nh, idx_, present_, qkv_, phi_, o_, mx, sum); break;
-    case 8: attention_rows_forward<8>(hd, nh, idx_, present_, qkv_, phi_, o_, mx, sum); break;
-    case 16: attention_rows_forward<16>(hd, nh, idx_, present_, qkv_, phi_, o_, mx, sum); break;
-    case 32: attention_rows_forward<32>(hd, nh, idx_, present_, qkv_, phi_, o_, mx, sum); break;
-    default: attention_rows_forward<0>(hd, nh, idx_, present_, qkv_, phi_, o_, mx, sum); break;
+  switch (nh) {
+    case 1: attention_rows_forward<1>(nh, hd, idx_, present_, qkv_, phi_, o_); break;
+    case 2: attention_rows_forward<2>(nh, hd, idx_, present_, qkv_, phi_, o_); break;
+    case 4: attention_rows_forward<4>(nh, hd, idx_, present_, qkv_, phi_, o_); break;
+    case 8: attention_rows_forward<8>(nh, hd, idx_, present_, qkv_, phi_, o_); break;
+    case 16: attention_rows_forward<16>(nh, hd, idx_, present_, qkv_, phi_, o_); break;
+    default: attention_rows_forward<0>(nh, hd, idx_, present_, qkv_, phi_, o_); break;
   }
   out_.resize(n, out_dim_);
-  gemm_rows_bias(out_, o_, wo_->value, bo_->value);
+  gemm_rows_bias(out_, o_, wo_il_, bo_->value);
   zero_absent_rows(out_, present_);
   return out_;
 }
@@ -456,25 +474,37 @@ const Mat& MultiHeadAttention::backward(const Eigen::Ref<const Mat>& dy, bool ne
   eigen_assert(dy.rows() == n && dy.cols() == out_dim_);
   dy_ = dy;
   zero_absent_rows(dy_, present_);
-  gemm_at_b_acc(wo_->grad, o_, dy_);
+  // Gradients in the interleaved order, from zero, then scattered onto the parameters' gradients.
+  gwo_il_.setZero(a, out_dim_);
+  gemm_at_b_acc(gwo_il_, o_, dy_);
   bo_->grad += dy_.colwise().sum();
   do_.resize(n, a);
-  gemm_rows(do_, dy_, wo_->value.transpose(), false);
+  gemm_rows(do_, dy_, wo_il_.transpose(), false);
   dqkv_.setZero(n, 3 * a);
-  ds_.resize(kk * nh + nh);
+  ds_.resize(kk * nh);
   float* ds = ds_.data();
-  float* c = ds_.data() + kk * nh;
-  switch (hd) {
-    case 4: attention_rows_backward<4>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds, c); break;
-    case 8: attention_rows_backward<8>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds, c); break;
-    case 16: attention_rows_backward<16>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds, c); break;
-    case 32: attention_rows_backward<32>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds, c); break;
-    default: attention_rows_backward<0>(hd, nh, idx_, present_, qkv_, phi_, do_, dqkv_, ds, c); break;
+  switch (nh) {
+    case 1: attention_rows_backward<1>(nh, hd, idx_, present_, qkv_, phi_, do_, dqkv_, ds); break;
+    case 2: attention_rows_backward<2>(nh, hd, idx_, present_, qkv_, phi_, do_, dqkv_, ds); break;
+    case 4: attention_rows_backward<4>(nh, hd, idx_, present_, qkv_, phi_, do_, dqkv_, ds); break;
+    case 8: attention_rows_backward<8>(nh, hd, idx_, present_, qkv_, phi_, do_, dqkv_, ds); break;
+    case 16: attention_rows_backward<16>(nh, hd, idx_, present_, qkv_, phi_, do_, dqkv_, ds); break;
+    default: attention_rows_backward<0>(nh, hd, idx_, present_, qkv_, phi_, do_, dqkv_, ds); break;
   }
-  gemm_at_b_acc(wqkv_->grad, h_, dqkv_);
+  gwqkv_il_.setZero(in_dim_, 3 * a);
+  gemm_at_b_acc(gwqkv_il_, h_, dqkv_);
+  for (Eigen::Index hh = 0; hh < nh; ++hh) {
+    for (Eigen::Index t = 0; t < hd; ++t) {
+      const Eigen::Index c = t * nh + hh, p = hh * hd + t;
+      for (Eigen::Index blk = 0; blk < 3; ++blk) {
+        wqkv_->grad.col(blk * a + p) += gwqkv_il_.col(blk * a + c);
+      }
+      wo_->grad.row(p) += gwo_il_.row(c);
+    }
+  }
   if (need_dh) {
     dh_.resize(n, in_dim_);
-    gemm_rows(dh_, dqkv_, wqkv_->value.transpose(), false);
+    gemm_rows(dh_, dqkv_, wqkv_il_.transpose(), false);
   } else {
     dh_.resize(0, in_dim_);
   }

@@ -220,6 +220,15 @@ void MlpTrunk::bind_params(ParamStore& store) {
   for (Linear& l : lin_) l.bind_params(store);
 }
 
+double MlpTrunk::gemm_flops_per_sample(bool need_dx) const {
+  double f = 0.0;
+  for (std::size_t l = 0; l < lin_.size(); ++l) {
+    const double kn = 2.0 * lin_[l].in_dim() * lin_[l].out_dim();
+    f += kn * ((l > 0 || need_dx) ? 3.0 : 2.0);
+  }
+  return f;
+}
+
 std::string MlpTrunk::architecture() const {
   return "mlp_trunk(in=" + std::to_string(settings_.in_dim) + ",hidden=" +
          std::to_string(settings_.hidden) + ",layers=" + std::to_string(settings_.layers) +

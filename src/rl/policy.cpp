@@ -163,6 +163,12 @@ class CavgPolicy final : public MultiAgentBase {
     vhead_ = std::make_unique<nn::ValueHead>(store_, "critic.v", critic_->out_dim(), rng);
     make_frame_copies(cfg, ts, ts, actor_frame_, critic_frame_);
   }
+  double gemm_flops(const FrameBatch& b) const override {
+    double rows = 0.0;
+    for (Eigen::Index i = 0; i < b.nbr_idx.rows(); ++i) rows += b.nbr_idx(i, 0) >= 0 ? 1.0 : 0.0;
+    const double heads = 2.0 * 3.0 * (actor_->out_dim() + critic_->out_dim());
+    return rows * (actor_->gemm_flops_per_sample() + critic_->gemm_flops_per_sample() + heads);
+  }
   std::string architecture() const override {
     // The CAVG parameters do not depend on the number of agents, neighbour slots or action
     // bounds, so a policy evaluates on other penetrations and scenarios with the same features.
@@ -226,6 +232,11 @@ class MappoPolicy final : public MultiAgentBase {
     vhead_ = std::make_unique<nn::ValueHead>(store_, "critic.v", critic_->out_dim(), rng);
     make_frame_copies(cfg, as, cs, actor_frame_, critic_frame_);
   }
+  double gemm_flops(const FrameBatch& b) const override {
+    const double rows = b.alive.sum();
+    const double heads = 2.0 * 3.0 * (actor_->out_dim() + critic_->out_dim());
+    return rows * (actor_->gemm_flops_per_sample() + critic_->gemm_flops_per_sample() + heads);
+  }
   std::string architecture() const override {
     return dims_string("mappo", dims_) + "|actor:" + actor_->architecture() +
            "|critic:" + critic_->architecture();
@@ -288,6 +299,13 @@ class CentralPolicy final : public ActorCritic {
   }
   nn::ParamStore& params() override { return store_; }
   float log_std_mean() const override { return pi_->log_std().mean(); }
+  double gemm_flops(const FrameBatch& b) const override {
+    const int a = dims_.max_agents;
+    double frames = 0.0;
+    for (int f = 0; f < b.frames; ++f) frames += b.alive.middleRows(f * a, a).maxCoeff() > 0.5f;
+    const double heads = 2.0 * 3.0 * (actor_->out_dim() * a + critic_->out_dim());
+    return frames * (actor_->gemm_flops_per_sample() + critic_->gemm_flops_per_sample() + heads);
+  }
   std::string architecture() const override {
     return dims_string("ppo_central", dims_) + "|actor:" + actor_->architecture() +
            "|critic:" + critic_->architecture();

@@ -147,6 +147,7 @@ void PpoLearner::minibatch_step(int update_index, PpoStats& stats) {
     policy_.evaluate(batch_, eval_);
     loss = ppo_loss(eval_.log_prob, old_lp_, adv_, eval_.value, ret_, eval_.entropy, mask_,
                     settings_, d_lp_, d_v_, d_ent_);
+    stats.gemm_flops += policy_.gemm_flops(batch_);
   }
   if (reducer_) {
     // Every worker backpropagates its own minibatch, then all average the gradients and the loss

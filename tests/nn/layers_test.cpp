@@ -230,6 +230,48 @@ TEST(MultiHeadAttention, GradientsMatchFiniteDifferencesWithMasks) {
   }
 }
 
+// The layer runs its per-slot loops in a head-interleaved layout with a separate code path per
+// head count (1, 2, 4, 8, 16 and any other); every path must match the head-major reference and
+// finite differences, the training default (8 heads of width 8) included.
+TEST(MultiHeadAttention, EveryHeadCountPathMatchesReference) {
+  for (int heads : {1, 2, 3, 4, 6, 8, 16}) {
+    for (int head_dim : {1, 3, 8}) {
+      std::mt19937_64 rng(100 + 7 * heads + head_dim);
+      ParamStore store;
+      const int a = heads * head_dim;
+      MultiHeadAttention att(store, "a", 5, a, heads, 4, rng);
+      fill_uniform(store.get("a.o.b").value, 0.5f, rng);
+      const test::GraphBatch g = make_graph(13, 6, {2, 9}, rng);
+      const Mat h = random_mat(13, 5, 1.5f, rng);
+      const Mat& out = att.forward(h, g.idx);
+      const Mat ref = attention_reference(h, g.idx, store, heads);
+      EXPECT_LE((out - ref).cwiseAbs().maxCoeff(), 2e-5f) << heads << " heads of " << head_dim;
+    }
+  }
+}
+
+TEST(MultiHeadAttention, InterleavedPathGradientsMatchFiniteDifferences) {
+  for (int heads : {3, 4, 8}) {
+    std::mt19937_64 rng(40 + heads);
+    ParamStore store;
+    const int head_dim = heads == 8 ? 8 : 2;
+    MultiHeadAttention att(store, "a", 4, heads * head_dim, heads, 3, rng);
+    const test::GraphBatch g = make_graph(10, 5, {3}, rng);
+    Mat h = random_mat(10, 4, 1.0f, rng);
+    const Mat r = random_mat(10, 3, 1.0f, rng);
+    auto loss = [&]() { return weighted_sum(att.forward(h, g.idx), r); };
+    expect_param_grads(store, loss, [&]() {
+      store.zero_grad();
+      att.forward(h, g.idx);
+      att.backward(r);
+    });
+    att.forward(h, g.idx);
+    const Mat dh = att.backward(r);
+    expect_input_grad(h, dh, loss);
+    EXPECT_TRUE(dh.row(3).isZero(0.0f));
+  }
+}
+
 TEST(MultiHeadAttention, AbsentRowsDoNotLeak) {
   std::mt19937_64 rng(12);
   ParamStore store;
@@ -248,6 +290,7 @@ TEST(MultiHeadAttention, RejectsHeadsNotDividingWidth) {
   ParamStore store;
   EXPECT_THROW(MultiHeadAttention(store, "a", 3, 5, 2, 3, rng), std::invalid_argument);
   EXPECT_THROW(MultiHeadAttention(store, "b", 3, 4, 0, 3, rng), std::invalid_argument);
+  EXPECT_THROW(MultiHeadAttention(store, "c", 3, 65, 65, 3, rng), std::invalid_argument);
 }
 
 }  // namespace

@@ -40,4 +40,9 @@ struct BenchResult {
 /// model's total timed duration, the GEMM gets as much again.
 BenchResult bench_actor_critic(const BenchSettings& settings);
 
+/// GFLOP/s of a plain Eigen float GEMM (m x k) * (k x n) on random data, timed for at least
+/// `seconds`: the better of one product over all m rows and the same product in row panels of
+/// 128 (see bench_actor_critic). The reference of the benchmarks' GEMM ratios.
+double plain_gemm_gflops(int m, int k, int n, double seconds, std::uint64_t seed = 1);
+
 }  // namespace cavg::nn

@@ -104,11 +104,12 @@ class GraphConv {
 ///   [Q K V] = h Wqkv; per head, phi_ik = softmax over valid slots k of q_i . k_j(k) / sqrt(d);
 ///   o_i = concat_heads(sum_k phi_ik v_j(k)); out_i = o_i Wo + bo.
 /// Valid slots as in GraphConv; the self slot is always valid for a present row, so every softmax
-/// is well defined. Absent rows output zeros. No biases on Q, K, V.
+/// is well defined. Absent rows output zeros. No biases on Q, K, V. Keys and values are
+/// projected once per row and gathered by every row that has it as a neighbour.
 /// Parameters "<name>.qkv.w" (in_dim x 3a), "<name>.o.w" (a x out_dim), "<name>.o.b" (1 x out_dim).
 class MultiHeadAttention {
  public:
-  /// heads >= 1 and model_dim % heads == 0 (std::invalid_argument otherwise).
+  /// 1 <= heads <= 64 and model_dim % heads == 0 (std::invalid_argument otherwise).
   MultiHeadAttention(ParamStore& store, const std::string& name, int in_dim, int model_dim,
                      int heads, int out_dim, std::mt19937_64& rng);
   /// h (N x in_dim), nbr_idx (N x K) -> out (N x out_dim).
@@ -134,10 +135,12 @@ class MultiHeadAttention {
   RowMatI idx_;     // (N x K) valid-slot indices, -1 elsewhere
   Eigen::VectorXf present_;
   Mat h_;
+  // Working layout: head-interleaved columns (layers.cpp): qkv_, o_, do_, dqkv_ and the weight
+  // copies wqkv_il_ (in_dim x 3a), wo_il_ (a x out_dim) and their gradients.
   RowMat qkv_, phi_, o_, do_, dqkv_;
+  Mat wqkv_il_, wo_il_, gwqkv_il_, gwo_il_;
   Mat out_, dy_, dh_;
-  Eigen::VectorXf ds_;  // ((K + 1) * heads) per-row scratch of backward
-  Eigen::VectorXf softmax_scratch_;  // (2 * heads) per-row scratch of forward
+  Eigen::VectorXf ds_;  // (K * heads) per-row scratch of backward
 };
 
 }  // namespace cavg::nn

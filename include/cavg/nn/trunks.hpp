@@ -86,6 +86,9 @@ class MlpTrunk {
   const Mat& backward(const Eigen::Ref<const Mat>& d_out, bool need_dx = false);
   int out_dim() const { return settings_.hidden; }
   std::string architecture() const;
+  /// GEMM FLOPs of one forward+backward per sample (2 k n per product: forward, dW, and dX for
+  /// every layer but the first unless need_dx).
+  double gemm_flops_per_sample(bool need_dx = false) const;
   /// Re-points every layer at the same-named parameters of `store` (see Linear::bind_params).
   void bind_params(ParamStore& store);
 

@@ -32,6 +32,12 @@ struct TrainBenchResult {
   double update_s = 0.0;         ///< GAE and the PPO update
   double collective_s = 0.0;     ///< inside the reducer's collectives during updates (part of update_s)
   double env_steps_per_s = 0.0;  ///< env_steps / total_s (including updates)
+  double update_gemm_flops = 0.0;  ///< GEMM FLOPs of the updates (PpoStats::gemm_flops, summed)
+  double update_gflops = 0.0;      ///< update_gemm_flops / update_s * 1e-9 (this worker's)
+  /// A plain Eigen float GEMM (4096 x 128) * (128 x 64) timed right after the updates (0.5 s),
+  /// and update_gflops as a fraction of it: the end-to-end efficiency of the update.
+  double gemm_gflops = 0.0;
+  double update_gemm_ratio = 0.0;
   int ranks = 1;                 ///< worker processes
 };
 

@@ -100,6 +100,9 @@ class ActorCritic {
   virtual std::string architecture() const = 0;
   /// Mean of the actor's log-std parameter (a statistic for metrics.csv).
   virtual float log_std_mean() const = 0;
+  /// GEMM FLOPs (2 m n k per matrix product) of one evaluate() + backward() on `batch`, counting
+  /// its present rows only: the arithmetic a minibatch step needs, for the update benchmark.
+  virtual double gemm_flops(const FrameBatch& batch) const = 0;
 
   /// The training-time exploration noise of act() with an rng (train.noise_anticorrelation);
   /// reset it at every episode start.

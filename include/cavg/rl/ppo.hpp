@@ -52,6 +52,9 @@ struct PpoStats {
   double policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_frac = 0;
   double explained_variance = 0, grad_norm = 0, lr = 0;
   int minibatches = 0;  ///< Adam steps of the update (metrics.csv column adam_steps)
+  /// GEMM FLOPs of the update's forward and backward passes (ActorCritic::gemm_flops summed over
+  /// the minibatches; a benchmark figure, not a metrics.csv column).
+  double gemm_flops = 0;
   /// Column names in metrics.csv order and the matching values.
   static std::vector<std::string> names();
   std::vector<double> values() const;

@@ -194,26 +194,67 @@ MlpTrunk::MlpTrunk(ParamStore& store, const std::string& prefix, const MlpTrunkS
   act_out_.resize(settings.layers);
 }
 
+namespace {
+// Rows per panel of the MLP pipeline (as the layers' products, layers.cpp).
+constexpr Eigen::Index kMlpPanelRows = 128;
+}  // namespace
+
 const Mat& MlpTrunk::forward(const Eigen::Ref<const Mat>& x) {
-  for (std::size_t l = 0; l < lin_.size(); ++l) {
-    const Mat& pre = lin_[l].forward(l == 0 ? x : Eigen::Ref<const Mat>(act_out_[l - 1]));
-    act_out_[l].resize(pre.rows(), pre.cols());
-    apply_activation(settings_.activation, pre, act_out_[l]);
+  eigen_assert(x.cols() == settings_.in_dim);
+  const Eigen::Index n = x.rows();
+  x_ = x;
+  for (Mat& a : act_out_) a.resize(n, settings_.hidden);
+  for (Eigen::Index r0 = 0; r0 < n; r0 += kMlpPanelRows) {
+    const Eigen::Index m = std::min(kMlpPanelRows, n - r0);
+    for (std::size_t l = 0; l < lin_.size(); ++l) {
+      const Mat& w = lin_[l].weight().value;
+      const Mat& b = lin_[l].bias().value;
+      auto out = act_out_[l].middleRows(r0, m);
+      const auto in = l == 0 ? x_.middleRows(r0, m) : act_out_[l - 1].middleRows(r0, m);
+      if (out.cols() == 1) {  // a matrix-vector product: bias added after (as Linear)
+        out.noalias() = in * w;
+        out.array() += b(0, 0);
+      } else {
+        out.rowwise() = b.row(0);
+        out.noalias() += in * w;
+      }
+      apply_activation(settings_.activation, out, out);
+    }
   }
   return act_out_.back();
 }
 
-const Mat& MlpTrunk::backward(const Eigen::Ref<const Mat>& d_out, bool need_dx) {
-  d_.resize(d_out.rows(), d_out.cols());
-  activation_backward(settings_.activation, act_out_.back(), d_out, d_);
-  for (std::size_t l = lin_.size(); l-- > 0;) {
-    const bool want = l > 0 || need_dx;
-    const Mat& dx = lin_[l].backward(d_, want);
-    if (l == 0) return dx;
-    d_.resize(dx.rows(), dx.cols());
-    activation_backward(settings_.activation, act_out_[l - 1], dx, d_);
+const Mat& MlpTrunk::backward(const Eigen::Ref<const Mat>& d_out, bool need_dx, bool param_grads) {
+  const Eigen::Index n = x_.rows(), h = settings_.hidden;
+  eigen_assert(d_out.rows() == n && d_out.cols() == h);
+  dx_.resize(need_dx ? n : 0, settings_.in_dim);
+  d_a_.resize(kMlpPanelRows, h);
+  d_b_.resize(kMlpPanelRows, h);
+  for (Eigen::Index r0 = 0; r0 < n; r0 += kMlpPanelRows) {
+    const Eigen::Index m = std::min(kMlpPanelRows, n - r0);
+    Mat* d = &d_a_;
+    Mat* next = &d_b_;
+    activation_backward(settings_.activation, act_out_.back().middleRows(r0, m),
+                        d_out.middleRows(r0, m), d->topRows(m));
+    for (std::size_t l = lin_.size(); l-- > 0;) {
+      Param& w = lin_[l].weight();
+      const auto dm = d->topRows(m);
+      if (param_grads) {
+        const auto in = l == 0 ? x_.middleRows(r0, m) : act_out_[l - 1].middleRows(r0, m);
+        w.grad.noalias() += in.transpose() * dm;
+        lin_[l].bias().grad += dm.colwise().sum();
+      }
+      if (l == 0) {
+        if (need_dx) dx_.middleRows(r0, m).noalias() = dm * w.value.transpose();
+        break;
+      }
+      auto dprev = next->topRows(m);
+      dprev.noalias() = dm * w.value.transpose();
+      activation_backward(settings_.activation, act_out_[l - 1].middleRows(r0, m), dprev, dprev);
+      std::swap(d, next);
+    }
   }
-  return d_;  // unreachable: layers >= 1
+  return dx_;
 }
 
 void MlpTrunk::bind_params(ParamStore& store) {

@@ -146,10 +146,12 @@ const Mat& CentralCritic::forward(const Eigen::Ref<const Mat>& obs,
   return out_.forward(h);
 }
 
-const Mat& CentralCritic::backward(const Eigen::Ref<const Mat>& dq, bool need_du) {
+const Mat& CentralCritic::backward(const Eigen::Ref<const Mat>& dq, bool need_du,
+                                   bool param_grads) {
   const int a = agents_;
-  const Mat& dh = out_.backward(dq, true);
-  const Mat& dx = trunk_.backward(dh, need_du);
+  if (!param_grads) dh_.noalias() = dq * out_.weight().value.transpose();
+  const Mat& dh = param_grads ? out_.backward(dq, true) : dh_;
+  const Mat& dx = trunk_.backward(dh, need_du, param_grads);
   if (!need_du) {
     du_.resize(0, 0);
     return du_;
@@ -234,7 +236,8 @@ double OffPolicyLearner::actor_loss_grad(const ReplayBatch& batch) {
   const Mat& q = critic_->forward(batch.obs, batch.alive, u);
   const double loss = -static_cast<double>(q.mean());
   dq_.setConstant(b, 1, -1.0f / b);
-  const Mat& du = critic_->backward(dq_, true);
+  // Only dL/du is needed: the critic's parameter gradients of this pass would be discarded.
+  const Mat& du = critic_->backward(dq_, true, /*param_grads=*/false);
   actor_->backward(du);
   return loss;
 }

@@ -111,5 +111,62 @@ TEST(MlpTrunk, GradientsMatchFiniteDifferences) {
   EXPECT_EQ(mlp.out_dim(), 5);
 }
 
+// The trunk runs all layers panel by panel (128 rows): on a batch spanning three panels (the last
+// one partial) its output and gradients must equal a dense layer-by-layer reference (finite
+// differences on a small batch: GradientsMatchFiniteDifferences), the FLOP count must be the hand-computed one, and param_grads = false must give
+// the same input gradient while leaving every parameter gradient untouched.
+TEST(MlpTrunk, PanelPipelineMatchesLayerByLayerReference) {
+  std::mt19937_64 rng(5);
+  ParamStore store;
+  MlpTrunkSettings s;
+  s.in_dim = 3;
+  s.hidden = 4;
+  s.layers = 3;
+  MlpTrunk mlp(store, "m", s, rng);
+  for (int l = 0; l < 3; ++l) fill_uniform(store.get("m.l" + std::to_string(l) + ".b").value, 0.3f, rng);
+  Mat x = random_mat(300, 3, 1.0f, rng);
+  const Mat r = random_mat(300, 4, 1.0f, rng);
+  auto w = [&](int l) -> const Mat& { return store.get("m.l" + std::to_string(l) + ".w").value; };
+  auto b = [&](int l) -> const Mat& { return store.get("m.l" + std::to_string(l) + ".b").value; };
+  std::vector<Mat> act = {x};
+  for (int l = 0; l < 3; ++l) {
+    Mat pre = act.back() * w(l);
+    pre.rowwise() += b(l).row(0);
+    act.push_back(pre.cwiseMax(0.0f));
+  }
+  EXPECT_LE((mlp.forward(x) - act.back()).cwiseAbs().maxCoeff(), 1e-5f);
+  Mat d = (act[3].array() > 0.0f).select(r, 0.0f);
+  std::vector<Mat> gw(3), gb(3);
+  Mat dx_ref;
+  for (int l = 2; l >= 0; --l) {
+    gw[l] = act[l].transpose() * d;
+    gb[l] = d.colwise().sum();
+    const Mat dprev = d * w(l).transpose();
+    if (l == 0) dx_ref = dprev;
+    else d = (act[l].array() > 0.0f).select(dprev, 0.0f);
+  }
+  store.zero_grad();
+  mlp.forward(x);
+  const Mat dx = mlp.backward(r, /*need_dx=*/true);
+  EXPECT_LE((dx - dx_ref).cwiseAbs().maxCoeff(), 1e-4f);
+  for (int l = 0; l < 3; ++l) {
+    const std::string p = "m.l" + std::to_string(l);
+    EXPECT_LE((store.get(p + ".w").grad - gw[l]).cwiseAbs().maxCoeff(), 1e-3f) << p;
+    EXPECT_LE((store.get(p + ".b").grad - gb[l]).cwiseAbs().maxCoeff(), 1e-3f) << p;
+    EXPECT_GT(store.get(p + ".w").grad.cwiseAbs().maxCoeff(), 0.1f) << p;
+  }
+  std::vector<Mat> grads;
+  for (std::size_t p = 0; p < store.size(); ++p) grads.push_back(store.at(p).grad);
+  mlp.forward(x);
+  const Mat dx_only = mlp.backward(r, /*need_dx=*/true, /*param_grads=*/false);
+  EXPECT_TRUE(dx_only.isApprox(dx, 0.0f));
+  for (std::size_t p = 0; p < store.size(); ++p) {
+    EXPECT_TRUE(store.at(p).grad.isApprox(grads[p], 0.0f)) << store.at(p).name;
+  }
+  // forward 2 k n per layer, dW 2 k n each, dX 2 k n except the first layer.
+  EXPECT_DOUBLE_EQ(mlp.gemm_flops_per_sample(), 2.0 * 3 * 4 * 2 + 2.0 * 4 * 4 * 3 * 2);
+  EXPECT_DOUBLE_EQ(mlp.gemm_flops_per_sample(true), 2.0 * 3 * 4 * 3 + 2.0 * 4 * 4 * 3 * 2);
+}
+
 }  // namespace
 }  // namespace cavg::nn

@@ -372,6 +372,31 @@ TEST_P(Gradients, CriticActionGradientMatchesFiniteDifferencesAndIsMasked) {
   }
 }
 
+// The actor step backpropagates through the critic for dL/du only: that gradient equals the one
+// of the full backward, and the critic's parameter gradients are left as they were.
+TEST_P(Gradients, ActionGradientWithoutCriticParameterGradients) {
+  const OffPolicySettings s = small_settings(GetParam());
+  OffPolicyLearner l(s, 31);
+  jitter(l.critic_params(), 5);
+  ReplayBatch batch = make_batch(5, s.max_agents, s.obs_dim, 37);
+  CentralCritic& c = l.critic();
+  l.critic_params().zero_grad();
+  c.forward(batch.obs, batch.alive, batch.actions);
+  const Mat du_full = c.backward(Mat::Ones(5, 1), true);
+  const std::vector<Mat> g = grads_of(l.critic_params());
+  c.forward(batch.obs, batch.alive, batch.actions);
+  const Mat du_only = c.backward(Mat::Ones(5, 1), true, /*param_grads=*/false);
+  EXPECT_LE((du_only - du_full).cwiseAbs().maxCoeff(), 1e-6f);
+  for (std::size_t p = 0; p < g.size(); ++p) {
+    EXPECT_TRUE(l.critic_params().at(p).grad.isApprox(g[p], 0.0f)) << l.critic_params().at(p).name;
+  }
+  const std::vector<Mat> before = grads_of(l.critic_params());
+  l.actor_loss_grad(batch);
+  for (std::size_t p = 0; p < before.size(); ++p) {
+    EXPECT_TRUE(l.critic_params().at(p).grad.isApprox(before[p], 0.0f));
+  }
+}
+
 TEST_P(Gradients, ActorGradientThroughTheCriticMatchesFiniteDifferences) {
   const OffPolicySettings s = small_settings(GetParam());
   OffPolicyLearner l(s, 29);

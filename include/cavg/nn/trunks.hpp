@@ -76,14 +76,18 @@ struct MlpTrunkSettings {
 };
 
 /// x -> act(L1 x) -> act(L2 .) ... (N x hidden). Parameter names "<prefix>.l<k>".
+/// Forward and backward run every layer on one panel of rows before the next panel, so that a
+/// panel's activations and gradients stay in cache between layers (the products are those of
+/// Linear: bias written first, panels of 128 rows, weight gradients accumulated panel by panel).
 class MlpTrunk {
  public:
   MlpTrunk(ParamStore& store, const std::string& prefix, const MlpTrunkSettings& settings,
            std::mt19937_64& rng);
   const Mat& forward(const Eigen::Ref<const Mat>& x);
-  /// d_out (N x hidden) -> adds parameter gradients; returns dx (N x in_dim) when need_dx,
-  /// else an empty matrix.
-  const Mat& backward(const Eigen::Ref<const Mat>& d_out, bool need_dx = false);
+  /// d_out (N x hidden) -> adds parameter gradients (unless param_grads is false: then only the
+  /// input gradient is computed); returns dx (N x in_dim) when need_dx, else an empty matrix.
+  const Mat& backward(const Eigen::Ref<const Mat>& d_out, bool need_dx = false,
+                      bool param_grads = true);
   int out_dim() const { return settings_.hidden; }
   std::string architecture() const;
   /// GEMM FLOPs of one forward+backward per sample (2 k n per product: forward, dW, and dX for
@@ -94,9 +98,10 @@ class MlpTrunk {
 
  private:
   MlpTrunkSettings settings_;
-  std::vector<Linear> lin_;
+  std::vector<Linear> lin_;  // parameter holders; the trunk runs the products itself
+  Mat x_;                    // (N x in_dim) copy of the last input
   std::vector<Mat> act_out_;
-  Mat d_;
+  Mat d_a_, d_b_, dx_;       // per-panel gradient scratch (kPanelRows x hidden), dx (N x in_dim)
 };
 
 }  // namespace cavg::nn

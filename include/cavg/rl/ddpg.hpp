@@ -96,15 +96,16 @@ class CentralCritic {
   /// obs (B x A*D), alive (B x A), u (B x A) -> q (B x 1). u entries of dead slots are ignored.
   const nn::Mat& forward(const Eigen::Ref<const nn::Mat>& obs, const Eigen::Ref<const nn::Mat>& alive,
                          const Eigen::Ref<const nn::Mat>& u);
-  /// dq = dL/dq (B x 1) at the last forward; adds parameter gradients and, when need_du, returns
-  /// dL/du (B x A), 0 on dead slots (else an empty matrix).
-  const nn::Mat& backward(const Eigen::Ref<const nn::Mat>& dq, bool need_du);
+  /// dq = dL/dq (B x 1) at the last forward; adds parameter gradients (unless param_grads is
+  /// false) and, when need_du, returns dL/du (B x A), 0 on dead slots (else an empty matrix).
+  const nn::Mat& backward(const Eigen::Ref<const nn::Mat>& dq, bool need_du,
+                          bool param_grads = true);
 
  private:
   int agents_, obs_dim_;
   nn::MlpTrunk trunk_;
   nn::Linear out_;
-  nn::Mat in_, alive_, du_;
+  nn::Mat in_, alive_, du_, dh_;
 };
 
 /// Statistics of gradient steps (means over the steps they cover).
@@ -128,8 +129,8 @@ class OffPolicyLearner {
   /// Zeroes the critic gradients, then adds dL_Q/dtheta_Q of `batch` (targets from the target
   /// networks). Returns L_Q; fills q_mean and target_mean of `stats` when non-null.
   double critic_loss_grad(const ReplayBatch& batch, OffPolicyStats* stats);
-  /// Zeroes the actor gradients, then adds dL_mu/dtheta_mu. The backward through the critic also
-  /// adds into the critic's gradients; critic_loss_grad() zeroes them before use. Returns L_mu.
+  /// Zeroes the actor gradients, then adds dL_mu/dtheta_mu. The backward through the critic
+  /// computes dL_mu/du only and leaves the critic's gradients untouched. Returns L_mu.
   double actor_loss_grad(const ReplayBatch& batch);
   /// target <- (1 - tau) target + tau online, for actor and critic.
   void soft_update_targets();

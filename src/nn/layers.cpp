@@ -438,16 +438,19 @@ const Mat& MultiHeadAttention::forward(const Eigen::Ref<const Mat>& h,
   }
   resolve_slots(nbr_idx, idx_, present_, "MultiHeadAttention::forward");
   // Interleaved copies of the weights (see the comment above the row loops).
+  // Column by column (contiguous in the column-major weights): working column/row c = t*nh + h
+  // takes parameter column/row p = h*hd + t.
   wqkv_il_.resize(in_dim_, 3 * a);
   wo_il_.resize(a, out_dim_);
-  for (Eigen::Index hh = 0; hh < nh; ++hh) {
-    for (Eigen::Index t = 0; t < hd; ++t) {
-      const Eigen::Index c = t * nh + hh, p = hh * hd + t;
-      for (Eigen::Index blk = 0; blk < 3; ++blk) {
-        wqkv_il_.col(blk * a + c) = wqkv_->value.col(blk * a + p);
-      }
-      wo_il_.row(c) = wo_->value.row(p);
+  for (Eigen::Index blk = 0; blk < 3; ++blk) {
+    for (Eigen::Index c = 0; c < a; ++c) {
+      wqkv_il_.col(blk * a + c) = wqkv_->value.col(blk * a + (c % nh) * hd + c / nh);
     }
+  }
+  for (Eigen::Index j = 0; j < out_dim_; ++j) {
+    const float* src = wo_->value.col(j).data();
+    float* dst = wo_il_.col(j).data();
+    for (Eigen::Index c = 0; c < a; ++c) dst[c] = src[(c % nh) * hd + c / nh];
   }
   h_ = h;
   qkv_.resize(n, 3 * a);
@@ -493,14 +496,15 @@ const Mat& MultiHeadAttention::backward(const Eigen::Ref<const Mat>& dy, bool ne
   }
   gwqkv_il_.setZero(in_dim_, 3 * a);
   gemm_at_b_acc(gwqkv_il_, h_, dqkv_);
-  for (Eigen::Index hh = 0; hh < nh; ++hh) {
-    for (Eigen::Index t = 0; t < hd; ++t) {
-      const Eigen::Index c = t * nh + hh, p = hh * hd + t;
-      for (Eigen::Index blk = 0; blk < 3; ++blk) {
-        wqkv_->grad.col(blk * a + p) += gwqkv_il_.col(blk * a + c);
-      }
-      wo_->grad.row(p) += gwo_il_.row(c);
+  for (Eigen::Index blk = 0; blk < 3; ++blk) {
+    for (Eigen::Index c = 0; c < a; ++c) {
+      wqkv_->grad.col(blk * a + (c % nh) * hd + c / nh) += gwqkv_il_.col(blk * a + c);
     }
+  }
+  for (Eigen::Index j = 0; j < out_dim_; ++j) {
+    const float* src = gwo_il_.col(j).data();
+    float* dst = wo_->grad.col(j).data();
+    for (Eigen::Index c = 0; c < a; ++c) dst[(c % nh) * hd + c / nh] += src[c];
   }
   if (need_dh) {
     dh_.resize(n, in_dim_);

@@ -29,6 +29,27 @@ int actor_in_dim(const OffPolicySettings& s) {
   return s.kind == OffPolicyKind::kDdpg ? s.max_agents * s.obs_dim + s.max_agents : s.obs_dim;
 }
 
+// y = x W + b of the actor's output layer without a copy of x (the trunk's output, which stays
+// valid until the trunk's next forward): bias written first unless there is one output column.
+void out_forward(const Mat& x, const nn::Param& w, const nn::Param& b, Mat& y) {
+  y.resize(x.rows(), w.value.cols());
+  if (y.cols() == 1) {
+    y.noalias() = x * w.value;
+    y.array() += b.value(0, 0);
+  } else {
+    y.rowwise() = b.value.row(0);
+    y.noalias() += x * w.value;
+  }
+}
+
+// Backward of out_forward at input x: adds dW, db and returns dx = dy W^T in `dx`.
+void out_backward(const Mat& x, const Mat& dy, nn::Param& w, nn::Param& b, Mat& dx) {
+  w.grad.noalias() += x.transpose() * dy;
+  b.grad += dy.colwise().sum();
+  dx.resize(dy.rows(), w.value.rows());
+  dx.noalias() = dy * w.value.transpose();
+}
+
 void require_finite(double v, const char* what) {
   if (!std::isfinite(v)) {
     throw RuntimeError(std::string("off-policy training: non-finite ") + what +
@@ -82,16 +103,18 @@ const Mat& OffPolicyActor::forward(const Eigen::Ref<const Mat>& obs,
     in_.resize(b, a * d + a);
     in_.leftCols(a * d) = obs;
     in_.rightCols(a) = alive;
-    const Mat& h = trunk_.forward(in_);
-    t_ = out_.forward(h).array().tanh();  // (B x A)
+    h_ = &trunk_.forward(in_);
+    out_forward(*h_, out_.weight(), out_.bias(), pre_);
+    t_ = pre_.array().tanh();  // (B x A)
     u_ = t_.cwiseProduct(alive_);
   } else {
     in_.resize(b * a, d);
     for (int r = 0; r < b; ++r) {
       for (int i = 0; i < a; ++i) in_.row(r * a + i) = obs.block(r, i * d, 1, d);
     }
-    const Mat& h = trunk_.forward(in_);
-    t_ = out_.forward(h).array().tanh();  // (B*A x 1)
+    h_ = &trunk_.forward(in_);
+    out_forward(*h_, out_.weight(), out_.bias(), pre_);
+    t_ = pre_.array().tanh();  // (B*A x 1)
     u_.resize(b, a);
     for (int r = 0; r < b; ++r) {
       for (int i = 0; i < a; ++i) u_(r, i) = t_(r * a + i, 0) * alive_(r, i);
@@ -118,8 +141,8 @@ void OffPolicyActor::backward(const Eigen::Ref<const Mat>& du) {
       }
     }
   }
-  const Mat& dh = out_.backward(dpre_, true);
-  trunk_.backward(dh, false);
+  out_backward(*h_, dpre_, out_.weight(), out_.bias(), dh_);
+  trunk_.backward(dh_, false);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -83,8 +83,9 @@ class OffPolicyActor {
   OffPolicyKind kind_;
   int agents_, obs_dim_;
   nn::MlpTrunk trunk_;
-  nn::Linear out_;
-  nn::Mat in_, t_, u_, alive_, dpre_;
+  nn::Linear out_;  // parameter holder; forward/backward run without copying the trunk output
+  const nn::Mat* h_ = nullptr;  // trunk output of the last forward
+  nn::Mat in_, pre_, t_, u_, alive_, dpre_, dh_;
 };
 
 /// Centralised critic Q(central obs, masked actions). Parameters "<prefix>.trunk.l<k>",

@@ -74,7 +74,8 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name,
     std::printf(
         "training (marl_cavg, %s): %.0f env steps/s incl. updates; per env step: simulation "
         "%.1f us, env %.1f us, inference %.1f us, update %.1f us, reset %.1f us, other %.1f us; "
-        "largest: %s; update GEMM %.1f GFLOP/s = %.3f of a plain GEMM (%.1f GFLOP/s)\n",
+        "largest: %s; update GEMM %.1f GFLOP/s = %.3f of a plain GEMM (%.1f GFLOP/s; both per CPU "
+        "second)\n",
         name.c_str(), r.env_steps_per_s, r.sumo_s * per, r.env_s * per, r.inference_s * per,
         r.update_s * per, r.reset_s * per, other_s * per, largest, r.update_gflops,
         r.update_gemm_ratio, r.gemm_gflops);

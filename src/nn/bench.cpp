@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <random>
 #include <utility>
 
@@ -46,21 +47,32 @@ void make_graph(int n, int kk, int frame, std::mt19937_64& rng, MatI& idx, Mat& 
   }
 }
 
-// Runs `fn` for at least `secs` and returns (iterations, seconds).
+// Runs `fn` for at least `secs` of the given clock and returns (iterations, seconds).
 template <typename Fn>
-std::pair<int, double> timed(double secs, const Fn& fn) {
+std::pair<int, double> timed(double secs, bool thread_cpu_clock, const Fn& fn) {
   int iters = 0;
   const Clock::time_point t0 = Clock::now();
+  const double c0 = thread_cpu_seconds();
+  auto elapsed = [&]() {
+    return thread_cpu_clock ? thread_cpu_seconds() - c0 : seconds_since(t0);
+  };
   do {
     fn();
     ++iters;
-  } while (seconds_since(t0) < secs);
-  return {iters, seconds_since(t0)};
+  } while (elapsed() < secs);
+  return {iters, elapsed()};
 }
 
 }  // namespace
 
-double plain_gemm_gflops(int m, int k, int n, double seconds, std::uint64_t seed) {
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double plain_gemm_gflops(int m, int k, int n, double seconds, std::uint64_t seed,
+                         bool thread_cpu_clock) {
   std::mt19937_64 rng(seed);
   Mat a(m, k), b(k, n), c(m, n);
   fill_uniform(a, 1.0f, rng);
@@ -79,8 +91,8 @@ double plain_gemm_gflops(int m, int k, int n, double seconds, std::uint64_t seed
   gemm(false);
   gemm(true);
   const double flops = 2.0 * m * n * k;
-  const auto [wi, ws] = timed(0.5 * seconds, [&]() { gemm(false); });
-  const auto [pi, ps] = timed(0.5 * seconds, [&]() { gemm(true); });
+  const auto [wi, ws] = timed(0.5 * seconds, thread_cpu_clock, [&]() { gemm(false); });
+  const auto [pi, ps] = timed(0.5 * seconds, thread_cpu_clock, [&]() { gemm(true); });
   return std::max(flops * wi / ws, flops * pi / ps) * 1e-9;
 }
 

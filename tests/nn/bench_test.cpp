@@ -29,5 +29,14 @@ TEST(Bench, ReportsConsistentFigures) {
   EXPECT_DOUBLE_EQ(r.model_flops_per_iter, 256.0 * 349440.0);
 }
 
+TEST(Bench, PlainGemmReferenceOnBothClocks) {
+  EXPECT_GT(plain_gemm_gflops(200, 16, 8, 0.02), 0.0);
+  EXPECT_GT(plain_gemm_gflops(200, 16, 8, 0.02, 3, /*thread_cpu_clock=*/true), 0.0);
+  // The thread's CPU clock advances while it computes.
+  const double c0 = thread_cpu_seconds();
+  plain_gemm_gflops(200, 16, 8, 0.02, 3, true);
+  EXPECT_GE(thread_cpu_seconds() - c0, 0.02);
+}
+
 }  // namespace
 }  // namespace cavg::nn

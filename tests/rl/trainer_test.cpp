@@ -347,6 +347,14 @@ TEST(Bench, SplitsTimeIntoSimulationInferenceAndUpdate) {
   EXPECT_GT(r.update_s, 0.0);
   EXPECT_LE(r.sim_s + r.inference_s + r.update_s, r.total_s * 1.01 + 1e-4);
   EXPECT_NEAR(r.env_steps_per_s, r.env_steps / r.total_s, 1e-6 * r.env_steps_per_s);
+  // The update's GEMM work: 2 updates x epochs x minibatches steps, each counting its present
+  // rows; its rate per CPU-second against the plain GEMM's.
+  EXPECT_GT(r.update_gemm_flops, 0.0);
+  EXPECT_GT(r.update_cpu_s, 0.0);
+  EXPECT_LE(r.update_cpu_s, r.update_s * 1.01 + 1e-3);
+  EXPECT_NEAR(r.update_gflops, r.update_gemm_flops / r.update_cpu_s * 1e-9, 1e-9 * r.update_gflops);
+  EXPECT_GT(r.gemm_gflops, 0.0);
+  EXPECT_NEAR(r.update_gemm_ratio, r.update_gflops / r.gemm_gflops, 1e-9);
 }
 
 }  // namespace

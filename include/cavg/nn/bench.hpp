@@ -42,7 +42,13 @@ BenchResult bench_actor_critic(const BenchSettings& settings);
 
 /// GFLOP/s of a plain Eigen float GEMM (m x k) * (k x n) on random data, timed for at least
 /// `seconds`: the better of one product over all m rows and the same product in row panels of
-/// 128 (see bench_actor_critic). The reference of the benchmarks' GEMM ratios.
-double plain_gemm_gflops(int m, int k, int n, double seconds, std::uint64_t seed = 1);
+/// 128 (see bench_actor_critic). The reference of the benchmarks' GEMM ratios. With
+/// thread_cpu_clock the time is the calling thread's CPU time (CLOCK_THREAD_CPUTIME_ID), not
+/// wall time: on a shared machine it leaves out the time the thread was not running.
+double plain_gemm_gflops(int m, int k, int n, double seconds, std::uint64_t seed = 1,
+                         bool thread_cpu_clock = false);
+
+/// CPU time of the calling thread in seconds (CLOCK_THREAD_CPUTIME_ID).
+double thread_cpu_seconds();
 
 }  // namespace cavg::nn

@@ -33,9 +33,14 @@ struct TrainBenchResult {
   double collective_s = 0.0;     ///< inside the reducer's collectives during updates (part of update_s)
   double env_steps_per_s = 0.0;  ///< env_steps / total_s (including updates)
   double update_gemm_flops = 0.0;  ///< GEMM FLOPs of the updates (PpoStats::gemm_flops, summed)
-  double update_gflops = 0.0;      ///< update_gemm_flops / update_s * 1e-9 (this worker's)
-  /// A plain Eigen float GEMM (4096 x 128) * (128 x 64) timed right after the updates (0.5 s),
-  /// and update_gflops as a fraction of it: the end-to-end efficiency of the update.
+  double update_cpu_s = 0.0;       ///< this thread's CPU time inside the updates
+  /// update_gemm_flops / update_cpu_s * 1e-9: GFLOP/s per CPU-second of the update (this
+  /// worker's). CPU time, not wall time, so that on a shared machine the figure does not count
+  /// the time the process waited for a core.
+  double update_gflops = 0.0;
+  /// A plain Eigen float GEMM (4096 x 128) * (128 x 64) timed right after the updates (0.5 s of
+  /// thread CPU time), and update_gflops as a fraction of it: the end-to-end efficiency of the
+  /// update.
   double gemm_gflops = 0.0;
   double update_gemm_ratio = 0.0;
   int ranks = 1;                 ///< worker processes

@@ -79,7 +79,7 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name,
                                 const std::string& work, bool json, int reps,
                                 rl::TrainBenchResult& r) {
   std::vector<rl::TrainBenchResult> all;
-  std::vector<double> per_s, update_us;
+  std::vector<double> per_s, update_us, ratio, plain;
   for (int k = 0; k < reps; ++k) {
     // the env (and its SUMO) closes before anything else starts a simulation
     env::SumoMultiAgentEnv e(cfg, work);
@@ -89,8 +89,11 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name,
     per_s.push_back(all.back().env_steps_per_s);
     update_us.push_back(all.back().env_steps > 0 ? 1e6 * all.back().update_s / all.back().env_steps
                                                  : 0.0);
+    ratio.push_back(all.back().update_gemm_ratio);
+    plain.push_back(all.back().gemm_gflops);
   }
-  const Spread thr = spread_of(per_s), upd = spread_of(update_us);
+  const Spread thr = spread_of(per_s), upd = spread_of(update_us), gemm_ratio = spread_of(ratio),
+               gemm_rate = spread_of(plain);
   std::vector<std::size_t> order(all.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
   std::sort(order.begin(), order.end(),
@@ -103,11 +106,13 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name,
   if (!json)
     std::printf(
         "training (marl_cavg, %s): %s env steps/s incl. updates (median, min-max of %d); update "
-        "%s us per env step; in the median run, per env step: simulation %.1f us, env %.1f us, "
-        "inference %.1f us, update %.1f us, reset %.1f us, other %.1f us; largest: %s\n",
+        "%s us per env step; update GEMM rate %s of a plain GEMM's (%s GFLOP/s, both per CPU "
+        "second); in the median run, per env step: simulation %.1f us, env %.1f us, inference "
+        "%.1f us, update %.1f us, reset %.1f us, other %.1f us; largest: %s\n",
         name.c_str(), format_spread(thr, "%.0f").c_str(), reps,
-        format_spread(upd, "%.1f").c_str(), r.sumo_s * per, r.env_s * per, r.inference_s * per,
-        r.update_s * per, r.reset_s * per, other_s * per, largest);
+        format_spread(upd, "%.1f").c_str(), format_spread(gemm_ratio, "%.3f").c_str(),
+        format_spread(gemm_rate, "%.1f").c_str(), r.sumo_s * per, r.env_s * per,
+        r.inference_s * per, r.update_s * per, r.reset_s * per, other_s * per, largest);
   return JsonObject()
       .set("scenario", name)
       .set("updates", r.updates)
@@ -123,7 +128,10 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name,
       .set("env_us_per_step", r.env_s * per)
       .set("reset_us_per_step", r.reset_s * per)
       .set("other_us_per_step", other_s * per)
-      .set("largest", largest);
+      .set("largest", largest)
+      .set("update_gflops", r.update_gflops)
+      .set("update_gemm_ratio", gemm_ratio.median)
+      .set("update_gemm_ratio_spread", spread_json(gemm_ratio));
 }
 
 // --only train-mpi: the training benchmark on every rank of this process group.

@@ -19,13 +19,5 @@ env:
   target_speed_mps: 11.11111111111111  # 40 km/h
   action_min_mps2: -3.0
   action_max_mps2: 3.0
-# A CAV accelerating at a for one 0.1 s step pays w_a * a = 4a at once; the mean speed of the 14
-# vehicles rises by 0.1a / 14, worth w_v * 0.1a / 14 = 0.014a per step afterwards: it pays back
-# after 280 steps (28 s) of holding the speed. With gamma 0.99 (a 10 s horizon) a learner
-# never accelerates; Flow trains the eight with 0.999 and lambda 0.97. Measured (seed 301, not a
-# table seed): MARL-CAVG 3.12 m/s at 0.99, 4.68 m/s at 0.999 (IDM 4.37).
-train:
-  gamma: 0.999
-  gae_lambda: 0.97
 method:
   name: marl_cavg

@@ -1,0 +1,190 @@
+#!/usr/bin/python3
+"""Checks that two cavg executables behave bit-identically on short runs.
+
+usage: tools/compare_runs.py CAVG_A CAVG_B [--work DIR] [--methods m1,m2] [--scenarios s1,s2]
+                             [--keep] [--set key=value ...] [--set-b key=value ...]
+
+For every method (idm, ppo, ddpg, mappo, maddpg, marl_cavg) on ring, figure eight and merge, both
+executables run the same short job in directories of the same relative name:
+  - a learning method: `cavg train` (2 updates of one episode) and then `cavg eval` of the run;
+  - idm: `cavg simulate` and then `cavg eval` of the simulated directory.
+Compared, byte for byte unless said otherwise:
+  - metrics.csv without its timing columns (wall_s, env_steps_per_s and any other *_per_s);
+  - checkpoints/latest.ckpt: every parameter, the Adam state and the caller blob, with the
+    wall-clock value of the blob's `wall_s` line masked (the file's checksum covers it, so each
+    file's checksum is verified instead of compared);
+  - seeds.csv and config.yaml;
+  - summary.json and spacetime.csv of the final evaluation (train) or the simulation (idm), and of
+    the separate `cavg eval`.
+Prints one line per (method, scenario): IDENTICAL or DIFFERENT (with the files that differ),
+and exits 1 when any pair differs or a run fails, 0 otherwise. Extra `--set` overrides go to
+the runs of both executables, `--set-b` ones to CAVG_B's only: `--set-b seed=2` with the same
+executable twice shows that a difference is caught.
+"""
+
+import argparse
+import csv
+import io
+import os
+import re
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+
+METHODS = ["idm", "ppo", "ddpg", "mappo", "maddpg", "marl_cavg"]
+SCENARIOS = {
+    "ring": ("experiments/ring-v0.yaml", ["env.horizon=100", "env.warmup_steps=50"]),
+    "eight": ("experiments/eight-v0.yaml", ["env.horizon=100", "env.warmup_steps=0"]),
+    "merge": ("experiments/merge-v2.yaml", ["env.horizon=60", "env.warmup_steps=200"]),
+}
+# Short training: 2 updates of one episode; small batches so that the off-policy methods take
+# gradient steps within the first episode.
+TRAIN_SETS = [
+    "train.episodes=2", "train.episodes_per_update=1", "train.epochs=2", "train.minibatch=64",
+    "train.checkpoint_every=1", "train.warm_start_steps=30", "train.batch_size=16",
+    "train.update_every_steps=4", "eval.episodes=1", "eval.automation_on_s=0",
+]
+TIMING_COLUMNS = re.compile(r"^(wall_s|.*_per_s)$")
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def run(cmd, cwd, log):
+    with open(log, "w") as out:
+        p = subprocess.run(["nice", "-n", "10"] + cmd, cwd=cwd, stdout=out, stderr=subprocess.STDOUT)
+    return p.returncode
+
+
+def job(binary, method, scenario, cwd, extra_sets):
+    """Runs one (method, scenario) job of `binary` in `cwd`; returns the list of failures."""
+    cfg, scen_sets = SCENARIOS[scenario]
+    sets = []
+    for s in scen_sets + TRAIN_SETS + ["method.name=" + method] + extra_sets:
+        sets += ["--set", s]
+    cfg = os.path.join(REPO, cfg)
+    if method == "idm":
+        first = [binary, "simulate", "--config", cfg, "--out", "run", "--episodes", "1"] + sets
+    else:
+        first = [binary, "train", "--config", cfg, "--out", "run"] + sets
+    if run(first, cwd, os.path.join(cwd, "first.log")) != 0:
+        return ["%s failed (see %s)" % (first[1], os.path.join(cwd, "first.log"))]
+    second = [binary, "eval", "--run", "run", "--out", "eval", "--episodes", "1"]
+    if run(second, cwd, os.path.join(cwd, "eval.log")) != 0:
+        return ["eval failed (see %s)" % os.path.join(cwd, "eval.log")]
+    return []
+
+
+def read(path):
+    with open(path, "rb") as f:
+        return f.read()
+
+
+def metrics_without_timing(path):
+    rows = list(csv.reader(io.StringIO(read(path).decode())))
+    keep = [i for i, name in enumerate(rows[0]) if not TIMING_COLUMNS.match(name)]
+    return [[r[i] for i in keep] for r in rows]
+
+
+def fnv1a64(data):
+    # The offset basis of src/nn/checkpoint.cpp (1469598103934665603, one digit short of the
+    # published FNV-1a 64 basis); the checksum of a checkpoint is computed with it.
+    h = 1469598103934665603
+    for b in data:
+        h = ((h ^ b) * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def checkpoint_content(path):
+    """The checkpoint's bytes with the blob's wall_s value masked; raises on a bad checksum."""
+    data = read(path)
+    body, (checksum,) = data[:-8], struct.unpack("<Q", data[-8:])
+    if fnv1a64(body) != checksum:
+        raise ValueError(path + ": checksum mismatch")
+    pos = 8 + 4 + 8
+    (count,) = struct.unpack_from("<I", body, pos)
+    pos += 4
+    sizes = []
+    for _ in range(count):
+        (name_len,) = struct.unpack_from("<I", body, pos)
+        pos += 4 + name_len
+        rows, cols = struct.unpack_from("<ii", body, pos)
+        pos += 8 + rows * cols * 4
+        sizes.append(rows * cols * 4)
+    has_adam = body[pos]
+    pos += 1
+    if has_adam:
+        pos += 8 + 2 * sum(sizes)
+    (blob_len,) = struct.unpack_from("<Q", body, pos)
+    blob = body[pos + 8:pos + 8 + blob_len]
+    if pos + 8 + blob_len != len(body):
+        raise ValueError(path + ": unexpected layout")
+    masked = re.sub(rb"\nwall_s [^\n]*\n", b"\nwall_s -\n", blob, count=1)
+    return body[:pos] + masked
+
+
+def compare(a, b, method):
+    """Returns the files that differ between the job directories a and b, or None."""
+    files = ["run/config.yaml"]
+    if method == "idm":
+        files += ["run/summary.json", "run/spacetime.csv"]
+    else:
+        files += ["run/metrics.csv", "run/checkpoints/latest.ckpt", "run/seeds.csv",
+                  "run/eval/summary.json", "run/eval/spacetime.csv"]
+    files += ["eval/summary.json", "eval/spacetime.csv"]
+    differ = []
+    for f in files:
+        pa, pb = os.path.join(a, f), os.path.join(b, f)
+        if not os.path.exists(pa) or not os.path.exists(pb):
+            differ.append(f + " (missing)")
+            continue
+        if f.endswith("metrics.csv"):
+            same = metrics_without_timing(pa) == metrics_without_timing(pb)
+        elif f.endswith(".ckpt"):
+            same = checkpoint_content(pa) == checkpoint_content(pb)
+        else:
+            same = read(pa) == read(pb)
+        if not same:
+            differ.append(f)
+    return ", ".join(differ) if differ else None
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("cavg_a")
+    ap.add_argument("cavg_b")
+    ap.add_argument("--work", help="working directory (default: a fresh temporary one)")
+    ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--scenarios", default=",".join(SCENARIOS))
+    ap.add_argument("--keep", action="store_true", help="keep the run directories")
+    ap.add_argument("--set", action="append", default=[], dest="sets")
+    ap.add_argument("--set-b", action="append", default=[], dest="sets_b")
+    args = ap.parse_args()
+    os.environ.setdefault("SUMO_HOME", "/usr/share/sumo")
+    binaries = [os.path.abspath(args.cavg_a), os.path.abspath(args.cavg_b)]
+    work = args.work or tempfile.mkdtemp(prefix="cavg_compare_")
+    failed = False
+    for scenario in args.scenarios.split(","):
+        for method in args.methods.split(","):
+            dirs = [os.path.join(work, side, scenario + "_" + method) for side in ("a", "b")]
+            problems = []
+            for side, (binary, d) in enumerate(zip(binaries, dirs)):
+                shutil.rmtree(d, ignore_errors=True)
+                os.makedirs(d)
+                sets = args.sets + (args.sets_b if side == 1 else [])
+                problems += ["%s: %s" % ("ab"[side], p)
+                             for p in job(binary, method, scenario, d, sets)]
+            diff = "; ".join(problems) if problems else compare(dirs[0], dirs[1], method)
+            print("%-10s %-6s %s" % (method, scenario,
+                                     "IDENTICAL" if diff is None else "DIFFERENT: " + diff))
+            sys.stdout.flush()
+            failed = failed or diff is not None
+    if not args.keep:
+        shutil.rmtree(work, ignore_errors=True)
+    else:
+        print("run directories kept in " + work)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

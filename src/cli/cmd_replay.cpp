@@ -15,8 +15,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/env/sumo_env.hpp"
-#include "cavg/rl/ddpg.hpp"
-#include "cavg/rl/trainer.hpp"
+#include "cavg/rl/methods.hpp"
 #include "cavg/sim/traci_session.hpp"
 #include "cli/args.hpp"
 #include "cli/common.hpp"
@@ -178,9 +177,7 @@ int cmd_replay(int argc, char** argv) {
   plan.cav_control = policy_run;
   plan.step_s = cfg.env.sim_step_s * cfg.env.sims_per_step;
   run::PolicyFn policy;
-  if (policy_run)
-    policy = rl::is_off_policy_method(cfg.method.name) ? rl::load_off_policy(a.run, cfg, env.dims())
-                                                       : rl::load_policy(a.run, cfg, env.dims());
+  if (policy_run) policy = rl::training_method(cfg).load(a.run, cfg, env.dims());
   std::vector<std::string> shots;
   if (f.screenshot_every > 0) {
     plan.on_step = [&](int ep, int step, const env::EnvOutput& out) {

@@ -9,7 +9,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
-#include "cavg/rl/ddpg.hpp"
+#include "cavg/rl/methods.hpp"
 #include "cavg/rl/parallel.hpp"
 #include "cavg/rl/trainer.hpp"
 #include "cavg/run/run_dir.hpp"
@@ -103,10 +103,7 @@ run::Summary evaluate(const std::string& run_dir, const Config& cfg, env::SumoMu
                       const std::string& out_dir) {
   const run::EpisodePlan plan = eval_plan(cfg);
   run::PolicyFn policy;
-  if (plan.cav_control)
-    policy = rl::is_off_policy_method(cfg.method.name)
-                 ? rl::load_off_policy(run_dir, cfg, env.dims())
-                 : rl::load_policy(run_dir, cfg, env.dims());
+  if (plan.cav_control) policy = rl::training_method(cfg).load(run_dir, cfg, env.dims());
   make_dirs(out_dir);
   std::unique_ptr<run::SpacetimeWriter> st;
   if (cfg.eval.spacetime_every > 0)
@@ -138,8 +135,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   const std::string cfg_path = resume ? path_join(out, "config.yaml") : a.config;
   Config cfg = load_config(cfg_path, a.sets);
   if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
-  if (cfg.method.name == MethodName::kIdm)
-    throw ConfigError(cfg.source, "method.name", "idm does not train; use cavg simulate");
+  const rl::TrainingMethod& method = rl::training_method(cfg);  // ConfigError for idm
   validate_for_training(cfg);
   // A resume changes only the keys that leave the training done so far as it was.
   const Config stored = resume ? load_config(cfg_path) : cfg;
@@ -196,9 +192,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
       dir->record_resume(stored, cfg, "update 0 (no checkpoint yet)");
     }
   }
-  const rl::TrainResult r = rl::is_off_policy_method(cfg.method.name)
-                                ? rl::train_off_policy(cfg, *env, opt)
-                                : rl::train(cfg, *env, opt);
+  const rl::TrainResult r = method.train(cfg, *env, opt);
   if (!rank0) return r.stopped ? stop_exit_code() : 0;  // rank 0 writes the results, evaluates
   write_file_atomic(path_join(out, "sumo.txt"),
                     run::sumo_record(env->sumo_version(), env->sumo_args()));

@@ -1,7 +1,10 @@
-// The on-policy training loop (marl_cavg, mappo, ppo): rollouts of whole episodes, PPO updates,
-// metrics.csv, checkpoints and exact resume; loading a trained policy for evaluation.
+// Training the on-policy methods (marl_cavg, mappo, ppo): rollouts of whole episodes and PPO
+// updates, run by the one training loop of the rl layer (src/rl/training_loop.hpp), which also
+// runs the off-policy methods (cavg/rl/ddpg.hpp) and owns metrics.csv, seeds.csv, the checkpoint
+// and the exact resume for both; loading a trained policy for evaluation. cavg/rl/methods.hpp
+// picks between the two by method.
 //
-// Run directory written by train() (interface.md):
+// Run directory written by train() and train_off_policy() (interface.md):
 //   <out>/metrics.csv            one row per update, rewritten atomically after every update
 //   <out>/seeds.csv              the episode seeds of every update (and worker), written with it
 //   <out>/checkpoints/latest.ckpt  parameters, Adam state and a blob holding the counters (update,

@@ -1,0 +1,371 @@
+#include "training_loop.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <utility>
+
+#include "cavg/common/error.hpp"
+#include "cavg/common/files.hpp"
+#include "run_files.hpp"
+
+namespace cavg::rl {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string tagged(const std::string& key, int rank) {
+  return rank == 0 ? key : key + "." + std::to_string(rank);
+}
+
+void append_fields(std::string& out, const std::vector<StateField>& fields, int rank) {
+  for (const StateField& f : fields) {
+    const std::string key = tagged(f.key, rank);
+    if (f.sized)
+      out += key + " " + std::to_string(f.value.size()) + "\n" + f.value;
+    else
+      out += key + " " + f.value + "\n";
+  }
+}
+
+/// The checkpoint blob read back: counters, then one field list per worker and the group fields.
+struct LoopState {
+  LoopCounters counters;
+  int ranks = 1;
+  std::vector<StateField> group;
+  std::vector<std::vector<StateField>> workers;  ///< worker 0 first
+};
+
+/// Reads the lines and sized blocks of a blob; errors name the file and what is wrong.
+class BlobReader {
+ public:
+  BlobReader(const std::string& blob, std::string file, std::string kind)
+      : blob_(blob), file_(std::move(file)), kind_(std::move(kind)) {}
+
+  InputError fail(const std::string& why) const {
+    return InputError(file_ + ": not " + kind_ + " training checkpoint (" + why + ")");
+  }
+  bool at_end() const { return pos_ == blob_.size(); }
+  std::string line() {
+    const std::size_t nl = blob_.find('\n', pos_);
+    if (nl == std::string::npos) throw fail("truncated state");
+    std::string l = blob_.substr(pos_, nl - pos_);
+    pos_ = nl + 1;
+    return l;
+  }
+  std::string field(const std::string& key) {
+    const std::string l = line();
+    const std::string prefix = key + " ";
+    if (l.compare(0, prefix.size(), prefix) != 0) throw fail("missing " + key);
+    return l.substr(prefix.size());
+  }
+  std::vector<StateField> fields(const std::vector<StateField>& schema, int rank) {
+    std::vector<StateField> out;
+    for (const StateField& f : schema) {
+      const std::string key = tagged(f.key, rank);
+      std::string value = field(key);
+      if (f.sized) {
+        std::size_t n = 0;
+        try {
+          n = std::stoull(value);
+        } catch (const std::logic_error&) {
+          throw fail("bad " + key + " size");
+        }
+        if (blob_.size() - pos_ < n) throw fail(key + " size mismatch");
+        value = blob_.substr(pos_, n);
+        pos_ += n;
+      }
+      out.push_back(StateField{f.key, std::move(value), f.sized});
+    }
+    return out;
+  }
+
+ private:
+  const std::string& blob_;
+  std::string file_, kind_;
+  std::size_t pos_ = 0;
+};
+
+const std::vector<StateField>& counter_schema() {
+  static const std::vector<StateField> schema = {
+      {"update", "", false}, {"episodes", "", false}, {"env_steps", "", false},
+      {"wall_s", "", false}};
+  return schema;
+}
+
+std::vector<StateField> counter_fields(const LoopCounters& c) {
+  return {{"update", std::to_string(c.update), false},
+          {"episodes", std::to_string(c.episodes), false},
+          {"env_steps", std::to_string(c.env_steps), false},
+          {"wall_s", format_number(c.wall_s), false}};
+}
+
+LoopCounters parse_counters(const std::vector<StateField>& f, const BlobReader& in) {
+  LoopCounters c;
+  try {
+    c.update = std::stoi(f[0].value);
+    c.episodes = std::stoi(f[1].value);
+    c.env_steps = std::stoll(f[2].value);
+    c.wall_s = std::stod(f[3].value);
+  } catch (const std::logic_error&) {
+    throw in.fail("bad counter");
+  }
+  if (c.update < 0 || c.episodes < 0 || c.env_steps < 0) throw in.fail("negative counter");
+  return c;
+}
+
+std::string encode(const std::string& magic, const LoopState& s) {
+  std::string out = magic + "\n";
+  append_fields(out, counter_fields(s.counters), 0);
+  append_fields(out, s.workers[0], 0);
+  if (s.ranks > 1) {
+    out += "ranks " + std::to_string(s.ranks) + "\n";
+    append_fields(out, s.group, 0);
+    for (int r = 1; r < s.ranks; ++r) append_fields(out, s.workers[r], r);
+  }
+  return out;
+}
+
+LoopState decode(const TrainingAlgorithm& algo, const std::string& blob, const std::string& file) {
+  BlobReader in(blob, file, algo.checkpoint_kind());
+  if (in.line() != algo.state_magic()) throw in.fail("bad state header");
+  LoopState s;
+  s.counters = parse_counters(in.fields(counter_schema(), 0), in);
+  s.workers.push_back(in.fields(algo.worker_schema(), 0));
+  if (!in.at_end()) {  // a data-parallel run's group fields and workers 1..K-1
+    try {
+      s.ranks = std::stoi(in.field("ranks"));
+    } catch (const std::logic_error&) {
+      throw in.fail("bad ranks");
+    }
+    if (s.ranks < 2) throw in.fail("bad ranks");
+    s.group = in.fields(algo.group_schema(), 0);
+    for (int r = 1; r < s.ranks; ++r) s.workers.push_back(in.fields(algo.worker_schema(), r));
+    if (!in.at_end()) throw in.fail("trailing bytes");
+  }
+  return s;
+}
+
+// Fields as one string (for broadcast/scatter between workers) and back.
+std::string pack(const std::vector<StateField>& fields) {
+  std::string out;
+  append_fields(out, fields, 0);
+  return out;
+}
+
+/// Makes the resumed state every worker's: worker 0 has read the checkpoint into `s` (the others
+/// hold nothing yet); each worker gets the counters, the group fields and its own fields, then
+/// worker 0's parameters. Returns the counters.
+LoopCounters restore(TrainingAlgorithm& algo, GradientReducer& group, LoopState& s,
+                     const std::string& file) {
+  std::vector<StateField> mine;
+  if (group.size() > 1) {
+    const bool writer = group.rank() == 0;
+    std::vector<StateField> head = counter_fields(s.counters);
+    head.insert(head.end(), s.group.begin(), s.group.end());
+    std::string head_text = writer ? pack(head) : std::string();
+    group.broadcast(head_text);
+    std::vector<std::string> parts;
+    if (writer)
+      for (const auto& w : s.workers) parts.push_back(pack(w));
+    s.workers.clear();  // the parts hold them now
+    const std::string part = group.scatter(parts);
+    std::vector<StateField> schema = counter_schema();
+    const std::vector<StateField> gs = algo.group_schema();
+    schema.insert(schema.end(), gs.begin(), gs.end());
+    BlobReader head_in(head_text, file, algo.checkpoint_kind());
+    head = head_in.fields(schema, 0);
+    s.counters = parse_counters(head, head_in);
+    s.group.assign(head.begin() + static_cast<std::ptrdiff_t>(counter_schema().size()), head.end());
+    BlobReader part_in(part, file, algo.checkpoint_kind());
+    mine = part_in.fields(algo.worker_schema(), 0);
+  } else {
+    mine = std::move(s.workers[0]);
+  }
+  algo.set_group_state(s.group, s.counters, file);
+  algo.set_worker_state(mine, file);
+  if (group.size() > 1) algo.broadcast_parameters(group);
+  return s.counters;
+}
+
+/// Collective: every worker's state into the checkpoint, which worker 0 writes.
+void save_checkpoint(TrainingAlgorithm& algo, GradientReducer& group, const LoopCounters& c,
+                     const std::string& file) {
+  LoopState s;
+  s.counters = c;
+  s.ranks = group.size();
+  std::vector<StateField> mine = algo.worker_state();
+  if (s.ranks > 1) {
+    s.group = algo.group_state();
+    const std::vector<std::string> all = group.gather(pack(mine));
+    if (group.rank() != 0) return;
+    for (const std::string& part : all) {
+      BlobReader in(part, file, algo.checkpoint_kind());
+      s.workers.push_back(in.fields(algo.worker_schema(), 0));
+    }
+  } else {
+    s.workers.push_back(std::move(mine));
+  }
+  algo.save(file, encode(algo.state_magic(), s));
+}
+
+}  // namespace
+
+std::string metrics_header_with(const std::string& columns) {
+  return "update,episodes,env_steps,wall_s,return_mean,velocity_mean_mps,accel_abs_mean_mps2,"
+         "collisions" +
+         columns + ",env_steps_per_s";
+}
+
+namespace {
+
+// One run of the loop: the files of out_dir, the counters and the text of both CSVs.
+class TrainingRun {
+ public:
+  TrainingRun(const Config& cfg, TrainingAlgorithm& algo, const TrainOptions& options,
+              GradientReducer& group)
+      : cfg_(cfg),
+        algo_(algo),
+        options_(options),
+        group_(group),
+        writer_(group.rank() == 0),  // only worker 0 touches out_dir
+        metrics_file_(path_join(options.out_dir, "metrics.csv")),
+        seeds_file_(path_join(options.out_dir, "seeds.csv")),
+        ckpt_file_(checkpoint_path(options.out_dir)),
+        per_update_(algo.episodes_per_update()) {}
+
+  TrainResult run() {
+    start();
+    while (result_.updates < result_.total_updates) {
+      // Stop together, after the same update.
+      if (any_worker(group_, options_.stop_requested && options_.stop_requested())) {
+        save();
+        result_.stopped = true;
+        return result_;
+      }
+      step(result_.updates + 1);
+    }
+    if (result_.checkpoint.empty()) result_.checkpoint = ckpt_file_;  // resumed a finished run
+    return result_;
+  }
+
+ private:
+  // Validates a resume (worker 0) and restores every worker, or refuses to overwrite a run; then
+  // writes the CSVs as they stand at the starting update.
+  void start() {
+    const std::string header = metrics_header_with(algo_.metrics_columns());
+    const int ranks = group_.size();
+    LoopState state;
+    metrics_text_ = header + "\n";
+    if (options_.resume && writer_) {
+      const std::vector<std::string> lines = read_resume_metrics(
+          options_.out_dir, metrics_file_, ckpt_file_, header, cfg_.method.name);
+      // Nothing in out_dir is modified before the resume inputs are validated.
+      state = decode(algo_, algo_.load(ckpt_file_), ckpt_file_);
+      if (state.ranks != ranks) {
+        throw InputError(ckpt_file_ + ": written by a run of " + std::to_string(state.ranks) +
+                         " process(es); resume it with the same number (this run has " +
+                         std::to_string(ranks) + ")");
+      }
+      metrics_text_ = kept_metrics(lines, state.counters.update, metrics_file_, ckpt_file_);
+      if (options_.on_resume) options_.on_resume(state.counters.update);
+    }
+    if (options_.resume)
+      start_ = restore(algo_, group_, state, ckpt_file_);
+    else if (writer_)
+      refuse_existing_run(options_.out_dir, ckpt_file_);
+    result_.total_updates = (cfg_.train.episodes + per_update_ - 1) / per_update_;
+    result_.updates = start_.update;
+    result_.episodes = start_.episodes;
+    result_.env_steps = start_.env_steps;
+    // seeds.csv: the rows of the updates before a resume are regenerated from the seed
+    // derivation (the same values the workers used) rather than read back.
+    seeds_text_ =
+        regenerated_seeds_csv(cfg_.seed, start_.update, per_update_, cfg_.train.episodes, ranks);
+    if (writer_) {
+      make_dirs(path_join(options_.out_dir, "checkpoints"));
+      // On a resume the rows after the checkpoint are dropped.
+      write_file_atomic(metrics_file_, metrics_text_);
+      write_file_atomic(seeds_file_, seeds_text_);
+    }
+    session_start_ = Clock::now();
+  }
+
+  double wall_now() const {
+    return start_.wall_s + std::chrono::duration<double>(Clock::now() - session_start_).count();
+  }
+
+  void save() {
+    const LoopCounters c{result_.updates, result_.episodes, result_.env_steps, wall_now()};
+    save_checkpoint(algo_, group_, c, ckpt_file_);
+    result_.checkpoint = ckpt_file_;
+  }
+
+  // Update k: the algorithm's update, every worker's episodes, the rows of both CSVs, and the
+  // checkpoint when it is due.
+  void step(int k) {
+    const int first = result_.updates * per_update_;
+    const int count = std::min(per_update_, cfg_.train.episodes - first);
+    const Clock::time_point t0 = Clock::now();
+    const UpdateData data = algo_.update(k, first, count);
+    // Every worker's episodes, in rank order.
+    all_eps_.clear();
+    std::int64_t new_steps = 0;
+    for (const std::string& part : group_.all_gather(pack_episodes(data.env_steps, data.episodes)))
+      new_steps += unpack_episodes(part, all_eps_);
+    const std::string cells = algo_.metrics_cells(group_);
+    const double update_wall = std::chrono::duration<double>(Clock::now() - t0).count();
+    // Invariant: the workers hold the same parameters.
+    const std::vector<const nn::ParamStore*> synced = algo_.synced_params();
+    require_identical_parameters(group_, synced, "update " + std::to_string(k));
+    if (options_.after_update)
+      for (const nn::ParamStore* p : synced) options_.after_update(k, *p);
+
+    result_.updates = k;
+    result_.episodes += count * group_.size();
+    result_.env_steps += new_steps;
+    const run::Summary sum = run::summarize(all_eps_);
+    result_.last_return_mean = sum.return_mean;
+    metrics_text_ += std::to_string(k) + "," + std::to_string(result_.episodes) + "," +
+                     std::to_string(result_.env_steps) + "," + format_number(wall_now()) + "," +
+                     format_number(sum.return_mean) + "," + format_number(sum.velocity_mean_mps) +
+                     "," + format_number(sum.accel_abs_mean_mps2) + "," +
+                     std::to_string(sum.collisions) + cells + "," +
+                     format_number(update_wall > 0 ? new_steps / update_wall : 0.0) + "\n";
+    for (std::size_t i = 0; i < all_eps_.size(); ++i) {  // the seeds the workers used
+      seeds_text_ += seeds_row(k, static_cast<int>(i) / count,
+                               first + static_cast<int>(i) % count, all_eps_[i].seed);
+    }
+    // metrics.csv first, then the checkpoint: a crash in between leaves extra rows, which a
+    // resume drops (never a checkpoint ahead of the metrics).
+    if (writer_) {
+      write_file_atomic(metrics_file_, metrics_text_);
+      write_file_atomic(seeds_file_, seeds_text_);
+    }
+    if (k % std::max(1, cfg_.train.checkpoint_every) == 0 || k == result_.total_updates) save();
+    if (options_.progress) options_.progress(k, result_.total_updates, sum.return_mean);
+  }
+
+  const Config& cfg_;
+  TrainingAlgorithm& algo_;
+  const TrainOptions& options_;
+  GradientReducer& group_;
+  const bool writer_;
+  const std::string metrics_file_, seeds_file_, ckpt_file_;
+  const int per_update_;
+  LoopCounters start_;
+  TrainResult result_;
+  std::string metrics_text_, seeds_text_;
+  Clock::time_point session_start_;
+  std::vector<run::EpisodeMetrics> all_eps_;
+};
+
+}  // namespace
+
+TrainResult run_training(const Config& cfg, TrainingAlgorithm& algo, const TrainOptions& options) {
+  GradientReducer single_process;
+  GradientReducer& group = options.reducer ? *options.reducer : single_process;
+  return TrainingRun(cfg, algo, options, group).run();
+}
+
+}  // namespace cavg::rl

@@ -19,6 +19,7 @@
 #include <set>
 #include <sstream>
 
+#include "cavg/common/hash.hpp"
 #include "cavg/common/error.hpp"
 
 namespace cavg {
@@ -774,11 +775,7 @@ std::string to_yaml(const Config& cfg) {
 
 std::string config_hash(const Config& cfg) {
   const std::string text = to_yaml(cfg);
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char ch : text) {
-    h ^= ch;
-    h *= 1099511628211ull;
-  }
+  const std::uint64_t h = fnv1a64(text);
   char buf[17];
   std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(h));
   return buf;

@@ -50,6 +50,12 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   out.commit();
 }
 
+void write_file_atomic(const std::string& path, const char* data, std::size_t n) {
+  AtomicOutput out(path);
+  out.stream().write(data, static_cast<std::streamsize>(n));
+  out.commit();
+}
+
 std::string path_join(const std::string& a, const std::string& b) {
   if (a.empty()) return b;
   if (a.back() == '/') return a + b;

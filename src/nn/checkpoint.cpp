@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "cavg/common/error.hpp"
+#include "cavg/common/files.hpp"
+#include "cavg/common/hash.hpp"
 
 
 namespace cavg::nn {
@@ -16,17 +18,6 @@ namespace cavg::nn {
 namespace {
 
 constexpr char kMagic[8] = {'C', 'A', 'V', 'G', 'C', 'K', 'P', '1'};
-constexpr std::uint64_t kFnvOffset = 1469598103934665603ull;
-constexpr std::uint64_t kFnvPrime = 1099511628211ull;
-
-std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = kFnvOffset) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= p[i];
-    h *= kFnvPrime;
-  }
-  return h;
-}
 
 class Writer {
  public:
@@ -87,15 +78,15 @@ class Reader {
 }  // namespace
 
 std::uint64_t architecture_fingerprint(const ParamStore& store, const std::string& architecture) {
-  std::uint64_t h = fnv1a(architecture.data(), architecture.size());
+  std::uint64_t h = fnv1a64(architecture.data(), architecture.size());
   for (std::size_t i = 0; i < store.size(); ++i) {
     const Param& p = store.at(i);
     const std::uint64_t len = p.name.size();
-    h = fnv1a(&len, sizeof(len), h);
-    h = fnv1a(p.name.data(), p.name.size(), h);
+    h = fnv1a64(&len, sizeof(len), h);
+    h = fnv1a64(p.name.data(), p.name.size(), h);
     const std::int32_t shape[2] = {static_cast<std::int32_t>(p.value.rows()),
                                    static_cast<std::int32_t>(p.value.cols())};
-    h = fnv1a(shape, sizeof(shape), h);
+    h = fnv1a64(shape, sizeof(shape), h);
   }
   return h;
 }
@@ -137,34 +128,12 @@ void save_checkpoint(const std::filesystem::path& file, const ParamStore& store,
     }
   }
   w.str(blob);
-  const std::uint64_t sum = fnv1a(w.bytes().data(), w.bytes().size());
+  const std::uint64_t sum = fnv1a64(w.bytes().data(), w.bytes().size());
   w.pod(sum);
 
   std::error_code ec;
   if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path(), ec);
-  std::filesystem::path tmp = file;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw RuntimeError("checkpoint '" + file.string() + "': cannot open " + tmp.string());
-    errno = 0;
-    out.write(w.bytes().data(), static_cast<std::streamsize>(w.bytes().size()));
-    out.flush();
-    if (out) out.close();
-    if (!out) {
-      const int err = errno;
-      out.close();
-      std::filesystem::remove(tmp, ec);
-      throw RuntimeError("checkpoint '" + file.string() + "': write failed: " +
-                         (err ? std::strerror(err) : "unknown reason"));
-    }
-  }
-  std::filesystem::rename(tmp, file, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw RuntimeError("checkpoint '" + file.string() + "': cannot rename temporary file: " +
-                       ec.message());
-  }
+  write_file_atomic(file.string(), w.bytes().data(), w.bytes().size());
 }
 
 std::string load_checkpoint(const std::filesystem::path& file, ParamStore& store, Adam* adam,
@@ -193,7 +162,7 @@ std::string load_checkpoint(const std::filesystem::path& file, ParamStore& store
   const std::size_t body = buf.size() - sizeof(std::uint64_t);
   std::uint64_t stored_sum;
   std::memcpy(&stored_sum, buf.data() + body, sizeof(stored_sum));
-  if (fnv1a(buf.data(), body) != stored_sum) {
+  if (fnv1a64(buf.data(), body) != stored_sum) {
     throw InputError("checkpoint '" + name + "': truncated or corrupt (checksum mismatch)");
   }
 

@@ -2,6 +2,7 @@
 // final name: contents go to "<path>.partial" and are renamed into place on commit.
 #pragma once
 
+#include <cstddef>
 #include <fstream>
 #include <string>
 
@@ -15,6 +16,8 @@ bool is_directory(const std::string& path);
 std::string read_text_file(const std::string& path);
 /// Writes `content` to "<path>.partial", flushes, renames onto `path`. RuntimeError on failure.
 void write_file_atomic(const std::string& path, const std::string& content);
+/// The same for `n` bytes at `data` (binary files such as checkpoints).
+void write_file_atomic(const std::string& path, const char* data, std::size_t n);
 /// Joins two path components with one '/'.
 std::string path_join(const std::string& a, const std::string& b);
 /// Looks `name` up on PATH (or checks it directly when it contains '/'); "" if not executable.

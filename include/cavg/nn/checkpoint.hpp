@@ -4,8 +4,10 @@
 //   magic "CAVGCKP1" (8 bytes) | u32 format version | u64 architecture fingerprint |
 //   u32 parameter count | per parameter: u32 name length, name bytes, i32 rows, i32 cols,
 //   rows*cols f32 values (column-major) | u8 has_adam | if has_adam: i64 step, then per parameter
-//   m values, v values | u64 blob length, blob bytes | u64 FNV-1a 64 checksum of all previous bytes.
-// Written atomically: "<file>.tmp" is written, flushed and renamed onto <file>.
+//   m values, v values | u64 blob length, blob bytes | u64 FNV-1a 64 checksum of all previous bytes
+// (cavg::fnv1a64, cavg/common/hash.hpp).
+// Written atomically (cavg::write_file_atomic): "<file>.partial" is written, flushed and renamed
+// onto <file>.
 #pragma once
 
 #include <cstdint>

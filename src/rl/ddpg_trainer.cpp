@@ -49,9 +49,9 @@ void validate_train_config(const Config& cfg) {
   }
 }
 
-const char* kOffPolicyColumns =
-    ",critic_loss,actor_loss,q_mean,target_mean,critic_grad_norm,actor_grad_norm,grad_steps,"
-    "replay_size,exploring";
+const std::vector<std::string> kOffPolicyColumns = {
+    "critic_loss",      "actor_loss",      "q_mean",     "target_mean", "critic_grad_norm",
+    "actor_grad_norm", "grad_steps",      "replay_size", "exploring"};
 
 // The off-policy family (ddpg, maddpg) for the training loop: an update is one episode per
 // worker, with a gradient step every train.update_every_steps env steps once the warm start is
@@ -82,7 +82,7 @@ class OffPolicyAlgorithm final : public TrainingAlgorithm {
 
   std::string state_magic() const override { return kBlobMagic; }
   std::string checkpoint_kind() const override { return "an off-policy"; }
-  std::string metrics_columns() const override { return kOffPolicyColumns; }
+  std::vector<std::string> metrics_columns() const override { return kOffPolicyColumns; }
   int episodes_per_update() const override { return 1; }
 
   std::string load(const std::string& file) override { return learner_.load(file); }
@@ -127,16 +127,18 @@ class OffPolicyAlgorithm final : public TrainingAlgorithm {
   }
 
   UpdateData update(int k, int first, int count) override;
-  std::string metrics_cells(GradientReducer& group) override {
+  std::vector<std::string> metrics_cells(GradientReducer& group) override {
     std::vector<double> stored = {static_cast<double>(replay_.size())};
-    group.sum(stored);
-    std::string row;
+    group.sum(stored);  // every worker's replay
+    std::vector<std::string> cells;
     for (double v : {stats_.critic_loss, stats_.actor_loss, stats_.q_mean, stats_.target_mean,
                      stats_.critic_grad_norm, stats_.actor_grad_norm}) {
-      row += "," + format_number(v);
+      cells.push_back(format_number(v));
     }
-    return row + "," + std::to_string(stats_.grad_steps) + "," +
-           std::to_string(static_cast<std::int64_t>(stored[0])) + "," + (exploring_ ? "1" : "0");
+    cells.push_back(std::to_string(stats_.grad_steps));
+    cells.push_back(std::to_string(static_cast<std::int64_t>(stored[0])));
+    cells.push_back(exploring_ ? "1" : "0");
+    return cells;
   }
   std::vector<const nn::ParamStore*> synced_params() override {
     return {&learner_.actor_params(), &learner_.critic_params(), &learner_.target_actor_params(),

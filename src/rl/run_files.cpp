@@ -6,6 +6,7 @@
 #include <type_traits>
 #include <sstream>
 
+#include "cavg/common/csv.hpp"
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/seeds.hpp"
@@ -107,8 +108,8 @@ std::int64_t unpack_episodes(const std::string& in, std::vector<run::EpisodeMetr
 }
 
 std::string seeds_row(int update, int rank, int episode, std::uint64_t seed) {
-  return std::to_string(update) + "," + std::to_string(rank) + "," + std::to_string(episode) + "," +
-         std::to_string(seed) + "\n";
+  return csv_row({std::to_string(update), std::to_string(rank), std::to_string(episode),
+                  std::to_string(seed)});
 }
 
 std::string regenerated_seeds_csv(std::uint64_t run_seed, int updates, int per_update,

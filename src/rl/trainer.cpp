@@ -16,10 +16,10 @@ namespace {
 
 constexpr const char* kBlobMagic = "cavg-rl-ppo-state 1";
 
-std::string ppo_metrics_columns() {
-  std::string h;
-  for (const std::string& n : PpoStats::names()) h += "," + n;
-  return h + ",log_std_mean";
+std::vector<std::string> ppo_metrics_columns() {
+  std::vector<std::string> names = PpoStats::names();
+  names.push_back("log_std_mean");
+  return names;
 }
 
 // The PPO family (marl_cavg, mappo, ppo) for the training loop: an update collects
@@ -34,7 +34,7 @@ class PpoAlgorithm final : public TrainingAlgorithm {
 
   std::string state_magic() const override { return kBlobMagic; }
   std::string checkpoint_kind() const override { return "a PPO"; }
-  std::string metrics_columns() const override { return ppo_metrics_columns(); }
+  std::vector<std::string> metrics_columns() const override { return ppo_metrics_columns(); }
   int episodes_per_update() const override { return cfg_.train.episodes_per_update; }
 
   std::string load(const std::string& file) override {
@@ -71,10 +71,11 @@ class PpoAlgorithm final : public TrainingAlgorithm {
     d.env_steps = runner_.steps - steps_before;
     return d;
   }
-  std::string metrics_cells(GradientReducer&) override {
-    std::string row;
-    for (double v : stats_.values()) row += "," + format_number(v);
-    return row + "," + format_number(runner_.policy().log_std_mean());
+  std::vector<std::string> metrics_cells(GradientReducer&) override {
+    std::vector<std::string> cells;
+    for (double v : stats_.values()) cells.push_back(format_number(v));
+    cells.push_back(format_number(runner_.policy().log_std_mean()));
+    return cells;
   }
   std::vector<const nn::ParamStore*> synced_params() override {
     return {&runner_.policy().params()};

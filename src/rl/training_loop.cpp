@@ -4,6 +4,7 @@
 #include <chrono>
 #include <utility>
 
+#include "cavg/common/csv.hpp"
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "run_files.hpp"
@@ -211,10 +212,15 @@ void save_checkpoint(TrainingAlgorithm& algo, GradientReducer& group, const Loop
 
 }  // namespace
 
-std::string metrics_header_with(const std::string& columns) {
-  return "update,episodes,env_steps,wall_s,return_mean,velocity_mean_mps,accel_abs_mean_mps2,"
-         "collisions" +
-         columns + ",env_steps_per_s";
+std::string metrics_header_with(const std::vector<std::string>& columns) {
+  std::vector<std::string> names = {"update",          "episodes",          "env_steps",
+                                    "wall_s",          "return_mean",       "velocity_mean_mps",
+                                    "accel_abs_mean_mps2", "collisions"};
+  names.insert(names.end(), columns.begin(), columns.end());
+  names.push_back("env_steps_per_s");
+  std::string header = csv_row(names);
+  header.pop_back();  // '\n'
+  return header;
 }
 
 namespace {
@@ -313,7 +319,7 @@ class TrainingRun {
     std::int64_t new_steps = 0;
     for (const std::string& part : group_.all_gather(pack_episodes(data.env_steps, data.episodes)))
       new_steps += unpack_episodes(part, all_eps_);
-    const std::string cells = algo_.metrics_cells(group_);
+    const std::vector<std::string> cells = algo_.metrics_cells(group_);
     const double update_wall = std::chrono::duration<double>(Clock::now() - t0).count();
     // Invariant: the workers hold the same parameters.
     const std::vector<const nn::ParamStore*> synced = algo_.synced_params();
@@ -326,12 +332,14 @@ class TrainingRun {
     result_.env_steps += new_steps;
     const run::Summary sum = run::summarize(all_eps_);
     result_.last_return_mean = sum.return_mean;
-    metrics_text_ += std::to_string(k) + "," + std::to_string(result_.episodes) + "," +
-                     std::to_string(result_.env_steps) + "," + format_number(wall_now()) + "," +
-                     format_number(sum.return_mean) + "," + format_number(sum.velocity_mean_mps) +
-                     "," + format_number(sum.accel_abs_mean_mps2) + "," +
-                     std::to_string(sum.collisions) + cells + "," +
-                     format_number(update_wall > 0 ? new_steps / update_wall : 0.0) + "\n";
+    std::vector<std::string> row = {
+        std::to_string(k),          std::to_string(result_.episodes),
+        std::to_string(result_.env_steps), format_number(wall_now()),
+        format_number(sum.return_mean),    format_number(sum.velocity_mean_mps),
+        format_number(sum.accel_abs_mean_mps2), std::to_string(sum.collisions)};
+    row.insert(row.end(), cells.begin(), cells.end());
+    row.push_back(format_number(update_wall > 0 ? new_steps / update_wall : 0.0));
+    metrics_text_ += csv_row(row);
     for (std::size_t i = 0; i < all_eps_.size(); ++i) {  // the seeds the workers used
       seeds_text_ += seeds_row(k, static_cast<int>(i) / count,
                                first + static_cast<int>(i) % count, all_eps_[i].seed);

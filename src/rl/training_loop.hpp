@@ -52,8 +52,8 @@ class TrainingAlgorithm {
   virtual std::string state_magic() const = 0;
   /// The checkpoint's kind in errors: "not <kind> training checkpoint (...)", e.g. "a PPO".
   virtual std::string checkpoint_kind() const = 0;
-  /// metrics.csv columns after the loop's first eight and before env_steps_per_s (",a,b").
-  virtual std::string metrics_columns() const = 0;
+  /// metrics.csv columns after the loop's first eight and before env_steps_per_s.
+  virtual std::vector<std::string> metrics_columns() const = 0;
   /// Episodes each worker collects in one update.
   virtual int episodes_per_update() const = 0;
 
@@ -81,14 +81,15 @@ class TrainingAlgorithm {
 
   /// Update `k` (1-based): collects episodes [first, first + count) of this worker and learns.
   virtual UpdateData update(int k, int first, int count) = 0;
-  /// Collective: this update's metrics cells, matching metrics_columns() (",v1,v2").
-  virtual std::string metrics_cells(GradientReducer& group) = 0;
+  /// Collective: this update's metrics cells, one for each of metrics_columns().
+  virtual std::vector<std::string> metrics_cells(GradientReducer& group) = 0;
   /// The parameter stores that every worker must hold bit-identically after an update.
   virtual std::vector<const nn::ParamStore*> synced_params() = 0;
 };
 
-/// metrics.csv's header: the loop's first eight columns, `columns` (",a,b"), env_steps_per_s.
-std::string metrics_header_with(const std::string& columns);
+/// metrics.csv's header (without '\n'): the loop's first eight columns, an algorithm's
+/// `columns`, then env_steps_per_s.
+std::string metrics_header_with(const std::vector<std::string>& columns);
 
 /// Runs `algo` for train.episodes episodes into options.out_dir (resume, stop and the files as
 /// documented in cavg/rl/trainer.hpp).

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "cavg/common/csv.hpp"
 #include "cavg/common/error.hpp"
 #include "cavg/common/json.hpp"
 #include "cavg/common/seeds.hpp"
@@ -109,9 +110,9 @@ void SpacetimeWriter::record(int episode, int step, double time_s,
     line_ += ',';
     append_number(line_, time_s, 2);
     line_ += ',';
-    line_ += v.id;
+    append_csv_field(line_, v.id);
     line_ += v.cav ? ",cav," : ",human,";
-    line_ += v.edge;
+    append_csv_field(line_, v.edge);
     line_ += ',';
     line_ += std::to_string(v.lane);
     line_ += ',';

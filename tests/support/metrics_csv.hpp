@@ -6,19 +6,16 @@
 #include <string>
 #include <vector>
 
+#include "cavg/common/csv.hpp"
+
 namespace cavg_test {
 
-/// Rows of a comma-separated file, each split into cells (no quoting; the project writes none).
+/// Rows of a CSV file, each split into cells (cavg::parse_csv; no rows if it cannot be read).
 inline std::vector<std::vector<std::string>> read_csv(const std::string& path) {
-  std::vector<std::vector<std::string>> rows;
   std::ifstream in(path);
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-    rows.push_back(cells);
-  }
-  return rows;
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return cavg::parse_csv(ss.str(), path);
 }
 
 /// <run>/metrics.csv without its timing columns (wall_s, env_steps_per_s), the only columns that

@@ -15,6 +15,8 @@ option(CAVG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(pugixml REQUIRED)
 find_package(Threads REQUIRED)
 
 # MPI data-parallel training (optional): AUTO enables it when an MPI C library is found.
@@ -77,8 +79,8 @@ function(cavg_layer name)
   endif()
 endfunction()
 
-cavg_layer(common yaml-cpp spdlog::spdlog)                  # errors, config, files, csv, json
-cavg_layer(scenario cavg_common)                            # pure-data networks + XML writer
+cavg_layer(common yaml-cpp spdlog::spdlog nlohmann_json::nlohmann_json)  # errors, config, files, csv, json
+cavg_layer(scenario cavg_common pugixml::pugixml)           # pure-data networks + XML writer
 cavg_layer(sim cavg_scenario libsumo_imported)              # the only layer that includes libsumo
 cavg_layer(env cavg_sim)                                    # multi-agent env, graph, rewards
 cavg_layer(nn cavg_common)                                  # layers, Adam, checkpoints

@@ -8,6 +8,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   sumo sumo-tools                 # SUMO 1.15: sumo, netconvert, libsumo (libsumocpp.so + headers)
   libeigen3-dev libyaml-cpp-dev libspdlog-dev libgtest-dev
+  nlohmann-json3-dev libpugixml-dev  # JSON reader, the .net.xml reader of the network layout
   python3 python3-matplotlib      # plots of `cavg report` (tools/plot_report.py)
   libopenmpi-dev openmpi-bin      # optional MPI data-parallel training (`mpirun -np K cavg train`)
   pybind11-dev python3-dev python3-numpy  # the Python module `cavg` (build/python)

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include <nlohmann/json.hpp>
+
 #include "cavg/common/error.hpp"
 
 namespace cavg {
@@ -84,116 +86,31 @@ std::string JsonObject::dump(int indent) const {
   return out + pad + "}\n";
 }
 
-namespace {
-
-class Reader {
- public:
-  Reader(const std::string& t, const std::string& src) : t_(t), src_(src) {}
-  void fail(const std::string& what) const {
-    throw InputError(src_ + ": malformed JSON at offset " + std::to_string(i_) + ": " + what);
-  }
-  void ws() {
-    while (i_ < t_.size() && std::isspace(static_cast<unsigned char>(t_[i_]))) ++i_;
-  }
-  bool eat(char c) {
-    ws();
-    if (i_ < t_.size() && t_[i_] == c) {
-      ++i_;
-      return true;
-    }
-    return false;
-  }
-  std::string str() {
-    if (!eat('"')) fail("expected a string");
-    std::string out;
-    while (i_ < t_.size() && t_[i_] != '"') {
-      if (t_[i_] == '\\' && i_ + 1 < t_.size()) {
-        const char e = t_[++i_];
-        out += e == 'n' ? '\n' : e == 't' ? '\t' : e == 'r' ? '\r' : e;
-        if (e == 'u') {
-          out.pop_back();
-          i_ += 4;
-          out += '?';
-        }
-        ++i_;
-      } else {
-        out += t_[i_++];
-      }
-    }
-    if (i_ >= t_.size()) fail("unterminated string");
-    ++i_;
-    return out;
-  }
-  // Parses any value; fills number or string when scalar. Returns 0 number,1 string,2 other.
-  int value(double& num, std::string& s) {
-    ws();
-    if (i_ >= t_.size()) fail("unexpected end");
-    const char c = t_[i_];
-    if (c == '"') {
-      s = str();
-      return 1;
-    }
-    if (c == '{' || c == '[') {
-      const char close = c == '{' ? '}' : ']';
-      ++i_;
-      if (eat(close)) return 2;
-      do {
-        double d;
-        std::string x;
-        if (close == '}') {
-          str();
-          if (!eat(':')) fail("expected ':'");
-        }
-        value(d, x);
-      } while (eat(','));
-      if (!eat(close)) fail(std::string("expected '") + close + "'");
-      return 2;
-    }
-    if (t_.compare(i_, 4, "null") == 0) {
-      i_ += 4;
-      num = std::numeric_limits<double>::quiet_NaN();
-      return 0;
-    }
-    if (t_.compare(i_, 4, "true") == 0) {
-      i_ += 4;
-      num = 1;
-      return 0;
-    }
-    if (t_.compare(i_, 5, "false") == 0) {
-      i_ += 5;
-      num = 0;
-      return 0;
-    }
-    auto res = std::from_chars(t_.data() + i_, t_.data() + t_.size(), num);
-    if (res.ec != std::errc()) fail("expected a value");
-    i_ = res.ptr - t_.data();
-    return 0;
-  }
-  size_t i_ = 0;
-
- private:
-  const std::string& t_;
-  const std::string& src_;
-};
-
-}  // namespace
-
 void read_json_scalars(const std::string& text, const std::string& source,
                        std::map<std::string, double>& numbers,
                        std::map<std::string, std::string>& strings) {
-  Reader r(text, source);
-  if (!r.eat('{')) r.fail("expected '{'");
-  if (r.eat('}')) return;
-  do {
-    const std::string key = r.str();
-    if (!r.eat(':')) r.fail("expected ':'");
-    double num = 0;
-    std::string s;
-    const int kind = r.value(num, s);
-    if (kind == 0) numbers[key] = num;
-    if (kind == 1) strings[key] = s;
-  } while (r.eat(','));
-  if (!r.eat('}')) r.fail("expected '}'");
+  nlohmann::json doc;
+  try {
+    doc = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // e.what() is "[json.exception.parse_error.101] parse error at line 1, column 9: ...".
+    const std::string what = e.what();
+    const std::size_t at = what.find("] ");
+    throw InputError(source + ": malformed JSON at offset " + std::to_string(e.byte) + ": " +
+                     (at == std::string::npos ? what : what.substr(at + 2)));
+  }
+  if (!doc.is_object()) throw InputError(source + ": malformed JSON: expected an object");
+  for (const auto& [key, value] : doc.items()) {
+    if (value.is_number())
+      numbers[key] = value.get<double>();
+    else if (value.is_boolean())
+      numbers[key] = value.get<bool>() ? 1.0 : 0.0;
+    else if (value.is_null())
+      numbers[key] = std::numeric_limits<double>::quiet_NaN();
+    else if (value.is_string())
+      strings[key] = value.get<std::string>();
+    // nested objects and arrays are skipped
+  }
 }
 
 }  // namespace cavg

@@ -1,4 +1,7 @@
-// A small ordered JSON object writer and a flat reader for the numbers and strings of summary.json.
+// The JSON of the project: an ordered object writer whose bytes are fixed (shortest round-trip
+// numbers, arrays on one line; summary.json is compared byte for byte between runs), and a reader
+// of the top-level numbers and strings of an object (summary.json), which parses with
+// nlohmann-json.
 #pragma once
 
 #include <map>
@@ -28,8 +31,10 @@ class JsonObject {
 
 std::string json_escape(const std::string& s);
 
-/// Reads the top-level scalar members of a JSON object: numbers (null -> NaN) into `numbers`,
-/// strings into `strings`; nested objects and arrays are skipped. InputError on malformed text.
+/// Reads the top-level scalar members of a JSON object: numbers (null -> NaN, true/false -> 1/0)
+/// into `numbers`, strings (escapes decoded, \u ones to UTF-8) into `strings`; nested objects
+/// and arrays are skipped. InputError naming `source` and the offset on malformed text, or when
+/// the text is not an object.
 void read_json_scalars(const std::string& text, const std::string& source,
                        std::map<std::string, double>& numbers,
                        std::map<std::string, std::string>& strings);

@@ -1,10 +1,10 @@
 // read_layout(): lane lengths and connections from a .net.xml, edge start offsets along the route
-// (scenarios.md section 5). A small attribute scanner; netconvert's output is regular enough.
-#include <cctype>
+// (scenarios.md section 5). The XML is read with pugixml.
+#include <pugixml.hpp>
+
 #include <cstdlib>
 #include <fstream>
 #include <map>
-#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -15,82 +15,34 @@
 namespace cavg::scenario {
 namespace {
 
+/// A <lane> or <connection> element of the network, with the attributes read below.
 struct Tag {
   std::string name;
   std::map<std::string, std::string> attrs;
 };
 
-std::string unescape(const std::string& s) {
-  if (s.find('&') == std::string::npos) return s;
-  static const std::pair<const char*, char> kEnt[] = {
-      {"&amp;", '&'}, {"&lt;", '<'}, {"&gt;", '>'}, {"&quot;", '"'}, {"&apos;", '\''}};
-  std::string out;
-  for (size_t i = 0; i < s.size();) {
-    bool hit = false;
-    if (s[i] == '&') {
-      for (const auto& [ent, c] : kEnt) {
-        const size_t n = std::char_traits<char>::length(ent);
-        if (s.compare(i, n, ent) == 0) {
-          out += c;
-          i += n;
-          hit = true;
-          break;
-        }
-      }
+/// The <lane> and <connection> elements of a .net.xml text, in document order (pugixml; entities
+/// decoded). InputError naming `file` and the offset for malformed XML.
+std::vector<Tag> lanes_and_connections(const std::string& xml, const std::string& file) {
+  pugi::xml_document doc;
+  const pugi::xml_parse_result parsed = doc.load_buffer(xml.data(), xml.size());
+  if (!parsed)
+    throw InputError(file + ": malformed XML at offset " + std::to_string(parsed.offset) + ": " +
+                     parsed.description());
+  struct Collect : pugi::xml_tree_walker {
+    std::vector<Tag> tags;
+    bool for_each(pugi::xml_node& node) override {
+      if (node.type() != pugi::node_element) return true;
+      const std::string name = node.name();
+      if (name != "lane" && name != "connection") return true;
+      Tag tag{name, {}};
+      for (const pugi::xml_attribute& a : node.attributes()) tag.attrs[a.name()] = a.value();
+      tags.push_back(std::move(tag));
+      return true;
     }
-    if (!hit) out += s[i++];
-  }
-  return out;
-}
-
-/// Start tags named in `wanted`, in document order; comments and declarations are skipped.
-std::vector<Tag> scan_tags(const std::string& xml, const std::set<std::string>& wanted,
-                           const std::string& file) {
-  std::vector<Tag> tags;
-  size_t i = 0;
-  while ((i = xml.find('<', i)) != std::string::npos) {
-    if (xml.compare(i, 4, "<!--") == 0) {
-      const size_t end = xml.find("-->", i + 4);
-      if (end == std::string::npos) throw InputError(file + ": unterminated comment");
-      i = end + 3;
-      continue;
-    }
-    if (i + 1 < xml.size() && (xml[i + 1] == '?' || xml[i + 1] == '/' || xml[i + 1] == '!')) {
-      ++i;
-      continue;
-    }
-    size_t j = i + 1;
-    while (j < xml.size() && !std::isspace(static_cast<unsigned char>(xml[j])) && xml[j] != '>' &&
-           xml[j] != '/')
-      ++j;
-    Tag tag;
-    tag.name = xml.substr(i + 1, j - i - 1);
-    const bool keep = wanted.count(tag.name) > 0;
-    // Attributes: name="value" (or 'value') until '>' outside quotes.
-    for (;;) {
-      while (j < xml.size() && std::isspace(static_cast<unsigned char>(xml[j]))) ++j;
-      if (j >= xml.size()) throw InputError(file + ": unterminated tag <" + tag.name);
-      if (xml[j] == '>' || xml[j] == '/') break;
-      const size_t eq = xml.find('=', j);
-      if (eq == std::string::npos || eq + 1 >= xml.size())
-        throw InputError(file + ": malformed attribute in <" + tag.name);
-      std::string name = xml.substr(j, eq - j);
-      while (!name.empty() && std::isspace(static_cast<unsigned char>(name.back())))
-        name.pop_back();
-      size_t q = eq + 1;
-      while (q < xml.size() && std::isspace(static_cast<unsigned char>(xml[q]))) ++q;
-      if (q >= xml.size() || (xml[q] != '"' && xml[q] != '\''))
-        throw InputError(file + ": unquoted attribute '" + name + "' in <" + tag.name);
-      const size_t close = xml.find(xml[q], q + 1);
-      if (close == std::string::npos)
-        throw InputError(file + ": unterminated attribute '" + name + "' in <" + tag.name);
-      if (keep) tag.attrs[name] = unescape(xml.substr(q + 1, close - q - 1));
-      j = close + 1;
-    }
-    if (keep) tags.push_back(std::move(tag));
-    i = j;
-  }
-  return tags;
+  } collect;
+  doc.traverse(collect);
+  return std::move(collect.tags);
 }
 
 double to_double(const std::string& s, const std::string& file, const std::string& what) {
@@ -164,7 +116,7 @@ NetworkLayout read_layout(const std::string& net_xml, const ScenarioSpec& spec) 
   Net net;
   net.file = net_xml;
   NetworkLayout out;
-  for (const Tag& t : scan_tags(text, {"lane", "connection"}, net_xml)) {
+  for (const Tag& t : lanes_and_connections(text, net_xml)) {
     if (t.name == "lane") {
       auto id = t.attrs.find("id"), len = t.attrs.find("length");
       if (id == t.attrs.end() || len == t.attrs.end())

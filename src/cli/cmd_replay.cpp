@@ -14,7 +14,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
-#include "cavg/env/sumo_env.hpp"
+#include "cavg/env/make_env.hpp"
 #include "cavg/rl/methods.hpp"
 #include "cavg/sim/traci_session.hpp"
 #include "cli/args.hpp"
@@ -168,7 +168,8 @@ int cmd_replay(int argc, char** argv) {
   make_dirs(work);
   const std::string net_dir =
       cfg.sumo.network_dir.empty() ? path_join(work, "network") : cfg.sumo.network_dir;
-  env::SumoMultiAgentEnv env(cfg, net_dir, session);
+  const std::unique_ptr<env::MultiAgentEnv> env_ptr = env::make_sumo_env(cfg, net_dir, session);
+  env::MultiAgentEnv& env = *env_ptr;
 
   run::EpisodePlan plan;
   plan.episodes = cfg.eval.episodes;

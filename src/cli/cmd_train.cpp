@@ -99,7 +99,7 @@ run::EpisodePlan eval_plan(const Config& cfg) {
 }
 
 // Evaluates run `run_dir` (or the IDM baseline) under `cfg` into `out_dir`.
-run::Summary evaluate(const std::string& run_dir, const Config& cfg, env::SumoMultiAgentEnv& env,
+run::Summary evaluate(const std::string& run_dir, const Config& cfg, env::MultiAgentEnv& env,
                       const std::string& out_dir) {
   const run::EpisodePlan plan = eval_plan(cfg);
   run::PolicyFn policy;
@@ -195,7 +195,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   const rl::TrainResult r = method.train(cfg, *env, opt);
   if (!rank0) return r.stopped ? stop_exit_code() : 0;  // rank 0 writes the results, evaluates
   write_file_atomic(path_join(out, "sumo.txt"),
-                    run::sumo_record(env->sumo_version(), env->sumo_args()));
+                    run::sumo_record(env->sim_version(), env->sim_args()));
   if (r.stopped) {
     progress.end();
     std::printf("stopped after update %d/%d; checkpoint %s\nresume with: cavg train --resume %s\n",

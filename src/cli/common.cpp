@@ -48,27 +48,26 @@ void check_sumo_inputs(const Config& cfg) {
   }
 }
 
-std::unique_ptr<env::SumoMultiAgentEnv> make_env(const Config& cfg, const std::string& out_dir,
-                                                 int rank) {
+std::unique_ptr<env::MultiAgentEnv> make_env(const Config& cfg, const std::string& out_dir,
+                                             int rank) {
   check_sumo_inputs(cfg);
   make_dirs(out_dir);
   const std::string net_dir =
       cfg.sumo.network_dir.empty() ? path_join(out_dir, "network") : cfg.sumo.network_dir;
-  if (rank > 0) return std::make_unique<env::SumoMultiAgentEnv>(
-                    cfg, path_join(net_dir, "rank" + std::to_string(rank)));
-  return std::make_unique<env::SumoMultiAgentEnv>(cfg, net_dir);
+  if (rank > 0) return env::make_sumo_env(cfg, path_join(net_dir, "rank" + std::to_string(rank)));
+  return env::make_sumo_env(cfg, net_dir);
 }
 
 run::Summary write_eval_outputs(const std::string& dir, const Config& cfg, const std::string& method,
                                 const std::vector<run::EpisodeMetrics>& eps,
-                                const env::SumoMultiAgentEnv& env, run::SpacetimeWriter* st) {
+                                const env::MultiAgentEnv& env, run::SpacetimeWriter* st) {
   make_dirs(dir);
   if (st) st->commit();
   const run::Summary s = run::summarize(eps);
   write_file_atomic(path_join(dir, "sumo.txt"),
-                    run::sumo_record(env.sumo_version(), env.sumo_args()));
+                    run::sumo_record(env.sim_version(), env.sim_args()));
   write_file_atomic(path_join(dir, "summary.json"),
-                    run::summary_json(s, cfg, method, env.sumo_version()));
+                    run::summary_json(s, cfg, method, env.sim_version()));
   return s;
 }
 

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "cavg/common/config.hpp"
-#include "cavg/env/sumo_env.hpp"
+#include "cavg/env/make_env.hpp"
 #include "cavg/run/episodes.hpp"
 
 namespace cavg::cli {
@@ -26,14 +26,14 @@ void check_sumo_inputs(const Config& cfg);
 /// InputError naming it), creates `out_dir` and builds the env; generated networks go to
 /// cfg.sumo.network_dir or <out_dir>/network; data-parallel worker `rank` > 0 uses the
 /// subdirectory rank<r> of it, so that the workers' generated files never collide.
-std::unique_ptr<env::SumoMultiAgentEnv> make_env(const Config& cfg, const std::string& out_dir,
+std::unique_ptr<env::MultiAgentEnv> make_env(const Config& cfg, const std::string& out_dir,
                                                  int rank = 0);
 
 /// Writes the files of an evaluation into `dir`: spacetime.csv (already recorded by `st`, which is
 /// committed here), summary.json and sumo.txt. Returns the summary.
 run::Summary write_eval_outputs(const std::string& dir, const Config& cfg, const std::string& method,
                                 const std::vector<run::EpisodeMetrics>& eps,
-                                const env::SumoMultiAgentEnv& env, run::SpacetimeWriter* st);
+                                const env::MultiAgentEnv& env, run::SpacetimeWriter* st);
 
 /// Prints a one-line summary of an evaluation.
 void print_summary(const std::string& what, const run::Summary& s, const std::string& dir);

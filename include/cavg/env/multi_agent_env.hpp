@@ -66,7 +66,9 @@ struct VehicleRecord {
   double accel_mps2 = 0.0;  ///< acceleration applied in the last step
 };
 
-/// Abstract environment. The public methods do the bookkeeping and call the protected hooks.
+/// Abstract environment: the contract only. An implementation does all of the work of every
+/// method itself (there are no hooks for subclasses): SumoMultiAgentEnv, made by make_sumo_env()
+/// (cavg/env/make_env.hpp), and the tests' fake env.
 class MultiAgentEnv {
  public:
   virtual ~MultiAgentEnv() = default;
@@ -92,6 +94,10 @@ class MultiAgentEnv {
   /// setters) while timing was on, since construction; the rest of reset()/step() is the env's
   /// own code. 0 when not measured.
   virtual double sim_busy_s() const { return 0.0; }
+  /// The traffic simulator's version and the exact argument list of its last start (sumo.txt);
+  /// empty for envs without a traffic simulator.
+  virtual const std::string& sim_version() const;
+  virtual const std::vector<std::string>& sim_args() const;
 };
 
 }  // namespace cavg::env

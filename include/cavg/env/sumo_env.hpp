@@ -97,6 +97,8 @@ class SumoMultiAgentEnv final : public MultiAgentEnv {
   bool cav_control() const { return cav_control_; }
   void set_sim_timing(bool enabled) override { sim_->set_timing(enabled); }
   double sim_busy_s() const override { return sim_->busy_s(); }
+  const std::string& sim_version() const override { return sumo_version(); }
+  const std::vector<std::string>& sim_args() const override { return sumo_args(); }
 
   /// The network of the current episode.
   double network_length_m() const { return layout_.total_length_m; }

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Generates the committed config fuzz corpus, tests/data/config_fuzz/ (tests/cli/test_config_fuzz.cpp).
+"""Generates the committed config fuzz corpus, tests/data/config_fuzz/ (tests/cli/config_fuzz_test.cpp).
 
   bad/        malformed or mutated configs: `cavg simulate --config F --out D` must exit 2 with one
               line on stderr naming F, and leave no D

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "../rl_offpolicy/offpolicy_fake_env.hpp"
+#include "../rl_offpolicy/small_config.hpp"
 #include "../support/metrics_csv.hpp"
 #include "mpi_test_util.hpp"
 #include "cavg/common/error.hpp"
@@ -46,7 +46,7 @@ struct Outcome {
 
 Outcome run(const Config& cfg, const std::string& out, GradientReducer* reducer,
             bool resume = false, std::function<bool()> stop = nullptr) {
-  FakeSettings fs_settings;
+  FakeEnvSettings fs_settings = offpolicy_settings();
   fs_settings.collide_at_step = 3;  // even seeds: 3-step episodes; odd: the 6-step horizon
   FakeEnv env(fs_settings);
   Outcome o;

@@ -6,7 +6,7 @@
 #include <random>
 
 #include "cavg/rl/rollout.hpp"
-#include "fake_env.hpp"
+#include "small_config.hpp"
 #include "rl/runner.hpp"
 
 namespace cavg::rl {

@@ -14,7 +14,7 @@
 #include <random>
 
 #include "cavg/common/error.hpp"
-#include "fake_env.hpp"
+#include "small_config.hpp"
 #include "rl/runner.hpp"
 
 namespace cavg::rl {

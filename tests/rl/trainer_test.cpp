@@ -12,7 +12,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/rl/bench.hpp"
-#include "fake_env.hpp"
+#include "small_config.hpp"
 
 namespace cavg::rl {
 namespace {
@@ -83,8 +83,7 @@ TEST_P(Learning, MeanMovesToTheTarget) {
   es.max_agents = 2;
   es.horizon = 1;
   es.churn = false;
-  es.fixed_targets = true;
-  es.fixed_target = 0.4f;
+  es.targets = {0.4f};
   test::FakeEnv env(es);
   Config cfg = test::small_config(GetParam());
   cfg.train.episodes = 640;

@@ -15,14 +15,15 @@
 #include "cavg/common/files.hpp"
 #include "cavg/common/seeds.hpp"
 #include "cavg/rl/ddpg.hpp"
-#include "offpolicy_fake_env.hpp"
+#include "small_config.hpp"
 
 namespace cavg::rl {
 namespace {
 
 namespace fs = std::filesystem;
 using offtest::FakeEnv;
-using offtest::FakeSettings;
+using offtest::FakeEnvSettings;
+using offtest::offpolicy_settings;
 using offtest::small_config;
 
 class TempDir {
@@ -99,7 +100,7 @@ class Learning : public ::testing::TestWithParam<MethodName> {};
 // deterministic actor of every alive slot sits near its target (initially all near 0).
 TEST_P(Learning, ActorMovesToTheTargets) {
   TempDir tmp(std::string("learn_") + to_string(GetParam()));
-  FakeSettings fs_;
+  FakeEnvSettings fs_ = offpolicy_settings();
   fs_.horizon = 10;
   FakeEnv env(fs_);
   Config cfg = small_config(GetParam());
@@ -147,7 +148,7 @@ INSTANTIATE_TEST_SUITE_P(Methods, Learning,
 
 TEST(OffPolicyTrainer, WarmStartColumnsAndReplaySize) {
   TempDir tmp("warm");
-  FakeEnv env(FakeSettings{});  // horizon 6
+  FakeEnv env(offpolicy_settings());  // horizon 6
   Config cfg = small_config(MethodName::kMaddpg);
   cfg.train.warm_start_steps = 14;
   cfg.train.batch_size = 8;
@@ -176,7 +177,7 @@ TEST(OffPolicyTrainer, WarmStartColumnsAndReplaySize) {
 
 TEST(OffPolicyTrainer, UpdateEveryStepsThinsTheGradientSteps) {
   TempDir tmp("every");
-  FakeEnv env(FakeSettings{});  // horizon 6
+  FakeEnv env(offpolicy_settings());  // horizon 6
   Config cfg = small_config(MethodName::kDdpg);
   cfg.train.warm_start_steps = 0;
   cfg.train.batch_size = 2;
@@ -197,7 +198,7 @@ TEST(OffPolicyTrainer, TheLearnerSeesScaledRewardsAndMetricsStayUnscaled) {
   TempDir tmp("scale");
   std::vector<std::vector<std::vector<std::string>>> t;
   for (double scale : {1.0, 0.5}) {
-    FakeEnv env(FakeSettings{});  // horizon 6
+    FakeEnv env(offpolicy_settings());  // horizon 6
     Config cfg = small_config(MethodName::kDdpg);
     cfg.train.gamma = 0.0;  // target = learner reward
     cfg.train.warm_start_steps = 11;  // episode 2 (steps 7-12) has exactly one gradient step
@@ -220,7 +221,7 @@ TEST(OffPolicyTrainer, TheLearnerSeesScaledRewardsAndMetricsStayUnscaled) {
 /// bounds [-3, 1]; `uniform` = train.warm_start_uniform.
 std::vector<float> warm_start_actions(bool uniform) {
   TempDir tmp(uniform ? "warm_uniform" : "warm_actor");
-  FakeSettings s;
+  FakeEnvSettings s = offpolicy_settings();
   s.churn = false;
   s.action_min = -3.0f;
   s.action_max = 1.0f;
@@ -270,7 +271,7 @@ TEST(OffPolicyTrainer, DefaultWarmStartIsTheActorPlusExplorationNoise) {
 
 TEST(OffPolicyTrainer, ExplorationNoiseHasStdExplorationTimesHalfRange) {
   TempDir tmp("noise");
-  FakeSettings s;
+  FakeEnvSettings s = offpolicy_settings();
   s.churn = false;
   s.action_min = -2.0f;
   s.action_max = 2.0f;
@@ -312,7 +313,7 @@ TEST(OffPolicyTrainer, MetricsAreReproducibleAndSeedDependent) {
   for (MethodName m : {MethodName::kDdpg, MethodName::kMaddpg}) {
     Config cfg = small_config(m);
     const std::string tag = to_string(m);
-    FakeEnv e1(FakeSettings{}), e2(FakeSettings{}), e3(FakeSettings{});
+    FakeEnv e1(offpolicy_settings()), e2(offpolicy_settings()), e3(offpolicy_settings());
     train_off_policy(cfg, e1, options_for(tmp.sub(tag + "a")));
     train_off_policy(cfg, e2, options_for(tmp.sub(tag + "b")));
     Config other = cfg;
@@ -350,7 +351,7 @@ TEST_P(Resume, StopAndResumeEqualsAnUninterruptedRun) {
   Config cfg = small_config(GetParam());
   cfg.train.episodes = 7;
   cfg.train.checkpoint_every = 100;  // only the stop request and the end write checkpoints
-  FakeSettings fsettings;
+  FakeEnvSettings fsettings = offpolicy_settings();
   fsettings.collide_at_step = 4;  // even seeds collide: terminal transitions in the replay
   FakeEnv full_env(fsettings);
   const TrainResult full = train_off_policy(cfg, full_env, options_for(tmp.sub("full")));
@@ -402,10 +403,10 @@ TEST(OffPolicyTrainer, ResumeDropsRowsAfterTheCheckpoint) {
   Config cfg = small_config(MethodName::kDdpg);
   cfg.train.episodes = 5;
   cfg.train.checkpoint_every = 2;
-  FakeEnv e0(FakeSettings{});
+  FakeEnv e0(offpolicy_settings());
   train_off_policy(cfg, e0, options_for(tmp.sub("full")));
   // Simulate a crash after update 3: rows 1-3 written, checkpoint at update 2.
-  FakeEnv e1(FakeSettings{});
+  FakeEnv e1(offpolicy_settings());
   TrainOptions o = options_for(tmp.sub("crash"));
   int done = 0;
   o.progress = [&](int k, int, double) {
@@ -414,7 +415,7 @@ TEST(OffPolicyTrainer, ResumeDropsRowsAfterTheCheckpoint) {
   };
   EXPECT_THROW(train_off_policy(cfg, e1, o), std::runtime_error);
   EXPECT_EQ(table(tmp.sub("crash") + "/metrics.csv").size(), 4u);
-  FakeEnv e2(FakeSettings{});
+  FakeEnv e2(offpolicy_settings());
   TrainOptions o2 = options_for(tmp.sub("crash"));
   o2.resume = true;
   train_off_policy(cfg, e2, o2);
@@ -424,7 +425,7 @@ TEST(OffPolicyTrainer, ResumeDropsRowsAfterTheCheckpoint) {
 
 TEST(OffPolicyTrainer, BadInputsAreRejected) {
   TempDir tmp("bad");
-  FakeEnv env(FakeSettings{});
+  FakeEnv env(offpolicy_settings());
   // Not an off-policy method.
   Config mappo = small_config(MethodName::kMappo);
   try {
@@ -492,7 +493,7 @@ TEST(OffPolicyTrainer, BadInputsAreRejected) {
 
 TEST(OffPolicyTrainer, NonFiniteRewardIsARuntimeErrorAndWritesNoRow) {
   TempDir tmp("nan");
-  FakeSettings s;
+  FakeEnvSettings s = offpolicy_settings();
   s.nan_after_resets = 2;
   FakeEnv env(s);
   Config cfg = small_config(MethodName::kMaddpg);
@@ -508,7 +509,7 @@ TEST(OffPolicyTrainer, NonFiniteRewardIsARuntimeErrorAndWritesNoRow) {
 
 TEST(OffPolicyTrainer, LoadedPolicyIsTheDeterministicActorInTheBounds) {
   TempDir tmp("load");
-  FakeSettings s;
+  FakeEnvSettings s = offpolicy_settings();
   s.action_min = -3.0f;
   s.action_max = 1.0f;
   FakeEnv env(s);

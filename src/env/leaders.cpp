@@ -1,0 +1,48 @@
+// Leader search of SumoMultiAgentEnv: each vehicle's leader and bumper gap, by the order along
+// the lap on the ring and by the simulator's leader query elsewhere.
+#include <algorithm>
+
+#include "cavg/env/sumo_env.hpp"
+
+namespace cavg::env {
+
+namespace {
+
+constexpr double kLeaderRangeM = 2000.0;
+
+}  // namespace
+
+void SumoMultiAgentEnv::find_leaders() {
+  if (!ordered_loop_) {
+    for (const int r : active_) {
+      Veh& h = vehs_[r];
+      const double d = sim_->leader(ids_[r], kLeaderRangeM, str_buf_);
+      h.leader = str_buf_.empty() ? -1 : index_.find(ids_, str_buf_);
+      h.gap = h.leader >= 0 ? d + h.min_gap_m : layout_.total_length_m;
+    }
+    return;
+  }
+  // Sorted by position along the lap; each vehicle's leader is the next one (wrapping round).
+  const double L = layout_.total_length_m;
+  order_.clear();
+  for (const int r : active_) {
+    const Veh& h = vehs_[r];
+    order_.emplace_back(edges_[lanes_[h.lane_ref].edge].offset_m + h.lane_pos, r);
+  }
+  std::sort(order_.begin(), order_.end());
+  const size_t n = order_.size();
+  for (size_t k = 0; k < n; ++k) {
+    Veh& h = vehs_[order_[k].second];
+    h.leader = -1;
+    h.gap = L;
+    if (n < 2) continue;
+    const size_t kl = k + 1 < n ? k + 1 : 0;
+    const double d = order_[kl].first - order_[k].first + (kl == 0 ? L : 0.0);
+    const double gap = d - vehs_[order_[kl].second].length_m;
+    if (gap - h.min_gap_m > kLeaderRangeM) continue;
+    h.leader = order_[kl].second;
+    h.gap = gap;
+  }
+}
+
+}  // namespace cavg::env

@@ -31,11 +31,7 @@ const std::vector<VehicleRecord>& SumoMultiAgentEnv::vehicles() const {
   return records_;
 }
 
-void SumoMultiAgentEnv::write_output() {
-  ++output_stamp_;
-  StepInfo& info = out_.info;
-  info = StepInfo{};
-  const double L = layout_.total_length_m > 0.0 ? layout_.total_length_m : 1.0;
+void SumoMultiAgentEnv::write_records(StepInfo& info) {
   double speed_sum = 0.0;
   int cavs = 0;
   int n = 0;
@@ -58,78 +54,89 @@ void SumoMultiAgentEnv::write_output() {
   info.vehicles = n;
   info.cavs = cavs;
   info.mean_speed_mps = n > 0 ? speed_sum / n : 0.0;
+}
+
+// Features 6..9: the nearest leading and following CAV along the leader chain.
+void SumoMultiAgentEnv::write_cav_relative(int r, double L, Eigen::Ref<Eigen::RowVectorXf> o) {
+  const Veh& h = vehs_[r];
+  double dist = h.gap;
+  int k = h.leader;
+  int guard = 0;
+  while (k >= 0 && k != r && !vehs_[k].cav && guard++ < capacity_) {
+    dist += vehs_[k].length_m + vehs_[k].gap;
+    k = vehs_[k].leader;
+  }
+  const bool lead_ok = k >= 0 && k != r && vehs_[k].cav;
+  o[6] = static_cast<float>(((lead_ok ? vehs_[k].v : v_max_) - h.v) / v_max_);
+  o[7] = static_cast<float>((lead_ok ? std::min(dist, L) : L) / L);
+  dist = h.follower_gap;
+  k = h.follower;
+  guard = 0;
+  while (k >= 0 && k != r && !vehs_[k].cav && guard++ < capacity_) {
+    dist += vehs_[k].length_m + vehs_[k].follower_gap;
+    k = vehs_[k].follower;
+  }
+  const bool follow_ok = k >= 0 && k != r && vehs_[k].cav;
+  o[8] = static_cast<float>((h.v - (follow_ok ? vehs_[k].v : 0.0)) / v_max_);
+  o[9] = static_cast<float>((follow_ok ? std::min(dist, L) : L) / L);
+}
+
+// Slot s (record r): its observation row, its graph inputs and its share of the statistics.
+void SumoMultiAgentEnv::write_agent(int s, int r, double L, AgentStats& st) {
+  Veh& h = vehs_[r];
+  sim_->position_xy(ids_[r], h.x, h.y);
+  h.xy_stamp = output_stamp_;
+  out_.alive[s] = 1.0f;
+  const LaneInfo& li = lanes_[h.lane_ref];
+  const double x = edges_[li.edge].offset_m + h.lane_pos;
+  const double v_lead = h.leader >= 0 ? vehs_[h.leader].v : v_max_;
+  const double v_follow = h.follower >= 0 ? vehs_[h.follower].v : 0.0;
+  const double gap_follow = h.follower >= 0 ? h.follower_gap : L;
+  auto o = out_.obs.row(s);
+  o[0] = static_cast<float>(x / L);
+  o[1] = static_cast<float>(h.v / v_max_);
+  o[2] = static_cast<float>((v_lead - h.v) / v_max_);
+  o[3] = static_cast<float>(h.gap / L);
+  o[4] = static_cast<float>((h.v - v_follow) / v_max_);
+  o[5] = static_cast<float>(gap_follow / L);
+  if (dims_.obs_dim == 10) write_cav_relative(r, L, o);
+  slot_x_[s] = h.x;
+  slot_y_[s] = h.y;
+  slot_v_[s] = h.v;
+  if (h.commanded) {
+    st.a_sum += std::abs(h.a_cmd);
+    ++st.a_n;
+  }
+  if (h.leader >= 0 && h.v > kMovingSpeedMps) {
+    const double th = h.gap / h.v;
+    st.h_min = st.h_n == 0 ? th : std::min(st.h_min, th);
+    st.h_sum += th;
+    ++st.h_n;
+  }
+}
+
+void SumoMultiAgentEnv::write_output() {
+  ++output_stamp_;
+  StepInfo& info = out_.info;
+  info = StepInfo{};
+  const double L = layout_.total_length_m > 0.0 ? layout_.total_length_m : 1.0;
+  write_records(info);
   info.collisions = collisions_step_;
   info.arrived = arrived_step_;
   info.time_s = sim_->time_s();
 
   // Agents.
-  const int d = dims_.obs_dim;
   out_.obs.setZero();
   out_.alive.setZero();
-  double a_sum = 0.0, h_sum = 0.0, h_min = 0.0;
-  int a_n = 0, h_n = 0;
-  for (int s = 0; s < dims_.max_agents; ++s) {
-    const int r = slot_rec_[s];
-    if (r < 0) continue;
-    Veh& h = vehs_[r];
-    sim_->position_xy(ids_[r], h.x, h.y);
-    h.xy_stamp = output_stamp_;
-    out_.alive[s] = 1.0f;
-    const LaneInfo& li = lanes_[h.lane_ref];
-    const double x = edges_[li.edge].offset_m + h.lane_pos;
-    const double v_lead = h.leader >= 0 ? vehs_[h.leader].v : v_max_;
-    const double v_follow = h.follower >= 0 ? vehs_[h.follower].v : 0.0;
-    const double gap_follow = h.follower >= 0 ? h.follower_gap : L;
-    auto o = out_.obs.row(s);
-    o[0] = static_cast<float>(x / L);
-    o[1] = static_cast<float>(h.v / v_max_);
-    o[2] = static_cast<float>((v_lead - h.v) / v_max_);
-    o[3] = static_cast<float>(h.gap / L);
-    o[4] = static_cast<float>((h.v - v_follow) / v_max_);
-    o[5] = static_cast<float>(gap_follow / L);
-    if (d == 10) {
-      // Nearest leading / following CAV along the leader chain.
-      double dist = h.gap;
-      int k = h.leader;
-      int guard = 0;
-      while (k >= 0 && k != r && !vehs_[k].cav && guard++ < capacity_) {
-        dist += vehs_[k].length_m + vehs_[k].gap;
-        k = vehs_[k].leader;
-      }
-      const bool lead_ok = k >= 0 && k != r && vehs_[k].cav;
-      o[6] = static_cast<float>(((lead_ok ? vehs_[k].v : v_max_) - h.v) / v_max_);
-      o[7] = static_cast<float>((lead_ok ? std::min(dist, L) : L) / L);
-      dist = h.follower_gap;
-      k = h.follower;
-      guard = 0;
-      while (k >= 0 && k != r && !vehs_[k].cav && guard++ < capacity_) {
-        dist += vehs_[k].length_m + vehs_[k].follower_gap;
-        k = vehs_[k].follower;
-      }
-      const bool follow_ok = k >= 0 && k != r && vehs_[k].cav;
-      o[8] = static_cast<float>((h.v - (follow_ok ? vehs_[k].v : 0.0)) / v_max_);
-      o[9] = static_cast<float>((follow_ok ? std::min(dist, L) : L) / L);
-    }
-    slot_x_[s] = h.x;
-    slot_y_[s] = h.y;
-    slot_v_[s] = h.v;
-    if (h.commanded) {
-      a_sum += std::abs(h.a_cmd);
-      ++a_n;
-    }
-    if (h.leader >= 0 && h.v > kMovingSpeedMps) {
-      const double th = h.gap / h.v;
-      h_min = h_n == 0 ? th : std::min(h_min, th);
-      h_sum += th;
-      ++h_n;
-    }
-  }
-  info.cav_accel_abs_mps2 = a_n > 0 ? a_sum / a_n : 0.0;
-  info.mean_time_headway_s = h_n > 0 ? h_sum / h_n : 0.0;
-  info.min_time_headway_s = h_min;
+  AgentStats st;
+  for (int s = 0; s < dims_.max_agents; ++s)
+    if (slot_rec_[s] >= 0) write_agent(s, slot_rec_[s], L, st);
+  info.cav_accel_abs_mps2 = st.a_n > 0 ? st.a_sum / st.a_n : 0.0;
+  info.mean_time_headway_s = st.h_n > 0 ? st.h_sum / st.h_n : 0.0;
+  info.min_time_headway_s = st.h_min;
 
   // Centralised observation: obs flattened row-major, then the mask.
-  const int a = dims_.max_agents;
+  const int a = dims_.max_agents, d = dims_.obs_dim;
   out_.central_obs.leftCols(a * d) = Eigen::Map<const Eigen::RowVectorXf>(out_.obs.data(), a * d);
   out_.central_obs.rightCols(a) = out_.alive.transpose();
 
@@ -137,7 +144,7 @@ void SumoMultiAgentEnv::write_output() {
 
   const double r = reward_params_.merge
                        ? merge_reward(reward_params_, info.mean_speed_mps,
-                                      info.mean_time_headway_s, h_n > 0)
+                                      info.mean_time_headway_s, st.h_n > 0)
                        : closed_reward(reward_params_, info.mean_speed_mps,
                                        info.cav_accel_abs_mps2);
   out_.reward = static_cast<float>(r);

@@ -158,7 +158,16 @@ class SumoMultiAgentEnv final : public MultiAgentEnv {
   /// ordered_loop_, else by Vehicle::getLeader.
   void find_leaders();
   void assign_new_slots();
+  /// Sums over the agent slots of one output, for the step information.
+  struct AgentStats {
+    double a_sum = 0.0, h_sum = 0.0, h_min = 0.0;
+    int a_n = 0, h_n = 0;
+  };
+  /// The observation/reward writer: every output of reset() and step().
   void write_output();
+  void write_records(StepInfo& info);
+  void write_agent(int slot, int rec, double L, AgentStats& st);
+  void write_cav_relative(int rec, double L, Eigen::Ref<Eigen::RowVectorXf> o);
 
   Config cfg_;
   std::string work_dir_;

@@ -162,8 +162,17 @@ void SumoMultiAgentEnv::prepare_network(double ring_length_m) {
   ring_length_m_ = ring ? static_cast<double>(key) : 0.0;
   spec_ = net_->spec;
   layout_ = net_->layout;
+  build_tables();
+  ordered_loop_ = tiles_the_lap();
+  type_length_m_.clear();
+  for (const auto& t : spec_.vtypes) type_length_m_[t.id] = t.length_m;
+  if (spec_.closed && static_cast<int>(spec_.vehicles.size()) > capacity_)
+    throw RuntimeError("scenario has more initial vehicles than traffic.vehicles");
+}
 
-  // Edge and lane tables of this network.
+// Edge and lane tables of the current network, its loop routes, and whether every edge has one
+// lane.
+void SumoMultiAgentEnv::build_tables() {
   edges_.clear();
   lanes_.clear();
   lane_index_.clear();
@@ -210,46 +219,33 @@ void SumoMultiAgentEnv::prepare_network(double ring_length_m) {
   for (const LaneInfo& li : lanes_) ++lanes_per_edge[li.edge];
   single_lane_edges_ = !lanes_.empty() && std::all_of(lanes_per_edge.begin(), lanes_per_edge.end(),
                                                       [](int n) { return n <= 1; });
-  // Ordered loop (the ring): the lanes, laid end to end by their offsets, cover
-  // [0, total_length_m) exactly once, so the order of the vehicles along the lap is the order of
-  // SUMO's lane continuation. Not the figure eight: at its crossing SUMO's getLeader also reports
-  // vehicles on the crossing lanes, which no order along the lap reproduces.
-  ordered_loop_ = false;
-  if (cfg_.scenario.name == ScenarioName::kRing && spec_.closed && single_lane_edges_ &&
-      layout_.total_length_m > 0.0) {
-    std::vector<std::pair<double, double>> spans;  // (offset, length)
-    for (const LaneInfo& li : lanes_) spans.emplace_back(edges_[li.edge].offset_m, li.length_m);
-    std::sort(spans.begin(), spans.end());
-    constexpr double kTolM = 1e-6;
-    bool tiles = std::abs(spans.front().first) <= kTolM;
-    for (size_t k = 1; k < spans.size() && tiles; ++k)
-      tiles = std::abs(spans[k - 1].first + spans[k - 1].second - spans[k].first) <= kTolM;
-    tiles = tiles &&
-            std::abs(spans.back().first + spans.back().second - layout_.total_length_m) <= kTolM;
-    ordered_loop_ = tiles;
-  }
-  type_length_m_.clear();
-  for (const auto& t : spec_.vtypes) type_length_m_[t.id] = t.length_m;
-  if (spec_.closed && static_cast<int>(spec_.vehicles.size()) > capacity_)
-    throw RuntimeError("scenario has more initial vehicles than traffic.vehicles");
+}
+
+// Ordered loop (the ring): the lanes, laid end to end by their offsets, cover
+// [0, total_length_m) exactly once, so the order of the vehicles along the lap is the order of
+// SUMO's lane continuation. Not the figure eight: at its crossing SUMO's getLeader also reports
+// vehicles on the crossing lanes, which no order along the lap reproduces.
+bool SumoMultiAgentEnv::tiles_the_lap() const {
+  if (!(cfg_.scenario.name == ScenarioName::kRing && spec_.closed && single_lane_edges_ &&
+        layout_.total_length_m > 0.0))
+    return false;
+  std::vector<std::pair<double, double>> spans;  // (offset, length)
+  for (const LaneInfo& li : lanes_) spans.emplace_back(edges_[li.edge].offset_m, li.length_m);
+  std::sort(spans.begin(), spans.end());
+  constexpr double kTolM = 1e-6;
+  bool tiles = std::abs(spans.front().first) <= kTolM;
+  for (size_t k = 1; k < spans.size() && tiles; ++k)
+    tiles = std::abs(spans[k - 1].first + spans[k - 1].second - spans[k].first) <= kTolM;
+  return tiles &&
+         std::abs(spans.back().first + spans.back().second - layout_.total_length_m) <= kTolM;
 }
 
 // ---------------------------------------------------------------------------------------------
 // episode
 
-const EnvOutput& SumoMultiAgentEnv::reset(std::uint64_t seed) {
-  sumo_seed_ = static_cast<int>(sim::stream_seed(seed, sim::EpisodeStream::kSumo) % 2147483648ULL);
-  noise_rng_.seed(sim::stream_seed(seed, sim::EpisodeStream::kNoise));
-  normal_.reset();
-  if (cfg_.scenario.name == ScenarioName::kRing && cfg_.scenario.ring.length_is_range()) {
-    std::mt19937_64 len_rng(sim::stream_seed(seed, sim::EpisodeStream::kRingLength));
-    const long lo = std::lround(std::ceil(cfg_.scenario.ring.length_min_m));
-    const long hi = std::lround(std::floor(cfg_.scenario.ring.length_max_m));
-    std::uniform_int_distribution<long> dist(lo, std::max(lo, hi));
-    prepare_network(static_cast<double>(dist(len_rng)));
-  }
-
-  const std::vector<std::string> args = {"sumo",
+// The simulator's arguments of the current episode.
+std::vector<std::string> SumoMultiAgentEnv::start_args() const {
+  return {"sumo",
                                          "-c",
                                          net_->files.sumocfg,
                                          "--step-length",
@@ -268,7 +264,21 @@ const EnvOutput& SumoMultiAgentEnv::reset(std::uint64_t seed) {
                                          "true",
                                          "--no-warnings",
                                          "true"};
-  sim_->start(args);
+}
+
+const EnvOutput& SumoMultiAgentEnv::reset(std::uint64_t seed) {
+  sumo_seed_ = static_cast<int>(sim::stream_seed(seed, sim::EpisodeStream::kSumo) % 2147483648ULL);
+  noise_rng_.seed(sim::stream_seed(seed, sim::EpisodeStream::kNoise));
+  normal_.reset();
+  if (cfg_.scenario.name == ScenarioName::kRing && cfg_.scenario.ring.length_is_range()) {
+    std::mt19937_64 len_rng(sim::stream_seed(seed, sim::EpisodeStream::kRingLength));
+    const long lo = std::lround(std::ceil(cfg_.scenario.ring.length_min_m));
+    const long hi = std::lround(std::floor(cfg_.scenario.ring.length_max_m));
+    std::uniform_int_distribution<long> dist(lo, std::max(lo, hi));
+    prepare_network(static_cast<double>(dist(len_rng)));
+  }
+
+  sim_->start(start_args());
 
   // Empty vehicle table.
   active_.clear();

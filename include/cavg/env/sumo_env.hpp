@@ -149,6 +149,9 @@ class SumoMultiAgentEnv final : public MultiAgentEnv {
 
   void init(const Config& cfg, const std::string& work_dir);
   void prepare_network(double ring_length_m);
+  void build_tables();
+  bool tiles_the_lap() const;
+  std::vector<std::string> start_args() const;
   /// One SUMO step; `actions` null = everyone human (warm-up).
   void sim_step(const Eigen::Ref<const Eigen::VectorXf>* actions);
   void register_departed();

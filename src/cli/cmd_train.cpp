@@ -117,6 +117,41 @@ run::Summary evaluate(const std::string& run_dir, const Config& cfg, env::MultiA
 
 namespace {
 
+// Rank 0 after training: sumo.txt, then the final evaluation into <out>/eval (unless stopped).
+// Returns the exit code.
+int finish_training(const std::string& out, const Config& cfg, env::MultiAgentEnv& env,
+                    const rl::TrainResult& r, Progress& progress) {
+  write_file_atomic(path_join(out, "sumo.txt"),
+                    run::sumo_record(env.sim_version(), env.sim_args()));
+  if (r.stopped) {
+    progress.end();
+    std::printf("stopped after update %d/%d; checkpoint %s\nresume with: cavg train --resume %s\n",
+                r.updates, r.total_updates, r.checkpoint.c_str(), out.c_str());
+    return stop_exit_code();
+  }
+  const std::string eval_dir = path_join(out, "eval");
+  run::Summary s;
+  try {
+    // The final evaluation's directory is claimed like any other results directory, so that a
+    // `cavg eval --out RUN/eval` at the same time is refused rather than mixed in.
+    const run::RunDir eval_claim = run::RunDir::claim(eval_dir, run::DirUse::kResults, "--out");
+    s = evaluate(out, cfg, env, eval_dir);
+  } catch (const Stopped&) {
+    // The training is complete and checkpointed; only the final evaluation is missing, and a
+    // resume of the finished run runs it.
+    progress.end();
+    std::printf("stopped during the final evaluation after %d/%d updates; checkpoint %s\n"
+                "resume with: cavg train --resume %s\n",
+                r.updates, r.total_updates, r.checkpoint.c_str(), out.c_str());
+    return stop_exit_code();
+  }
+  std::printf("trained %d updates (%d episodes, %lld env steps); metrics: %s\n", r.updates,
+              r.episodes, static_cast<long long>(r.env_steps),
+              path_join(out, "metrics.csv").c_str());
+  print_summary("eval", s, eval_dir);
+  return 0;
+}
+
 int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   const int rank = group.rank();
   const bool rank0 = rank == 0;
@@ -194,35 +229,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   }
   const rl::TrainResult r = method.train(cfg, *env, opt);
   if (!rank0) return r.stopped ? stop_exit_code() : 0;  // rank 0 writes the results, evaluates
-  write_file_atomic(path_join(out, "sumo.txt"),
-                    run::sumo_record(env->sim_version(), env->sim_args()));
-  if (r.stopped) {
-    progress.end();
-    std::printf("stopped after update %d/%d; checkpoint %s\nresume with: cavg train --resume %s\n",
-                r.updates, r.total_updates, r.checkpoint.c_str(), out.c_str());
-    return stop_exit_code();
-  }
-  const std::string eval_dir = path_join(out, "eval");
-  run::Summary s;
-  try {
-    // The final evaluation's directory is claimed like any other results directory, so that a
-    // `cavg eval --out RUN/eval` at the same time is refused rather than mixed in.
-    const run::RunDir eval_claim = run::RunDir::claim(eval_dir, run::DirUse::kResults, "--out");
-    s = evaluate(out, cfg, *env, eval_dir);
-  } catch (const Stopped&) {
-    // The training is complete and checkpointed; only the final evaluation is missing, and a
-    // resume of the finished run runs it.
-    progress.end();
-    std::printf("stopped during the final evaluation after %d/%d updates; checkpoint %s\n"
-                "resume with: cavg train --resume %s\n",
-                r.updates, r.total_updates, r.checkpoint.c_str(), out.c_str());
-    return stop_exit_code();
-  }
-  std::printf("trained %d updates (%d episodes, %lld env steps); metrics: %s\n", r.updates,
-              r.episodes, static_cast<long long>(r.env_steps),
-              path_join(out, "metrics.csv").c_str());
-  print_summary("eval", s, eval_dir);
-  return 0;
+  return finish_training(out, cfg, *env, r, progress);
 }
 
 }  // namespace

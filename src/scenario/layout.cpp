@@ -104,18 +104,16 @@ struct Net {
   }
 };
 
-}  // namespace
-
-NetworkLayout read_layout(const std::string& net_xml, const ScenarioSpec& spec) {
+/// The lanes and connections of `net_xml`: lane lengths into `out` (lane_length_m and
+/// edge_length_m) and `net`.
+void read_net(const std::string& net_xml, Net& net, NetworkLayout& out) {
   std::ifstream in(net_xml, std::ios::binary);
   if (!in) throw InputError("cannot read network file '" + net_xml + "'");
   std::ostringstream ss;
   ss << in.rdbuf();
   const std::string text = ss.str();
 
-  Net net;
   net.file = net_xml;
-  NetworkLayout out;
   for (const Tag& t : lanes_and_connections(text, net_xml)) {
     if (t.name == "lane") {
       auto id = t.attrs.find("id"), len = t.attrs.find("length");
@@ -139,6 +137,14 @@ NetworkLayout read_layout(const std::string& net_xml, const ScenarioSpec& spec) 
       net.conns.push_back(std::move(c));
     }
   }
+}
+
+}  // namespace
+
+NetworkLayout read_layout(const std::string& net_xml, const ScenarioSpec& spec) {
+  Net net;
+  NetworkLayout out;
+  read_net(net_xml, net, out);
   auto edge_len = [&](const std::string& e) {
     auto it = out.edge_length_m.find(e);
     if (it == out.edge_length_m.end()) throw InputError(net_xml + ": no edge '" + e + "'");

@@ -16,6 +16,9 @@ Compared, byte for byte unless said otherwise:
   - seeds.csv and config.yaml;
   - summary.json and spacetime.csv of the final evaluation (train) or the simulation (idm), and of
     the separate `cavg eval`.
+With --resume-check, every learning method is also run as 3 updates by CAVG_A in one go and as 2
+updates by CAVG_A resumed to 3 by CAVG_B (`cavg train --resume DIR --set train.episodes=3`):
+CAVG_B must continue CAVG_A's checkpoint exactly (the same files as above, of the training run).
 Prints one line per (method, scenario): IDENTICAL or DIFFERENT (with the files that differ),
 and exits 1 when any pair differs or a run fails, 0 otherwise. Extra `--set` overrides go to
 the runs of both executables, `--set-b` ones to CAVG_B's only: `--set-b seed=2` with the same
@@ -123,6 +126,42 @@ def checkpoint_content(path):
     return body[:pos] + masked
 
 
+def resume_check(binaries, method, scenario, work, extra_sets):
+    """Returns the files in which CAVG_B's resume of CAVG_A's run differs from CAVG_A's whole run."""
+    cfg, scen_sets = SCENARIOS[scenario]
+    base = []
+    for s in scen_sets + TRAIN_SETS + ["method.name=" + method] + extra_sets:
+        base += ["--set", s]
+    cfg = os.path.join(REPO, cfg)
+    dirs = {}
+    for name in ("whole", "resumed"):
+        d = os.path.join(work, "resume", scenario + "_" + method, name)
+        shutil.rmtree(d, ignore_errors=True)
+        os.makedirs(d)
+        dirs[name] = d
+    steps = [(binaries[0], dirs["whole"], ["train", "--config", cfg, "--out", "run"] + base +
+              ["--set", "train.episodes=3"]),
+             (binaries[0], dirs["resumed"], ["train", "--config", cfg, "--out", "run"] + base),
+             (binaries[1], dirs["resumed"], ["train", "--resume", "run", "--set", "train.episodes=3"])]
+    for i, (binary, d, args) in enumerate(steps):
+        log = os.path.join(d, "step%d.log" % i)
+        if run([binary] + args, d, log) != 0:
+            return "%s failed (see %s)" % (args[0] + (" --resume" if "--resume" in args else ""), log)
+    differ = []
+    for f in ["run/metrics.csv", "run/checkpoints/latest.ckpt", "run/seeds.csv",
+              "run/eval/summary.json", "run/eval/spacetime.csv"]:
+        pa, pb = os.path.join(dirs["whole"], f), os.path.join(dirs["resumed"], f)
+        if f.endswith("metrics.csv"):
+            same = metrics_without_timing(pa) == metrics_without_timing(pb)
+        elif f.endswith(".ckpt"):
+            same = checkpoint_content(pa) == checkpoint_content(pb)
+        else:
+            same = read(pa) == read(pb)
+        if not same:
+            differ.append(f)
+    return ", ".join(differ) if differ else None
+
+
 def compare(a, b, method):
     """Returns the files that differ between the job directories a and b, or None."""
     files = ["run/config.yaml"]
@@ -159,6 +198,8 @@ def main():
     ap.add_argument("--keep", action="store_true", help="keep the run directories")
     ap.add_argument("--set", action="append", default=[], dest="sets")
     ap.add_argument("--set-b", action="append", default=[], dest="sets_b")
+    ap.add_argument("--resume-check", action="store_true",
+                    help="also check that CAVG_B resumes CAVG_A's checkpoints exactly")
     args = ap.parse_args()
     os.environ.setdefault("SUMO_HOME", "/usr/share/sumo")
     binaries = [os.path.abspath(args.cavg_a), os.path.abspath(args.cavg_b)]
@@ -179,6 +220,12 @@ def main():
                                      "IDENTICAL" if diff is None else "DIFFERENT: " + diff))
             sys.stdout.flush()
             failed = failed or diff is not None
+            if args.resume_check and method != "idm":
+                diff = resume_check(binaries, method, scenario, work, args.sets)
+                print("%-10s %-6s %s" % (method, scenario, "resume " + (
+                    "IDENTICAL" if diff is None else "DIFFERENT: " + diff)))
+                sys.stdout.flush()
+                failed = failed or diff is not None
     if not args.keep:
         shutil.rmtree(work, ignore_errors=True)
     else:

@@ -112,20 +112,10 @@ std::string temp_dir() {
   return buf.data();
 }
 
-}  // namespace
-
-int cmd_replay(int argc, char** argv) {
-  std::vector<char*> rest;
-  const ReplayFlags f = take_replay_flags(argc, argv, rest);
-  const Args a = parse_args(static_cast<int>(rest.size()), rest.data(), "replay",
-                            {"run", "config", "set", "episodes", "out"});
-  if (print_help_if_asked(a, kReplayUsage)) return 0;
-  if (a.run.empty() && a.config.empty())
-    throw UsageError("cavg replay: --run DIR (a trained run) or --config F (IDM baseline) is required");
-
-  // The config: as cavg eval for a run, else the file itself (IDM baseline).
+// The config: as cavg eval for a run, else the file itself (IDM baseline); one episode unless
+// --episodes. `policy_run`: a trained policy drives the CAVs.
+Config replay_config(const Args& a, bool& policy_run) {
   Config cfg;
-  bool policy_run = false;
   if (!a.run.empty()) {
     const std::string run_cfg_path = path_join(a.run, "config.yaml");
     if (!path_exists(run_cfg_path))
@@ -145,6 +135,11 @@ int cmd_replay(int argc, char** argv) {
     cfg = load_config(a.config, a.sets);
   }
   cfg.eval.episodes = a.episodes > 0 ? a.episodes : 1;
+  return cfg;
+}
+
+// What sumo-gui needs before the first episode: the executables, a display, the screenshot folder.
+void check_replay_inputs(const ReplayFlags& f, const Config& cfg) {
   if (find_executable(f.gui_binary).empty())
     throw InputError("cavg replay: '" + f.gui_binary +
                      "' not found (--gui-binary; install Debian's 'sumo' package)");
@@ -156,6 +151,22 @@ int cmd_replay(int argc, char** argv) {
     throw InputError("cavg replay: no X display (DISPLAY is unset); run it under xvfb-run -a, or "
                      "from a desktop session");
   if (!f.screenshot_dir.empty()) make_dirs(f.screenshot_dir);
+}
+
+}  // namespace
+
+int cmd_replay(int argc, char** argv) {
+  std::vector<char*> rest;
+  const ReplayFlags f = take_replay_flags(argc, argv, rest);
+  const Args a = parse_args(static_cast<int>(rest.size()), rest.data(), "replay",
+                            {"run", "config", "set", "episodes", "out"});
+  if (print_help_if_asked(a, kReplayUsage)) return 0;
+  if (a.run.empty() && a.config.empty())
+    throw UsageError("cavg replay: --run DIR (a trained run) or --config F (IDM baseline) is required");
+
+  bool policy_run = false;
+  const Config cfg = replay_config(a, policy_run);
+  check_replay_inputs(f, cfg);
 
   sim::GuiOptions gui;
   gui.binary = f.gui_binary;

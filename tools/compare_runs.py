@@ -147,10 +147,19 @@ def resume_check(binaries, method, scenario, work, extra_sets):
         log = os.path.join(d, "step%d.log" % i)
         if run([binary] + args, d, log) != 0:
             return "%s failed (see %s)" % (args[0] + (" --resume" if "--resume" in args else ""), log)
+    return differing_files(dirs["whole"], dirs["resumed"],
+                           ["run/metrics.csv", "run/checkpoints/latest.ckpt", "run/seeds.csv",
+                            "run/eval/summary.json", "run/eval/spacetime.csv"])
+
+
+def differing_files(a, b, files):
+    """The files (relative to job directories a and b) that differ, joined, or None."""
     differ = []
-    for f in ["run/metrics.csv", "run/checkpoints/latest.ckpt", "run/seeds.csv",
-              "run/eval/summary.json", "run/eval/spacetime.csv"]:
-        pa, pb = os.path.join(dirs["whole"], f), os.path.join(dirs["resumed"], f)
+    for f in files:
+        pa, pb = os.path.join(a, f), os.path.join(b, f)
+        if not os.path.exists(pa) or not os.path.exists(pb):
+            differ.append(f + " (missing)")
+            continue
         if f.endswith("metrics.csv"):
             same = metrics_without_timing(pa) == metrics_without_timing(pb)
         elif f.endswith(".ckpt"):
@@ -171,21 +180,7 @@ def compare(a, b, method):
         files += ["run/metrics.csv", "run/checkpoints/latest.ckpt", "run/seeds.csv",
                   "run/eval/summary.json", "run/eval/spacetime.csv"]
     files += ["eval/summary.json", "eval/spacetime.csv"]
-    differ = []
-    for f in files:
-        pa, pb = os.path.join(a, f), os.path.join(b, f)
-        if not os.path.exists(pa) or not os.path.exists(pb):
-            differ.append(f + " (missing)")
-            continue
-        if f.endswith("metrics.csv"):
-            same = metrics_without_timing(pa) == metrics_without_timing(pb)
-        elif f.endswith(".ckpt"):
-            same = checkpoint_content(pa) == checkpoint_content(pb)
-        else:
-            same = read(pa) == read(pb)
-        if not same:
-            differ.append(f)
-    return ", ".join(differ) if differ else None
+    return differing_files(a, b, files)
 
 
 def main():

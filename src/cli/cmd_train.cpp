@@ -9,7 +9,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
-#include "cavg/rl/ddpg.hpp"
+#include "cavg/rl/methods.hpp"
 #include "cavg/rl/parallel.hpp"
 #include "cavg/rl/trainer.hpp"
 #include "cavg/run/run_dir.hpp"
@@ -99,14 +99,11 @@ run::EpisodePlan eval_plan(const Config& cfg) {
 }
 
 // Evaluates run `run_dir` (or the IDM baseline) under `cfg` into `out_dir`.
-run::Summary evaluate(const std::string& run_dir, const Config& cfg, env::SumoMultiAgentEnv& env,
+run::Summary evaluate(const std::string& run_dir, const Config& cfg, env::MultiAgentEnv& env,
                       const std::string& out_dir) {
   const run::EpisodePlan plan = eval_plan(cfg);
   run::PolicyFn policy;
-  if (plan.cav_control)
-    policy = rl::is_off_policy_method(cfg.method.name)
-                 ? rl::load_off_policy(run_dir, cfg, env.dims())
-                 : rl::load_policy(run_dir, cfg, env.dims());
+  if (plan.cav_control) policy = rl::training_method(cfg).load(run_dir, cfg, env.dims());
   make_dirs(out_dir);
   std::unique_ptr<run::SpacetimeWriter> st;
   if (cfg.eval.spacetime_every > 0)
@@ -119,6 +116,41 @@ run::Summary evaluate(const std::string& run_dir, const Config& cfg, env::SumoMu
 }  // namespace
 
 namespace {
+
+// Rank 0 after training: sumo.txt, then the final evaluation into <out>/eval (unless stopped).
+// Returns the exit code.
+int finish_training(const std::string& out, const Config& cfg, env::MultiAgentEnv& env,
+                    const rl::TrainResult& r, Progress& progress) {
+  write_file_atomic(path_join(out, "sumo.txt"),
+                    run::sumo_record(env.sim_version(), env.sim_args()));
+  if (r.stopped) {
+    progress.end();
+    std::printf("stopped after update %d/%d; checkpoint %s\nresume with: cavg train --resume %s\n",
+                r.updates, r.total_updates, r.checkpoint.c_str(), out.c_str());
+    return stop_exit_code();
+  }
+  const std::string eval_dir = path_join(out, "eval");
+  run::Summary s;
+  try {
+    // The final evaluation's directory is claimed like any other results directory, so that a
+    // `cavg eval --out RUN/eval` at the same time is refused rather than mixed in.
+    const run::RunDir eval_claim = run::RunDir::claim(eval_dir, run::DirUse::kResults, "--out");
+    s = evaluate(out, cfg, env, eval_dir);
+  } catch (const Stopped&) {
+    // The training is complete and checkpointed; only the final evaluation is missing, and a
+    // resume of the finished run runs it.
+    progress.end();
+    std::printf("stopped during the final evaluation after %d/%d updates; checkpoint %s\n"
+                "resume with: cavg train --resume %s\n",
+                r.updates, r.total_updates, r.checkpoint.c_str(), out.c_str());
+    return stop_exit_code();
+  }
+  std::printf("trained %d updates (%d episodes, %lld env steps); metrics: %s\n", r.updates,
+              r.episodes, static_cast<long long>(r.env_steps),
+              path_join(out, "metrics.csv").c_str());
+  print_summary("eval", s, eval_dir);
+  return 0;
+}
 
 int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   const int rank = group.rank();
@@ -138,8 +170,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   const std::string cfg_path = resume ? path_join(out, "config.yaml") : a.config;
   Config cfg = load_config(cfg_path, a.sets);
   if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
-  if (cfg.method.name == MethodName::kIdm)
-    throw ConfigError(cfg.source, "method.name", "idm does not train; use cavg simulate");
+  const rl::TrainingMethod& method = rl::training_method(cfg);  // ConfigError for idm
   validate_for_training(cfg);
   // A resume changes only the keys that leave the training done so far as it was.
   const Config stored = resume ? load_config(cfg_path) : cfg;
@@ -196,39 +227,9 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
       dir->record_resume(stored, cfg, "update 0 (no checkpoint yet)");
     }
   }
-  const rl::TrainResult r = rl::is_off_policy_method(cfg.method.name)
-                                ? rl::train_off_policy(cfg, *env, opt)
-                                : rl::train(cfg, *env, opt);
+  const rl::TrainResult r = method.train(cfg, *env, opt);
   if (!rank0) return r.stopped ? stop_exit_code() : 0;  // rank 0 writes the results, evaluates
-  write_file_atomic(path_join(out, "sumo.txt"),
-                    run::sumo_record(env->sumo_version(), env->sumo_args()));
-  if (r.stopped) {
-    progress.end();
-    std::printf("stopped after update %d/%d; checkpoint %s\nresume with: cavg train --resume %s\n",
-                r.updates, r.total_updates, r.checkpoint.c_str(), out.c_str());
-    return stop_exit_code();
-  }
-  const std::string eval_dir = path_join(out, "eval");
-  run::Summary s;
-  try {
-    // The final evaluation's directory is claimed like any other results directory, so that a
-    // `cavg eval --out RUN/eval` at the same time is refused rather than mixed in.
-    const run::RunDir eval_claim = run::RunDir::claim(eval_dir, run::DirUse::kResults, "--out");
-    s = evaluate(out, cfg, *env, eval_dir);
-  } catch (const Stopped&) {
-    // The training is complete and checkpointed; only the final evaluation is missing, and a
-    // resume of the finished run runs it.
-    progress.end();
-    std::printf("stopped during the final evaluation after %d/%d updates; checkpoint %s\n"
-                "resume with: cavg train --resume %s\n",
-                r.updates, r.total_updates, r.checkpoint.c_str(), out.c_str());
-    return stop_exit_code();
-  }
-  std::printf("trained %d updates (%d episodes, %lld env steps); metrics: %s\n", r.updates,
-              r.episodes, static_cast<long long>(r.env_steps),
-              path_join(out, "metrics.csv").c_str());
-  print_summary("eval", s, eval_dir);
-  return 0;
+  return finish_training(out, cfg, *env, r, progress);
 }
 
 }  // namespace

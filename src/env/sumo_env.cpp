@@ -11,64 +11,6 @@
 namespace cavg::env {
 
 // ---------------------------------------------------------------------------------------------
-// IdIndex
-
-IdIndex::IdIndex(int capacity) {
-  size_t n = 16;
-  while (n < static_cast<size_t>(capacity) * 2) n <<= 1;
-  table_.assign(n, -1);
-  mask_ = n - 1;
-}
-
-void IdIndex::clear() { std::fill(table_.begin(), table_.end(), -1); }
-
-void IdIndex::insert(const std::vector<std::string>& ids, int rec) {
-  size_t h = std::hash<std::string_view>{}(ids[rec]) & mask_;
-  for (size_t probe = 0; probe <= mask_; ++probe, h = (h + 1) & mask_) {
-    if (table_[h] < 0 || table_[h] == rec) {
-      table_[h] = rec;
-      return;
-    }
-  }
-  throw RuntimeError("vehicle id index full");
-}
-
-int IdIndex::find(const std::vector<std::string>& ids, std::string_view id) const {
-  size_t h = std::hash<std::string_view>{}(id) & mask_;
-  for (size_t probe = 0; probe <= mask_; ++probe, h = (h + 1) & mask_) {
-    const int r = table_[h];
-    if (r < 0) return -1;
-    if (ids[r] == id) return r;
-  }
-  return -1;
-}
-
-void IdIndex::erase(const std::vector<std::string>& ids, std::string_view id) {
-  size_t h = std::hash<std::string_view>{}(id) & mask_;
-  size_t probe = 0;
-  for (; probe <= mask_; ++probe, h = (h + 1) & mask_) {
-    if (table_[h] < 0) return;
-    if (ids[table_[h]] == id) break;
-  }
-  if (probe > mask_) return;
-  // Backward-shift deletion keeps probe chains intact without tombstones.
-  size_t hole = h;
-  size_t j = h;
-  while (true) {
-    j = (j + 1) & mask_;
-    if (table_[j] < 0) break;
-    const size_t home = std::hash<std::string_view>{}(ids[table_[j]]) & mask_;
-    // Move table_[j] into the hole if its home is not cyclically in (hole, j].
-    const bool in_range = (hole <= j) ? (home > hole && home <= j) : (home > hole || home <= j);
-    if (!in_range) {
-      table_[hole] = table_[j];
-      hole = j;
-    }
-  }
-  table_[hole] = -1;
-}
-
-// ---------------------------------------------------------------------------------------------
 // construction
 
 namespace {
@@ -91,8 +33,6 @@ std::string fmt(double v) {
   return buf;
 }
 
-constexpr double kLeaderRangeM = 2000.0;
-constexpr double kMovingSpeedMps = 0.1;  ///< "moves" for the time-headway statistics
 
 }  // namespace
 
@@ -222,72 +162,8 @@ void SumoMultiAgentEnv::prepare_network(double ring_length_m) {
   ring_length_m_ = ring ? static_cast<double>(key) : 0.0;
   spec_ = net_->spec;
   layout_ = net_->layout;
-
-  // Edge and lane tables of this network.
-  edges_.clear();
-  lanes_.clear();
-  lane_index_.clear();
-  loop_route_ids_.clear();
-  std::unordered_map<std::string, int> edge_of;
-  auto edge_idx = [&](const std::string& eid) {
-    auto e = edge_of.find(eid);
-    if (e != edge_of.end()) return e->second;
-    EdgeInfo info;
-    info.id = eid;
-    auto off = layout_.edge_offset_m.find(eid);
-    info.offset_m = off != layout_.edge_offset_m.end() ? off->second : 0.0;
-    edges_.push_back(info);
-    edge_of.emplace(eid, static_cast<int>(edges_.size()) - 1);
-    return static_cast<int>(edges_.size()) - 1;
-  };
-  for (const auto& [lane_id, len] : layout_.lane_length_m) {
-    const size_t us = lane_id.rfind('_');
-    const std::string eid = us == std::string::npos ? lane_id : lane_id.substr(0, us);
-    LaneInfo li;
-    li.edge = edge_idx(eid);
-    li.lane = us == std::string::npos ? 0 : std::atoi(lane_id.c_str() + us + 1);
-    li.internal = !lane_id.empty() && lane_id[0] == ':';
-    li.length_m = len;
-    lanes_.push_back(li);
-    lane_index_.emplace(lane_id, static_cast<int>(lanes_.size()) - 1);
-  }
-  if (spec_.closed) {
-    std::unordered_map<std::string, const scenario::RouteSpec*> route_of;
-    for (const auto& r : spec_.routes) route_of.emplace(r.id, &r);
-    for (const auto& [eid, rid] : spec_.loop_route_of_edge) {
-      const int e = edge_idx(eid);
-      auto r = route_of.find(rid);
-      if (r == route_of.end() || r->second->edges.empty())
-        throw RuntimeError("scenario '" + spec_.name + "': loop route '" + rid + "' of edge '" +
-                           eid + "' is missing");
-      loop_route_ids_.push_back(rid);
-      edges_[e].loop_route = static_cast<int>(loop_route_ids_.size()) - 1;
-      edges_[e].loop_last_edge = edge_idx(r->second->edges.back());
-    }
-  }
-  // Single-lane edges: a vehicle leaves its lane only by driving off its end.
-  std::vector<int> lanes_per_edge(edges_.size(), 0);
-  for (const LaneInfo& li : lanes_) ++lanes_per_edge[li.edge];
-  single_lane_edges_ = !lanes_.empty() && std::all_of(lanes_per_edge.begin(), lanes_per_edge.end(),
-                                                      [](int n) { return n <= 1; });
-  // Ordered loop (the ring): the lanes, laid end to end by their offsets, cover
-  // [0, total_length_m) exactly once, so the order of the vehicles along the lap is the order of
-  // SUMO's lane continuation. Not the figure eight: at its crossing SUMO's getLeader also reports
-  // vehicles on the crossing lanes, which no order along the lap reproduces.
-  ordered_loop_ = false;
-  if (cfg_.scenario.name == ScenarioName::kRing && spec_.closed && single_lane_edges_ &&
-      layout_.total_length_m > 0.0) {
-    std::vector<std::pair<double, double>> spans;  // (offset, length)
-    for (const LaneInfo& li : lanes_) spans.emplace_back(edges_[li.edge].offset_m, li.length_m);
-    std::sort(spans.begin(), spans.end());
-    constexpr double kTolM = 1e-6;
-    bool tiles = std::abs(spans.front().first) <= kTolM;
-    for (size_t k = 1; k < spans.size() && tiles; ++k)
-      tiles = std::abs(spans[k - 1].first + spans[k - 1].second - spans[k].first) <= kTolM;
-    tiles = tiles &&
-            std::abs(spans.back().first + spans.back().second - layout_.total_length_m) <= kTolM;
-    ordered_loop_ = tiles;
-  }
+  build_tables();
+  ordered_loop_ = tiles_the_lap();
   type_length_m_.clear();
   for (const auto& t : spec_.vtypes) type_length_m_[t.id] = t.length_m;
   if (spec_.closed && static_cast<int>(spec_.vehicles.size()) > capacity_)
@@ -297,19 +173,9 @@ void SumoMultiAgentEnv::prepare_network(double ring_length_m) {
 // ---------------------------------------------------------------------------------------------
 // episode
 
-const EnvOutput& SumoMultiAgentEnv::reset(std::uint64_t seed) {
-  sumo_seed_ = static_cast<int>(sim::stream_seed(seed, sim::EpisodeStream::kSumo) % 2147483648ULL);
-  noise_rng_.seed(sim::stream_seed(seed, sim::EpisodeStream::kNoise));
-  normal_.reset();
-  if (cfg_.scenario.name == ScenarioName::kRing && cfg_.scenario.ring.length_is_range()) {
-    std::mt19937_64 len_rng(sim::stream_seed(seed, sim::EpisodeStream::kRingLength));
-    const long lo = std::lround(std::ceil(cfg_.scenario.ring.length_min_m));
-    const long hi = std::lround(std::floor(cfg_.scenario.ring.length_max_m));
-    std::uniform_int_distribution<long> dist(lo, std::max(lo, hi));
-    prepare_network(static_cast<double>(dist(len_rng)));
-  }
-
-  const std::vector<std::string> args = {"sumo",
+// The simulator's arguments of the current episode.
+std::vector<std::string> SumoMultiAgentEnv::start_args() const {
+  return {"sumo",
                                          "-c",
                                          net_->files.sumocfg,
                                          "--step-length",
@@ -328,7 +194,21 @@ const EnvOutput& SumoMultiAgentEnv::reset(std::uint64_t seed) {
                                          "true",
                                          "--no-warnings",
                                          "true"};
-  sim_->start(args);
+}
+
+const EnvOutput& SumoMultiAgentEnv::reset(std::uint64_t seed) {
+  sumo_seed_ = static_cast<int>(sim::stream_seed(seed, sim::EpisodeStream::kSumo) % 2147483648ULL);
+  noise_rng_.seed(sim::stream_seed(seed, sim::EpisodeStream::kNoise));
+  normal_.reset();
+  if (cfg_.scenario.name == ScenarioName::kRing && cfg_.scenario.ring.length_is_range()) {
+    std::mt19937_64 len_rng(sim::stream_seed(seed, sim::EpisodeStream::kRingLength));
+    const long lo = std::lround(std::ceil(cfg_.scenario.ring.length_min_m));
+    const long hi = std::lround(std::floor(cfg_.scenario.ring.length_max_m));
+    std::uniform_int_distribution<long> dist(lo, std::max(lo, hi));
+    prepare_network(static_cast<double>(dist(len_rng)));
+  }
+
+  sim_->start(start_args());
 
   // Empty vehicle table.
   active_.clear();
@@ -455,282 +335,6 @@ void SumoMultiAgentEnv::sim_step(const Eigen::Ref<const Eigen::VectorXf>* action
   }
   read_state();
   if (controlling_) assign_new_slots();
-}
-
-void SumoMultiAgentEnv::register_departed() {
-  sim_->departed_ids(departed_buf_);
-  for (const std::string& id : departed_buf_) {
-    if (free_.empty())
-      throw RuntimeError("vehicle table full (" + std::to_string(capacity_) + " vehicles)");
-    const int r = free_.back();
-    free_.pop_back();
-    ids_[r] = id;
-    vehs_[r] = Veh{};
-    Veh& h = vehs_[r];
-    sim_->type_id(id, type_buf_);
-    h.cav = type_buf_ == "cav";
-    h.min_gap_m = sim_->type_min_gap_m(type_buf_);
-    auto len = type_length_m_.find(type_buf_);
-    h.length_m = len != type_length_m_.end() ? len->second : 5.0;
-    sim_->set_speed_mode(id, human_speed_mode_);
-    h.speed_mode = human_speed_mode_;
-    if (h.cav && multi_lane_) sim_->set_lane_change_mode(id, 512);
-    index_.insert(ids_, r);
-    active_.push_back(r);
-  }
-}
-
-void SumoMultiAgentEnv::remove_arrived() {
-  if (sim_->arrived_number() == 0) return;
-  sim_->arrived_ids(arrived_buf_);
-  for (const std::string& id : arrived_buf_) {
-    const int r = index_.find(ids_, id);
-    if (r < 0) continue;
-    index_.erase(ids_, id);
-    Veh& h = vehs_[r];
-    if (h.slot >= 0) slot_rec_[h.slot] = -1;
-    h.slot = -1;
-    active_.erase(std::find(active_.begin(), active_.end(), r));
-    free_.push_back(r);
-    ++arrived_step_;
-    ++arrived_total_;
-  }
-}
-
-void SumoMultiAgentEnv::read_state() {
-  for (const int r : active_) {
-    Veh& h = vehs_[r];
-    const std::string& id = ids_[r];
-    const double old_pos = h.lane_pos;
-    h.v_prev = h.v;
-    h.v = sim_->speed_mps(id);
-    if (h.sumo_driven) {
-      // The acceleration statistics of a vehicle SUMO drives are of its realised acceleration.
-      h.a_cmd = (h.v - h.v_prev) / dt_s_;
-      h.commanded = true;
-    }
-    h.lane_pos = sim_->lane_position_m(id);
-    // Single-lane edges: still on the lane iff the position advanced by exactly v_new * dt (a
-    // lane change shifts it by at least the shortest lane length, 0.1 m).
-    constexpr double kSameLaneTolM = 1e-6;
-    if (single_lane_edges_ && h.lane_ref >= 0 &&
-        std::abs(h.lane_pos - (old_pos + h.v * dt_s_)) <= kSameLaneTolM)
-      continue;
-    std::string& lane = lane_buf_[r];
-    sim_->lane_id(id, str_buf_);
-    if (h.lane_ref < 0 || str_buf_ != lane) {
-      lane.swap(str_buf_);
-      auto li = lane_index_.find(lane);
-      if (li == lane_index_.end())
-        throw SumoError("lane '" + lane + "' is not in the network layout", sim_->time_s(), id);
-      h.lane_ref = li->second;
-    }
-  }
-  for (const int r : active_) {
-    Veh& h = vehs_[r];
-    h.follower = -1;
-    h.follower_gap = 0.0;
-  }
-  find_leaders();
-  for (const int r : active_) {
-    const Veh& h = vehs_[r];
-    if (h.leader < 0) continue;
-    Veh& l = vehs_[h.leader];
-    if (l.follower < 0 || h.gap < l.follower_gap) {
-      l.follower = r;
-      l.follower_gap = h.gap;
-    }
-  }
-  if (spec_.closed) {
-    // Continuous router: on the last edge of its route a vehicle gets the loop route of its edge.
-    for (const int r : active_) {
-      Veh& h = vehs_[r];
-      const LaneInfo& li = lanes_[h.lane_ref];
-      if (li.internal) continue;
-      if (h.route_last_edge >= 0 && li.edge != h.route_last_edge) continue;
-      const EdgeInfo& e = edges_[li.edge];
-      if (e.loop_route < 0) continue;
-      sim_->set_route_id(ids_[r], loop_route_ids_[e.loop_route]);
-      h.route_last_edge = e.loop_last_edge;
-    }
-  }
-}
-
-void SumoMultiAgentEnv::find_leaders() {
-  if (!ordered_loop_) {
-    for (const int r : active_) {
-      Veh& h = vehs_[r];
-      const double d = sim_->leader(ids_[r], kLeaderRangeM, str_buf_);
-      h.leader = str_buf_.empty() ? -1 : index_.find(ids_, str_buf_);
-      h.gap = h.leader >= 0 ? d + h.min_gap_m : layout_.total_length_m;
-    }
-    return;
-  }
-  // Sorted by position along the lap; each vehicle's leader is the next one (wrapping round).
-  const double L = layout_.total_length_m;
-  order_.clear();
-  for (const int r : active_) {
-    const Veh& h = vehs_[r];
-    order_.emplace_back(edges_[lanes_[h.lane_ref].edge].offset_m + h.lane_pos, r);
-  }
-  std::sort(order_.begin(), order_.end());
-  const size_t n = order_.size();
-  for (size_t k = 0; k < n; ++k) {
-    Veh& h = vehs_[order_[k].second];
-    h.leader = -1;
-    h.gap = L;
-    if (n < 2) continue;
-    const size_t kl = k + 1 < n ? k + 1 : 0;
-    const double d = order_[kl].first - order_[k].first + (kl == 0 ? L : 0.0);
-    const double gap = d - vehs_[order_[kl].second].length_m;
-    if (gap - h.min_gap_m > kLeaderRangeM) continue;
-    h.leader = order_[kl].second;
-    h.gap = gap;
-  }
-}
-
-void SumoMultiAgentEnv::assign_new_slots() {
-  if (next_slot_ >= dims_.max_agents) return;
-  for (const int r : active_) {
-    Veh& h = vehs_[r];
-    if (!h.cav || h.slot >= 0 || h.slot_denied) continue;
-    if (next_slot_ >= dims_.max_agents) {
-      h.slot_denied = true;
-      continue;
-    }
-    h.slot = next_slot_++;
-    slot_rec_[h.slot] = r;
-  }
-}
-
-const std::vector<VehicleRecord>& SumoMultiAgentEnv::vehicles() const {
-  if (records_xy_stamp_ != output_stamp_) {
-    int n = 0;
-    for (const int r : active_) {
-      const Veh& h = vehs_[r];
-      VehicleRecord& rec = records_[n++];
-      if (h.xy_stamp == output_stamp_) {
-        rec.x_m = h.x;
-        rec.y_m = h.y;
-      } else {
-        sim_->position_xy(ids_[r], rec.x_m, rec.y_m);
-      }
-    }
-    records_xy_stamp_ = output_stamp_;
-  }
-  return records_;
-}
-
-void SumoMultiAgentEnv::write_output() {
-  ++output_stamp_;
-  StepInfo& info = out_.info;
-  info = StepInfo{};
-  const double L = layout_.total_length_m > 0.0 ? layout_.total_length_m : 1.0;
-  double speed_sum = 0.0;
-  int cavs = 0;
-  int n = 0;
-  for (const int r : active_) {
-    const Veh& h = vehs_[r];
-    speed_sum += h.v;
-    cavs += h.cav ? 1 : 0;
-    VehicleRecord& rec = records_[n++];
-    rec.id = ids_[r];
-    rec.cav = h.cav;
-    const LaneInfo& li = lanes_[h.lane_ref];
-    const EdgeInfo& e = edges_[li.edge];
-    rec.edge = e.id;
-    rec.lane = li.lane;
-    rec.position_m = e.offset_m + h.lane_pos;
-    rec.speed_mps = h.v;
-    rec.accel_mps2 = h.is_new ? 0.0 : (h.v - h.v_prev) / (dt_s_ * cfg_.env.sims_per_step);
-  }
-  for (const int r : active_) vehs_[r].is_new = false;
-  info.vehicles = n;
-  info.cavs = cavs;
-  info.mean_speed_mps = n > 0 ? speed_sum / n : 0.0;
-  info.collisions = collisions_step_;
-  info.arrived = arrived_step_;
-  info.time_s = sim_->time_s();
-
-  // Agents.
-  const int d = dims_.obs_dim;
-  out_.obs.setZero();
-  out_.alive.setZero();
-  double a_sum = 0.0, h_sum = 0.0, h_min = 0.0;
-  int a_n = 0, h_n = 0;
-  for (int s = 0; s < dims_.max_agents; ++s) {
-    const int r = slot_rec_[s];
-    if (r < 0) continue;
-    Veh& h = vehs_[r];
-    sim_->position_xy(ids_[r], h.x, h.y);
-    h.xy_stamp = output_stamp_;
-    out_.alive[s] = 1.0f;
-    const LaneInfo& li = lanes_[h.lane_ref];
-    const double x = edges_[li.edge].offset_m + h.lane_pos;
-    const double v_lead = h.leader >= 0 ? vehs_[h.leader].v : v_max_;
-    const double v_follow = h.follower >= 0 ? vehs_[h.follower].v : 0.0;
-    const double gap_follow = h.follower >= 0 ? h.follower_gap : L;
-    auto o = out_.obs.row(s);
-    o[0] = static_cast<float>(x / L);
-    o[1] = static_cast<float>(h.v / v_max_);
-    o[2] = static_cast<float>((v_lead - h.v) / v_max_);
-    o[3] = static_cast<float>(h.gap / L);
-    o[4] = static_cast<float>((h.v - v_follow) / v_max_);
-    o[5] = static_cast<float>(gap_follow / L);
-    if (d == 10) {
-      // Nearest leading / following CAV along the leader chain.
-      double dist = h.gap;
-      int k = h.leader;
-      int guard = 0;
-      while (k >= 0 && k != r && !vehs_[k].cav && guard++ < capacity_) {
-        dist += vehs_[k].length_m + vehs_[k].gap;
-        k = vehs_[k].leader;
-      }
-      const bool lead_ok = k >= 0 && k != r && vehs_[k].cav;
-      o[6] = static_cast<float>(((lead_ok ? vehs_[k].v : v_max_) - h.v) / v_max_);
-      o[7] = static_cast<float>((lead_ok ? std::min(dist, L) : L) / L);
-      dist = h.follower_gap;
-      k = h.follower;
-      guard = 0;
-      while (k >= 0 && k != r && !vehs_[k].cav && guard++ < capacity_) {
-        dist += vehs_[k].length_m + vehs_[k].follower_gap;
-        k = vehs_[k].follower;
-      }
-      const bool follow_ok = k >= 0 && k != r && vehs_[k].cav;
-      o[8] = static_cast<float>((h.v - (follow_ok ? vehs_[k].v : 0.0)) / v_max_);
-      o[9] = static_cast<float>((follow_ok ? std::min(dist, L) : L) / L);
-    }
-    slot_x_[s] = h.x;
-    slot_y_[s] = h.y;
-    slot_v_[s] = h.v;
-    if (h.commanded) {
-      a_sum += std::abs(h.a_cmd);
-      ++a_n;
-    }
-    if (h.leader >= 0 && h.v > kMovingSpeedMps) {
-      const double th = h.gap / h.v;
-      h_min = h_n == 0 ? th : std::min(h_min, th);
-      h_sum += th;
-      ++h_n;
-    }
-  }
-  info.cav_accel_abs_mps2 = a_n > 0 ? a_sum / a_n : 0.0;
-  info.mean_time_headway_s = h_n > 0 ? h_sum / h_n : 0.0;
-  info.min_time_headway_s = h_min;
-
-  // Centralised observation: obs flattened row-major, then the mask.
-  const int a = dims_.max_agents;
-  out_.central_obs.leftCols(a * d) = Eigen::Map<const Eigen::RowVectorXf>(out_.obs.data(), a * d);
-  out_.central_obs.rightCols(a) = out_.alive.transpose();
-
-  graph_.build(graph_params_, out_.alive, slot_x_, slot_y_, slot_v_, out_.nbr_idx, out_.nbr_w);
-
-  const double r = reward_params_.merge
-                       ? merge_reward(reward_params_, info.mean_speed_mps,
-                                      info.mean_time_headway_s, h_n > 0)
-                       : closed_reward(reward_params_, info.mean_speed_mps,
-                                       info.cav_accel_abs_mps2);
-  out_.reward = static_cast<float>(r);
 }
 
 }  // namespace cavg::env

@@ -97,6 +97,8 @@ class SumoMultiAgentEnv final : public MultiAgentEnv {
   bool cav_control() const { return cav_control_; }
   void set_sim_timing(bool enabled) override { sim_->set_timing(enabled); }
   double sim_busy_s() const override { return sim_->busy_s(); }
+  const std::string& sim_version() const override { return sumo_version(); }
+  const std::vector<std::string>& sim_args() const override { return sumo_args(); }
 
   /// The network of the current episode.
   double network_length_m() const { return layout_.total_length_m; }
@@ -147,6 +149,9 @@ class SumoMultiAgentEnv final : public MultiAgentEnv {
 
   void init(const Config& cfg, const std::string& work_dir);
   void prepare_network(double ring_length_m);
+  void build_tables();
+  bool tiles_the_lap() const;
+  std::vector<std::string> start_args() const;
   /// One SUMO step; `actions` null = everyone human (warm-up).
   void sim_step(const Eigen::Ref<const Eigen::VectorXf>* actions);
   void register_departed();
@@ -156,7 +161,16 @@ class SumoMultiAgentEnv final : public MultiAgentEnv {
   /// ordered_loop_, else by Vehicle::getLeader.
   void find_leaders();
   void assign_new_slots();
+  /// Sums over the agent slots of one output, for the step information.
+  struct AgentStats {
+    double a_sum = 0.0, h_sum = 0.0, h_min = 0.0;
+    int a_n = 0, h_n = 0;
+  };
+  /// The observation/reward writer: every output of reset() and step().
   void write_output();
+  void write_records(StepInfo& info);
+  void write_agent(int slot, int rec, double L, AgentStats& st);
+  void write_cav_relative(int rec, double L, Eigen::Ref<Eigen::RowVectorXf> o);
 
   Config cfg_;
   std::string work_dir_;

@@ -14,6 +14,7 @@
 #include <set>
 #include <sstream>
 
+#include "cavg/common/csv.hpp"
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/json.hpp"
@@ -233,8 +234,9 @@ SweepData load_sweep(const std::string& sweep_dir) {
   const std::string index_path = path_join(sweep_dir, "index.csv");
   if (!path_exists(index_path))
     throw InputError(index_path + ": not found (is " + sweep_dir + " a sweep directory?)");
-  const std::vector<std::string> lines = lines_of(read_text_file(index_path));
-  const std::vector<std::string> header = split(lines.empty() ? "" : lines[0], ',');
+  const std::vector<std::vector<std::string>> lines =
+      parse_csv(read_text_file(index_path), index_path);
+  const std::vector<std::string> header = lines.empty() ? std::vector<std::string>{} : lines[0];
   auto col = [&](const std::string& name) -> std::size_t {
     const auto it = std::find(header.begin(), header.end(), name);
     if (it == header.end()) throw InputError(index_path + ": no column '" + name + "'");
@@ -245,7 +247,8 @@ SweepData load_sweep(const std::string& sweep_dir) {
                     c_status = col("status"), c_summary = col("summary"),
                     c_ekey = col("eval_key"), c_evals = col("eval_values");
   for (std::size_t li = 1; li < lines.size(); ++li) {
-    const std::vector<std::string> f = split(lines[li], ',');
+    const std::vector<std::string>& f = lines[li];
+    if (f.size() == 1 && f[0].empty()) continue;  // a blank line
     if (f.size() != header.size())
       throw InputError(index_path + ":" + std::to_string(li + 1) + ": expected " +
                        std::to_string(header.size()) + " fields, got " +

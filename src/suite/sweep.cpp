@@ -41,6 +41,7 @@
 #include <thread>
 
 #include "cavg/common/config.hpp"
+#include "cavg/common/csv.hpp"
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/process.hpp"
@@ -474,14 +475,11 @@ std::string index_csv(const Suite& suite, const std::vector<RunSpec>& runs,
     const RunOutcome& o = outcomes[i];
     char wall[32];
     std::snprintf(wall, sizeof wall, "%.3f", o.wall_s);
-    std::string note = o.skipped ? "already complete" : o.note;
-    for (char& c : note)
-      if (c == ',' || c == '\n' || c == '"') c = ' ';
-    s += r.name + "," + r.scenario + "," + r.method + "," + suite.sweep_key + "," +
-         (r.sweep_value.empty() ? std::string() : sanitize_name(r.sweep_value)) + "," +
-         std::to_string(r.seed) + "," + to_string(o.status) +
-         "," + (o.skipped ? "" : wall) + "," + r.name + "/" + summary_relpath(r) + "," +
-         suite.eval_key + "," + evals + "," + note + "\n";
+    s += csv_row({r.name, r.scenario, r.method, suite.sweep_key,
+                  r.sweep_value.empty() ? std::string() : sanitize_name(r.sweep_value),
+                  std::to_string(r.seed), to_string(o.status), o.skipped ? "" : wall,
+                  r.name + "/" + summary_relpath(r), suite.eval_key, evals,
+                  o.skipped ? "already complete" : o.note});
   }
   return s;
 }

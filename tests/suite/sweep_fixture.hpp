@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "cavg/common/csv.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/json.hpp"
 #include "cavg/suite/sweep.hpp"
@@ -145,17 +146,11 @@ inline std::vector<std::map<std::string, std::string>> read_index(const std::str
   std::vector<std::map<std::string, std::string>> rows;
   if (lines.empty()) return rows;
   EXPECT_EQ(lines[0], suite::kIndexHeader);
-  auto split = [](const std::string& s) {
-    std::vector<std::string> v;
-    std::stringstream ss(s);
-    for (std::string x; std::getline(ss, x, ',');) v.push_back(x);
-    if (!s.empty() && s.back() == ',') v.push_back("");
-    return v;
-  };
-  const auto head = split(lines[0]);
-  for (std::size_t i = 1; i < lines.size(); ++i) {
-    const auto f = split(lines[i]);
-    EXPECT_EQ(f.size(), head.size()) << lines[i];
+  const auto table = parse_csv(read_text_file(out + "/index.csv"), out + "/index.csv");
+  const auto& head = table.at(0);
+  for (std::size_t i = 1; i < table.size(); ++i) {
+    const auto& f = table[i];
+    EXPECT_EQ(f.size(), head.size()) << lines.at(i);
     std::map<std::string, std::string> row;
     for (std::size_t c = 0; c < head.size() && c < f.size(); ++c) row[head[c]] = f[c];
     rows.push_back(row);

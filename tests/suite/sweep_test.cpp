@@ -263,3 +263,22 @@ TEST(Suite, EveryPaperSuiteExpandsAndValidates) {
   EXPECT_EQ(sizes.at("target_speed.yaml"), 50u);
   EXPECT_EQ(sizes.at("heads.yaml"), 60u);
 }
+
+// A failure note holding commas and quotes survives index.csv (RFC 4180 quoting) and reaches the
+// report's reader intact.
+TEST(Sweep, IndexQuotesNotesWithCommasAndQuotes) {
+  Fixture f = make_fixture("index_quotes", 1);
+  const suite::Suite s = suite::load_suite(f.suite_path);
+  const auto runs = suite::expand_suite(s, true);
+  std::vector<suite::RunOutcome> outcomes(runs.size());
+  outcomes[1].status = suite::RunStatus::kFailed;
+  outcomes[1].note = "exit 1, see \"log.txt\", twice";
+  const std::string text = suite::index_csv(s, runs, outcomes);
+  EXPECT_NE(text.find("\"exit 1, see \"\"log.txt\"\", twice\""), std::string::npos) << text;
+  write(f.out + "/index.csv", text);
+  const auto rows = read_index(f.out);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1].at("note"), "exit 1, see \"log.txt\", twice");
+  EXPECT_EQ(rows[1].at("status"), "failed");
+  EXPECT_EQ(rows[0].at("note"), "");
+}

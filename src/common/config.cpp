@@ -452,8 +452,10 @@ const Schema& schema() {
   return s;
 }
 
+// The (key, value) leaves of `node`; an unknown key or a non-mapping section goes to `errors`.
 void flatten(const YAML::Node& node, const std::string& prefix, const std::string& source,
-             std::vector<std::pair<std::string, YAML::Node>>& out) {
+             std::vector<std::pair<std::string, YAML::Node>>& out,
+             std::vector<ConfigError>& errors) {
   for (auto it = node.begin(); it != node.end(); ++it) {
     const std::string name = it->first.as<std::string>();
     const std::string key = prefix.empty() ? name : prefix + "." + name;
@@ -462,10 +464,12 @@ void flatten(const YAML::Node& node, const std::string& prefix, const std::strin
       out.emplace_back(key, value);
     } else if (schema().is_prefix(key)) {
       if (value.IsNull()) continue;
-      if (!value.IsMap()) throw ConfigError(where_of(source, value), key, "expected a mapping");
-      flatten(value, key, source, out);
+      if (!value.IsMap())
+        errors.emplace_back(where_of(source, value), key, "expected a mapping");
+      else
+        flatten(value, key, source, out, errors);
     } else {
-      throw ConfigError(where_of(source, it->first), key, "unknown key");
+      errors.emplace_back(where_of(source, it->first), key, "unknown key");
     }
   }
 }
@@ -638,28 +642,34 @@ YAML::Node load_yaml(const std::string& text, const std::string& source) {
   }
 }
 
+// Every key-level error (unknown keys, wrong types, out-of-range values, bad overrides) is
+// collected and reported together; the cross-key checks of validate() run once those pass.
 Config parse_root(const YAML::Node& root, const std::string& source,
                   const std::vector<std::string>& overrides) {
+  std::vector<ConfigError> errors;
   std::vector<std::pair<std::string, YAML::Node>> flat;
   if (root.IsDefined() && !root.IsNull()) {
     if (!root.IsMap()) throw ConfigError(source, "", "top level must be a mapping");
-    flatten(root, "", source, flat);
+    flatten(root, "", source, flat, errors);
   }
   std::vector<std::pair<std::string, YAML::Node>> over;
   for (const auto& o : overrides) {
     const auto eq = o.find('=');
-    if (eq == std::string::npos || eq == 0)
-      throw ConfigError("--set", o, "expected key=value");
-    const std::string key = o.substr(0, eq);
-    if (!schema().find(key)) throw ConfigError("--set", key, "unknown key");
-    YAML::Node value;
-    try {
-      value = load_yaml(o.substr(eq + 1), "--set");
-    } catch (const ConfigError& e) {
-      throw ConfigError("--set", key, std::string("cannot parse value '") + o.substr(eq + 1) +
-                                          "': " + e.what());
+    if (eq == std::string::npos || eq == 0) {
+      errors.emplace_back("--set", o, "expected key=value");
+      continue;
     }
-    over.emplace_back(key, value);
+    const std::string key = o.substr(0, eq);
+    if (!schema().find(key)) {
+      errors.emplace_back("--set", key, "unknown key");
+      continue;
+    }
+    try {
+      over.emplace_back(key, load_yaml(o.substr(eq + 1), "--set"));
+    } catch (const ConfigError& e) {
+      errors.emplace_back("--set", key, std::string("cannot parse value '") + o.substr(eq + 1) +
+                                            "': " + e.what());
+    }
   }
 
   Config cfg;
@@ -667,11 +677,17 @@ Config parse_root(const YAML::Node& root, const std::string& source,
   std::set<std::string> given;
   // scenario.name first: the scenario decides the defaults the rest is laid over.
   auto apply = [&](const std::pair<std::string, YAML::Node>& kv, const std::string& src) {
-    schema().find(kv.first)->set(cfg, kv.second, where_of(src, kv.second));
-    given.insert(kv.first);
+    try {
+      schema().find(kv.first)->set(cfg, kv.second, where_of(src, kv.second));
+      given.insert(kv.first);
+    } catch (const ConfigError& e) {
+      errors.push_back(e);
+    }
   };
   for (const auto& kv : flat) apply(kv, source);
   for (const auto& kv : over) apply(kv, "--set");
+  if (errors.size() == 1) throw errors.front();
+  if (!errors.empty()) throw ConfigError(errors);
   apply_scenario_defaults(cfg, given);
   validate(cfg, source);
   return cfg;

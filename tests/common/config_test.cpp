@@ -384,3 +384,31 @@ TEST(Files, WriteFailuresNameTheOsReason) {
   EXPECT_FALSE(std::ifstream(path).good());  // nothing under the final name
   std::remove((path + ".partial").c_str());
 }
+
+// Every key-level error of a file and its overrides is reported at once, in one line, the first
+// one first (as it was alone), each naming its place and key.
+TEST(Config, ValidationCollectsEveryErrorBeforeReporting) {
+  const std::string text =
+      "scenario: {name: ring}\nenv:\n  horizn: 10\n  horizon: -5\ntrain:\n  lr: fast\nbogus: 1\n";
+  try {
+    parse_config(text, "multi.yaml", {"seed=x", "nope.key=1"});
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+    EXPECT_EQ(m.rfind("multi.yaml:3: key 'env.horizn': unknown key", 0), 0u) << m;
+    EXPECT_EQ(e.key(), "env.horizn");
+    EXPECT_NE(m.find("and 5 more:"), std::string::npos) << m;
+    for (const char* part : {"multi.yaml:7: key 'bogus': unknown key", "key 'env.horizon'",
+                             "key 'train.lr'", "--set: key 'nope.key': unknown key",
+                             "key 'seed'"})
+      EXPECT_NE(m.find(part), std::string::npos) << part << " in: " << m;
+  }
+  // One error alone reads exactly as before.
+  try {
+    parse_config("env: {horizn: 10}\n", "one.yaml");
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_STREQ(e.what(), "one.yaml:1: key 'env.horizn': unknown key");
+  }
+}

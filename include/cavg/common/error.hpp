@@ -5,6 +5,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace cavg {
 
@@ -29,10 +30,21 @@ class ConfigError : public Error {
   ConfigError(const std::string& where, const std::string& key, const std::string& msg)
       : Error(where + ": " + (key.empty() ? std::string() : "key '" + key + "': ") + msg),
         key_(key) {}
+  /// Every error of `all` (non-empty) in one line: the first one's message, then "; and N more: "
+  /// with the others' messages; key() is the first one's.
+  explicit ConfigError(const std::vector<ConfigError>& all)
+      : Error(joined(all)), key_(all.empty() ? std::string() : all.front().key()) {}
   const std::string& key() const { return key_; }
   int exit_code() const override { return 2; }
 
  private:
+  static std::string joined(const std::vector<ConfigError>& all) {
+    if (all.empty()) return "config error";
+    std::string s = all.front().what();
+    if (all.size() > 1) s += "; and " + std::to_string(all.size() - 1) + " more:";
+    for (std::size_t i = 1; i < all.size(); ++i) s += std::string(i > 1 ? ";" : "") + " " + all[i].what();
+    return s;
+  }
   std::string key_;
 };
 

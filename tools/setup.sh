@@ -14,7 +14,7 @@ packages=(
   libopenmpi-dev openmpi-bin      # optional MPI data-parallel training (`mpirun -np K cavg train`)
   pybind11-dev python3-dev python3-numpy  # the Python module `cavg` (build/python)
   xvfb xauth                      # `cavg replay` in sumo-gui headless (xvfb-run), the gui tests
-  slurm-wlm munge                 # `cavg sweep --slurm` (job arrays); tools/slurm_local.sh, the slurm test
+  slurm-wlm munge procps          # `cavg sweep --slurm` (job arrays); tools/slurm_local.sh, the slurm test
 )
 
 missing=()

@@ -17,7 +17,7 @@ TEST(BenchSuite, ProbesEveryScenarioMethodAndProjectsTheSuite) {
       << "\n    set: {env.horizon: 200, env.warmup_steps: 10}\n"
          "methods: [idm, ppo]\nseeds: 3\nset:\n  train.episodes: 10\n  eval.episodes: 2\n";
   const CliResult r = run_cavg("bench --suite " + dir + "/suite.yaml --jobs 2 --json --out " + dir +
-                               "/work");
+                               "/probes");
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string json = r.out.substr(r.out.find('{'));
   std::map<std::string, double> num;
@@ -35,10 +35,10 @@ TEST(BenchSuite, ProbesEveryScenarioMethodAndProjectsTheSuite) {
   EXPECT_NE(json.find("\"ring/idm\""), std::string::npos);
   EXPECT_NE(json.find("\"ring/ppo\""), std::string::npos);
   // The ppo probe trained 3 episodes and evaluated 1; the idm probe simulated 1 episode.
-  const std::string probe = dir + "/work/suite/ring__ppo__s1";
+  const std::string probe = dir + "/probes/suite/ring__ppo__s1";
   EXPECT_EQ(count_lines(slurp(probe + "/metrics.csv")), 4);
   EXPECT_TRUE(std::filesystem::exists(probe + "/eval1/summary.json"));
-  EXPECT_TRUE(std::filesystem::exists(dir + "/work/suite/ring__idm__s1/summary.json"));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/probes/suite/ring__idm__s1/summary.json"));
   std::filesystem::remove_all(dir);
 }
 

@@ -159,11 +159,6 @@ std::string spacetime_path(const RunEntry& r) {
   return path_join(r.dir, r.method == "idm" ? "spacetime.csv" : "eval/spacetime.csv");
 }
 
-std::string exe_dir() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string() : p.parent_path().string();
-}
 
 }  // namespace
 
@@ -582,7 +577,7 @@ void write_report(const std::string& sweep_dir, const std::string& out_dir,
   std::string script = opt.plot_script;
   if (script.empty() && std::getenv("CAVG_PLOT_SCRIPT")) script = std::getenv("CAVG_PLOT_SCRIPT");
   if (script.empty()) {
-    const std::string near = path_join(exe_dir(), "../tools/plot_report.py");
+    const std::string near = path_join(fs::path(own_executable()).parent_path().string(), "../tools/plot_report.py");
     script = path_exists(near) ? near : std::string(CAVG_SOURCE_DIR) + "/tools/plot_report.py";
   }
   if (!path_exists(script))

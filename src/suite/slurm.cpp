@@ -10,18 +10,13 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/process.hpp"
+#include "suite/index.hpp"
 
 namespace fs = std::filesystem;
 
 namespace cavg::suite {
 
 namespace {
-
-bool complete_on_disk(const Suite& suite, const RunSpec& run, const std::string& out_dir) {
-  for (const RunStep& s : run_steps(suite, run, out_dir))
-    if (!path_exists(s.output)) return false;
-  return true;
-}
 
 // A directory name unique to this submission: UTC time and pid.
 std::string submission_stamp() {
@@ -31,13 +26,6 @@ std::string submission_stamp() {
   char buf[64];
   std::strftime(buf, sizeof buf, "%Y%m%dT%H%M%SZ", &tm);
   return std::string(buf) + "-" + std::to_string(getpid());
-}
-
-void write_text(const std::string& path, const std::string& text) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) throw RuntimeError("cannot write " + path);
-  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  if (std::fclose(f) != 0 || !ok) throw RuntimeError("cannot write " + path);
 }
 
 }  // namespace
@@ -52,7 +40,7 @@ std::vector<RunSpec> missing_runs(const Suite& suite, const std::vector<RunSpec>
                                   const std::string& out_dir) {
   std::vector<RunSpec> out;
   for (const RunSpec& r : runs)
-    if (!complete_on_disk(suite, r, out_dir)) out.push_back(r);
+    if (!detail::all_outputs_exist(run_steps(suite, r, out_dir))) out.push_back(r);
   return out;
 }
 
@@ -91,10 +79,10 @@ SlurmSubmission submit_slurm(const Suite& suite, const std::vector<RunSpec>& run
   sub.task_list = path_join(sub.dir, "tasks.txt");
   std::string names;
   for (const RunSpec& r : todo) names += r.name + "\n";
-  write_text(sub.task_list, names);
+  write_file_atomic(sub.task_list, names);
   const std::string exe = opt.executable.empty() ? own_executable() : opt.executable;
   sub.script = path_join(sub.dir, "array.sh");
-  write_text(sub.script, slurm_array_script(exe, suite_path, out_dir, sub.task_list));
+  write_file_atomic(sub.script, slurm_array_script(exe, suite_path, out_dir, sub.task_list));
   fs::permissions(sub.script, fs::perms::owner_all | fs::perms::group_read | fs::perms::others_read);
 
   std::string array = "--array=0-" + std::to_string(todo.size() - 1);

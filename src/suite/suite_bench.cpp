@@ -7,10 +7,10 @@
 #include <chrono>
 #include <cstdlib>
 #include <map>
-#include <sstream>
 #include <thread>
 
 #include "cavg/common/config.hpp"
+#include "cavg/common/csv.hpp"
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/process.hpp"
@@ -26,14 +26,9 @@ double now_s() {
 
 // metrics.csv's (episodes, wall_s) per row.
 std::vector<std::pair<double, double>> episodes_and_wall(const std::string& path) {
-  std::istringstream in(read_text_file(path));
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> head;
-  {
-    std::istringstream h(line);
-    for (std::string c; std::getline(h, c, ',');) head.push_back(c);
-  }
+  const auto table = parse_csv(read_text_file(path), path);
+  if (table.empty()) throw RuntimeError(path + ": empty");
+  const auto& head = table.front();
   const auto col = [&](const std::string& name) {
     const auto it = std::find(head.begin(), head.end(), name);
     if (it == head.end()) throw RuntimeError(path + ": no column '" + name + "'");
@@ -41,10 +36,8 @@ std::vector<std::pair<double, double>> episodes_and_wall(const std::string& path
   };
   const std::size_t ce = col("episodes"), cw = col("wall_s");
   std::vector<std::pair<double, double>> rows;
-  while (std::getline(in, line)) {
-    std::vector<std::string> f;
-    std::istringstream l(line);
-    for (std::string c; std::getline(l, c, ',');) f.push_back(c);
+  for (std::size_t i = 1; i < table.size(); ++i) {
+    const auto& f = table[i];
     if (f.size() <= std::max(ce, cw)) continue;
     rows.emplace_back(std::strtod(f[ce].c_str(), nullptr), std::strtod(f[cw].c_str(), nullptr));
   }

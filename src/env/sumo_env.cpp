@@ -75,6 +75,10 @@ void SumoMultiAgentEnv::init(const Config& cfg, const std::string& work_dir) {
   dt_s_ = cfg.env.sim_step_s;
   v_max_ = speed_limit_of(cfg);
   idm_ = sim::IdmParams::from(cfg.human);
+  residual_idm_ = idm_;
+  if (cfg.env.residual_v0_mps > 0.0) residual_idm_.v0_mps = cfg.env.residual_v0_mps;
+  if (cfg.env.residual_time_headway_s > 0.0)
+    residual_idm_.time_headway_s = cfg.env.residual_time_headway_s;
   graph_params_ = GraphParams::from(cfg.graph, cfg.env.target_speed_mps);
   reward_params_ = RewardParams::from(cfg);
   human_speed_mode_ = cfg.human.speed_mode;
@@ -305,7 +309,8 @@ void SumoMultiAgentEnv::sim_step(const Eigen::Ref<const Eigen::VectorXf>* action
     const double a_idm =
         policy_driven && !idm_residual_
             ? 0.0
-            : sim::idm_accel(idm_, h.v, has_leader ? vehs_[h.leader].v : 0.0, h.gap, has_leader);
+            : sim::idm_accel(policy_driven ? residual_idm_ : idm_, h.v,
+                             has_leader ? vehs_[h.leader].v : 0.0, h.gap, has_leader);
     if (policy_driven) {
       a = std::clamp(static_cast<double>((*actions)[h.slot]) + a_idm, cfg_.env.action_min_mps2,
                      cfg_.env.action_max_mps2);

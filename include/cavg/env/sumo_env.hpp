@@ -179,6 +179,7 @@ class SumoMultiAgentEnv final : public MultiAgentEnv {
   EnvDims dims_;
   EnvOutput out_;
   sim::IdmParams idm_;
+  sim::IdmParams residual_idm_;  ///< the base of idm_residual (env.residual_*)
   GraphParams graph_params_;
   RewardParams reward_params_;
   GraphBuilder graph_;

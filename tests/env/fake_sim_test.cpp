@@ -13,6 +13,7 @@
 #include "cavg/common/config.hpp"
 #include "cavg/env/sumo_env.hpp"
 #include "cavg/scenario/scenario.hpp"
+#include "cavg/sim/idm.hpp"
 #include "../support/fake_traffic_sim.hpp"
 
 namespace cavg::env {
@@ -133,6 +134,44 @@ TEST_F(FakeSimEnv, StepCommandsTheActionsAndTheIdmAndScoresTheResult) {
   ASSERT_EQ(sim.commands.size(), 2u);
   EXPECT_EQ(sim.commands[0].first, "human_0");
   EXPECT_EQ(sim.commands[1].first, "human_1");
+}
+
+TEST_F(FakeSimEnv, IdmResidualAddsTheActionToItsOwnBaseIdm) {
+  // env.residual_v0_mps / env.residual_time_headway_s replace v0 and T in the CAVs' base IDM
+  // only; the humans keep theirs. From rest v0 and T do not enter the IDM (v = 0), so the second
+  // step, with every vehicle moving, tells the two apart.
+  cfg_.env.action_mode = ActionMode::kIdmResidual;
+  cfg_.env.residual_v0_mps = 3.0;
+  cfg_.env.residual_time_headway_s = 2.0;
+  cavg_test::FakeTrafficSim sim(spec_, layout_);
+  SumoMultiAgentEnv env(cfg_, dir_ + "/env", sim);
+  env.reset(7);
+  Eigen::VectorXf actions = Eigen::VectorXf::Zero(2);
+  env.step(actions);
+  // Step 1 from rest: every vehicle a = 1 - (2 / gap)^2, so v = 0.1 a.
+  const double g[4] = {x_[1] - x_[0] - 5.0, x_[2] - x_[1] - 5.0, x_[3] - x_[2] - 5.0,
+                       x_[0] + L_ - x_[3] - 5.0};  // gap ahead of cav_0, human_0, cav_1, human_1
+  double v[4];
+  for (int k = 0; k < 4; ++k) v[k] = 0.1 * idm_from_rest(g[k]);
+  sim.commands.clear();
+  actions << -0.25f, -0.5f;  // the base is about +1, the bound: keep inside it
+  env.step(actions);
+  sim::IdmParams human = sim::IdmParams::from(cfg_.human);
+  sim::IdmParams base = human;
+  base.v0_mps = 3.0;
+  base.time_headway_s = 2.0;
+  // Gaps after step 1: each shrank by (v_self - v_leader) * 0.1.
+  auto gap = [&](int k) { return g[k] - (v[k] - v[(k + 1) % 4]) * 0.1; };
+  const double a_cav0 = sim::idm_accel(base, v[0], v[1], gap(0), true) - 0.25;
+  const double a_cav1 = sim::idm_accel(base, v[2], v[3], gap(2), true) - 0.5;
+  const double a_h0 = sim::idm_accel(human, v[1], v[2], gap(1), true);
+  ASSERT_EQ(sim.commands.size(), 4u);
+  EXPECT_EQ(sim.commands[0].first, "cav_0");
+  EXPECT_NEAR(sim.commands[0].second, v[0] + 0.1 * a_cav0, 1e-9);
+  EXPECT_NEAR(sim.commands[2].second, v[2] + 0.1 * a_cav1, 1e-9);
+  EXPECT_NEAR(sim.commands[1].second, v[1] + 0.1 * a_h0, 1e-9);
+  // The base differs from the human's IDM at this state, so the test can tell them apart.
+  EXPECT_GT(std::abs(sim::idm_accel(human, v[0], v[1], gap(0), true) - 0.25 - a_cav0), 1e-6);
 }
 
 }  // namespace

@@ -141,6 +141,13 @@ void apply_scenario_defaults(Config& c, const std::set<std::string>& given) {
       // Calibrated against Flow's figure-eight benchmark (scenarios.md section 7).
       def("human.vtype.min_gap_m", c.human.vtype.min_gap_m, kEightHumanMinGapM);
       def("human.speed_mode", c.human.speed_mode, kEightHumanSpeedMode);
+      // Car following plus a learned residual, from a small initial std at a small step size:
+      // under `accel` every method learned to crawl (README, "Human drivers, actions and the
+      // optimisation budget"), and larger steps drifted away from the car-following start.
+      def("env.action_mode", c.env.action_mode, ActionMode::kIdmResidual);
+      def("env.residual_time_headway_s", c.env.residual_time_headway_s, 0.5);
+      def("model.init_log_std", c.model.init_log_std, -1.6);
+      def("train.lr", c.train.lr, 1e-4);
       break;
     case ScenarioName::kMerge:
       def("traffic.penetration", c.traffic.penetration, 0.25);

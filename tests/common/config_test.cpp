@@ -65,7 +65,17 @@ TEST(Config, CalibratedHumansAndActionModePerScenario) {
   EXPECT_EQ(eight.traffic.cav_speed_mode, 1);
   EXPECT_DOUBLE_EQ(eight.human.vtype.min_gap_m, 2.5);
   EXPECT_DOUBLE_EQ(eight.human.vtype.accel_mps2, 1.0);
-  EXPECT_EQ(eight.env.action_mode, ActionMode::kAccel);
+  EXPECT_EQ(eight.env.action_mode, ActionMode::kIdmResidual);
+  EXPECT_DOUBLE_EQ(eight.env.residual_time_headway_s, 0.5);
+  EXPECT_DOUBLE_EQ(eight.env.residual_v0_mps, 0.0);  // the human's v0
+  EXPECT_DOUBLE_EQ(eight.model.init_log_std, -1.6);
+  EXPECT_DOUBLE_EQ(eight.train.lr, 1e-4);
+  const Config eight_given = parse_config(
+      "scenario: {name: figure_eight}\nenv: {action_mode: accel}\ntrain: {lr: 0.0003}\n", "t");
+  EXPECT_EQ(eight_given.env.action_mode, ActionMode::kAccel);
+  EXPECT_DOUBLE_EQ(eight_given.train.lr, 3e-4);
+  EXPECT_DOUBLE_EQ(ring.train.lr, 3e-4);
+  EXPECT_DOUBLE_EQ(ring.env.residual_time_headway_s, 0.0);
   const Config merge = parse_config("scenario: {name: merge}", "t");
   EXPECT_EQ(merge.human.controller, HumanController::kSumo);
   EXPECT_EQ(merge.human.speed_mode, 9);

@@ -80,9 +80,10 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name,
                                 rl::TrainBenchResult& r) {
   std::vector<rl::TrainBenchResult> all;
   std::vector<double> per_s, update_us, ratio, plain;
+  const scenario::CompiledScenario scenario(cfg, work);  // netconvert once for every repetition
   for (int k = 0; k < reps; ++k) {
     // the env (and its SUMO) closes before anything else starts a simulation
-    env::SumoMultiAgentEnv e(cfg, work);
+    env::SumoMultiAgentEnv e(cfg, scenario);
     rl::TrainBenchSettings ts;
     ts.updates = 2;
     all.push_back(rl::bench_training(cfg, e, ts));

@@ -4,7 +4,7 @@
 #include <string_view>
 
 #include "cavg/common/error.hpp"
-#include "cavg/env/sumo_env.hpp"
+#include "env/id_index.hpp"
 
 namespace cavg::env {
 

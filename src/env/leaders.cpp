@@ -2,7 +2,7 @@
 // the lap on the ring and by the simulator's leader query elsewhere.
 #include <algorithm>
 
-#include "cavg/env/sumo_env.hpp"
+#include "env/sumo_env_impl.hpp"
 
 namespace cavg::env {
 
@@ -12,22 +12,22 @@ constexpr double kLeaderRangeM = 2000.0;
 
 }  // namespace
 
-void SumoMultiAgentEnv::find_leaders() {
-  if (!ordered_loop_) {
+void SumoMultiAgentEnv::Impl::find_leaders() {
+  if (!net_->ordered_loop) {
     for (const int r : active_) {
       Veh& h = vehs_[r];
       const double d = sim_->leader(ids_[r], kLeaderRangeM, str_buf_);
       h.leader = str_buf_.empty() ? -1 : index_.find(ids_, str_buf_);
-      h.gap = h.leader >= 0 ? d + h.min_gap_m : layout_.total_length_m;
+      h.gap = h.leader >= 0 ? d + h.min_gap_m : net_->layout.total_length_m;
     }
     return;
   }
   // Sorted by position along the lap; each vehicle's leader is the next one (wrapping round).
-  const double L = layout_.total_length_m;
+  const double L = net_->layout.total_length_m;
   order_.clear();
   for (const int r : active_) {
     const Veh& h = vehs_[r];
-    order_.emplace_back(edges_[lanes_[h.lane_ref].edge].offset_m + h.lane_pos, r);
+    order_.emplace_back(net_->edges[net_->lanes[h.lane_ref].edge].offset_m + h.lane_pos, r);
   }
   std::sort(order_.begin(), order_.end());
   const size_t n = order_.size();

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "cavg/env/sumo_env.hpp"
+#include "env/sumo_env_impl.hpp"
 
 namespace cavg::env {
 
@@ -13,7 +13,7 @@ constexpr double kMovingSpeedMps = 0.1;  ///< "moves" for the time-headway stati
 
 }  // namespace
 
-const std::vector<VehicleRecord>& SumoMultiAgentEnv::vehicles() const {
+const std::vector<VehicleRecord>& SumoMultiAgentEnv::Impl::vehicles() const {
   if (records_xy_stamp_ != output_stamp_) {
     int n = 0;
     for (const int r : active_) {
@@ -31,7 +31,7 @@ const std::vector<VehicleRecord>& SumoMultiAgentEnv::vehicles() const {
   return records_;
 }
 
-void SumoMultiAgentEnv::write_records(StepInfo& info) {
+void SumoMultiAgentEnv::Impl::write_records(StepInfo& info) {
   double speed_sum = 0.0;
   int cavs = 0;
   int n = 0;
@@ -42,8 +42,8 @@ void SumoMultiAgentEnv::write_records(StepInfo& info) {
     VehicleRecord& rec = records_[n++];
     rec.id = ids_[r];
     rec.cav = h.cav;
-    const LaneInfo& li = lanes_[h.lane_ref];
-    const EdgeInfo& e = edges_[li.edge];
+    const scenario::LaneInfo& li = net_->lanes[h.lane_ref];
+    const scenario::EdgeInfo& e = net_->edges[li.edge];
     rec.edge = e.id;
     rec.lane = li.lane;
     rec.position_m = e.offset_m + h.lane_pos;
@@ -57,7 +57,7 @@ void SumoMultiAgentEnv::write_records(StepInfo& info) {
 }
 
 // Features 6..9: the nearest leading and following CAV along the leader chain.
-void SumoMultiAgentEnv::write_cav_relative(int r, double L, Eigen::Ref<Eigen::RowVectorXf> o) {
+void SumoMultiAgentEnv::Impl::write_cav_relative(int r, double L, Eigen::Ref<Eigen::RowVectorXf> o) {
   const Veh& h = vehs_[r];
   double dist = h.gap;
   int k = h.leader;
@@ -82,13 +82,13 @@ void SumoMultiAgentEnv::write_cav_relative(int r, double L, Eigen::Ref<Eigen::Ro
 }
 
 // Slot s (record r): its observation row, its graph inputs and its share of the statistics.
-void SumoMultiAgentEnv::write_agent(int s, int r, double L, AgentStats& st) {
+void SumoMultiAgentEnv::Impl::write_agent(int s, int r, double L, AgentStats& st) {
   Veh& h = vehs_[r];
   sim_->position_xy(ids_[r], h.x, h.y);
   h.xy_stamp = output_stamp_;
   out_.alive[s] = 1.0f;
-  const LaneInfo& li = lanes_[h.lane_ref];
-  const double x = edges_[li.edge].offset_m + h.lane_pos;
+  const scenario::LaneInfo& li = net_->lanes[h.lane_ref];
+  const double x = net_->edges[li.edge].offset_m + h.lane_pos;
   const double v_lead = h.leader >= 0 ? vehs_[h.leader].v : v_max_;
   const double v_follow = h.follower >= 0 ? vehs_[h.follower].v : 0.0;
   const double gap_follow = h.follower >= 0 ? h.follower_gap : L;
@@ -115,11 +115,11 @@ void SumoMultiAgentEnv::write_agent(int s, int r, double L, AgentStats& st) {
   }
 }
 
-void SumoMultiAgentEnv::write_output() {
+void SumoMultiAgentEnv::Impl::write_output() {
   ++output_stamp_;
   StepInfo& info = out_.info;
   info = StepInfo{};
-  const double L = layout_.total_length_m > 0.0 ? layout_.total_length_m : 1.0;
+  const double L = net_->layout.total_length_m > 0.0 ? net_->layout.total_length_m : 1.0;
   write_records(info);
   info.collisions = collisions_step_;
   info.arrived = arrived_step_;

@@ -1,12 +1,14 @@
+// The episode driver of SumoMultiAgentEnv (construction, reset, step, one SUMO step) and the
+// forwarding of the public interface to its Impl.
 #include "cavg/env/sumo_env.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
-#include <functional>
+#include <cstdio>
 
 #include "cavg/common/error.hpp"
 #include "cavg/sim/libsumo_session.hpp"
+#include "env/sumo_env_impl.hpp"
 
 namespace cavg::env {
 
@@ -15,57 +17,56 @@ namespace cavg::env {
 
 namespace {
 
-double speed_limit_of(const Config& cfg) {
-  switch (cfg.scenario.name) {
-    case ScenarioName::kRing:
-      return cfg.scenario.ring.speed_limit_mps;
-    case ScenarioName::kFigureEight:
-      return cfg.scenario.figure_eight.speed_limit_mps;
-    case ScenarioName::kMerge:
-    default:
-      return cfg.scenario.merge.speed_limit_mps;
-  }
-}
-
 std::string fmt(double v) {
   char buf[64];
   std::snprintf(buf, sizeof(buf), "%.6f", v);
   return buf;
 }
 
+void check_max_agents(const Config& cfg) {
+  if (cfg.traffic.max_agents < 1) throw ConfigError(cfg.source, "traffic.max_agents", "must be >= 1");
+}
 
 }  // namespace
 
-SumoMultiAgentEnv::SumoMultiAgentEnv(const Config& cfg, const std::string& work_dir)
-    : graph_(cfg.traffic.max_agents) {
-  owned_sim_ = std::make_unique<sim::LibsumoSession>();
-  sim_ = owned_sim_.get();
-  init(cfg, work_dir);
+SumoMultiAgentEnv::SumoMultiAgentEnv(const Config& cfg, const scenario::CompiledScenario& scenario) {
+  auto session = std::make_unique<sim::LibsumoSession>();
+  impl_ = std::make_unique<Impl>(cfg, scenario, *session);
+  impl_->owned_sim_ = std::move(session);
+}
+
+SumoMultiAgentEnv::SumoMultiAgentEnv(const Config& cfg, const scenario::CompiledScenario& scenario,
+                                     sim::TrafficSim& sim)
+    : impl_(std::make_unique<Impl>(cfg, scenario, sim)) {}
+
+SumoMultiAgentEnv::SumoMultiAgentEnv(const Config& cfg, const std::string& work_dir) {
+  auto session = std::make_unique<sim::LibsumoSession>();
+  check_max_agents(cfg);
+  auto scenario = std::make_unique<const scenario::CompiledScenario>(cfg, work_dir);
+  impl_ = std::make_unique<Impl>(cfg, *scenario, *session);
+  impl_->owned_sim_ = std::move(session);
+  impl_->owned_scenario_ = std::move(scenario);
 }
 
 SumoMultiAgentEnv::SumoMultiAgentEnv(const Config& cfg, const std::string& work_dir,
-                                     sim::TrafficSim& sim)
-    : graph_(cfg.traffic.max_agents) {
-  sim_ = &sim;
-  init(cfg, work_dir);
+                                     sim::TrafficSim& sim) {
+  check_max_agents(cfg);
+  auto scenario = std::make_unique<const scenario::CompiledScenario>(cfg, work_dir);
+  impl_ = std::make_unique<Impl>(cfg, *scenario, sim);
+  impl_->owned_scenario_ = std::move(scenario);
 }
 
-SumoMultiAgentEnv::~SumoMultiAgentEnv() {
-  if (owned_sim_) {
-    try {
-      owned_sim_->close();
-    } catch (...) {
-    }
-  }
-}
+SumoMultiAgentEnv::~SumoMultiAgentEnv() = default;
 
-const std::vector<std::string>& SumoMultiAgentEnv::sumo_args() const { return sim_->args(); }
-const std::string& SumoMultiAgentEnv::sumo_version() const { return sim_->version(); }
-
-void SumoMultiAgentEnv::init(const Config& cfg, const std::string& work_dir) {
-  cfg_ = cfg;
-  work_dir_ = work_dir;
-  if (cfg.traffic.max_agents < 1) throw ConfigError(cfg.source, "traffic.max_agents", "must be >= 1");
+SumoMultiAgentEnv::Impl::Impl(const Config& cfg, const scenario::CompiledScenario& scenario,
+                              sim::TrafficSim& sim)
+    : cfg_(cfg),
+      scenario_(&scenario),
+      facts_(&scenario.facts()),
+      net_(&scenario.network()),
+      sim_(&sim),
+      graph_(cfg.traffic.max_agents) {
+  check_max_agents(cfg);
   dims_.max_agents = cfg.traffic.max_agents;
   dims_.obs_dim = cfg.env.cav_relative_features ? 10 : 6;
   dims_.max_neighbors = cfg.graph.max_neighbors;
@@ -73,7 +74,7 @@ void SumoMultiAgentEnv::init(const Config& cfg, const std::string& work_dir) {
   dims_.action_max = static_cast<float>(cfg.env.action_max_mps2);
   dims_.horizon = cfg.env.horizon;
   dt_s_ = cfg.env.sim_step_s;
-  v_max_ = speed_limit_of(cfg);
+  v_max_ = facts_->speed_limit_mps;
   idm_ = sim::IdmParams::from(cfg.human);
   residual_idm_ = idm_;
   if (cfg.env.residual_v0_mps > 0.0) residual_idm_.v0_mps = cfg.env.residual_v0_mps;
@@ -81,15 +82,8 @@ void SumoMultiAgentEnv::init(const Config& cfg, const std::string& work_dir) {
     residual_idm_.time_headway_s = cfg.env.residual_time_headway_s;
   graph_params_ = GraphParams::from(cfg.graph, cfg.env.target_speed_mps);
   reward_params_ = RewardParams::from(cfg);
-  human_speed_mode_ = cfg.human.speed_mode;
-  cav_speed_mode_ = cfg.traffic.cav_speed_mode;
   sumo_humans_ = cfg.human.controller == HumanController::kSumo;
   idm_residual_ = cfg.env.action_mode == ActionMode::kIdmResidual;
-  multi_lane_ = (cfg.scenario.name == ScenarioName::kRing && cfg.scenario.ring.lanes > 1) ||
-                (cfg.scenario.name == ScenarioName::kFigureEight &&
-                 cfg.scenario.figure_eight.lanes > 1) ||
-                (cfg.scenario.name == ScenarioName::kMerge &&
-                 (cfg.scenario.merge.highway_lanes > 1 || cfg.scenario.merge.merge_lanes > 1));
   cav_control_ = cfg.method.name != MethodName::kIdm;
 
   const int a = dims_.max_agents, k = dims_.neighbor_slots();
@@ -103,7 +97,7 @@ void SumoMultiAgentEnv::init(const Config& cfg, const std::string& work_dir) {
   slot_v_ = Eigen::VectorXd::Zero(a);
   slot_rec_.assign(a, -1);
 
-  capacity_ = cfg.scenario.name == ScenarioName::kMerge ? 1024 : std::max(cfg.traffic.vehicles, 1);
+  capacity_ = facts_->capacity;
   ids_.assign(capacity_, std::string());
   lane_buf_.assign(capacity_, std::string());
   for (auto& s : ids_) s.reserve(48);
@@ -123,107 +117,93 @@ void SumoMultiAgentEnv::init(const Config& cfg, const std::string& work_dir) {
     r.edge.reserve(48);
   }
 
-  // The network of a fixed-length scenario is built once here; a ring length range is built per
-  // drawn length at reset (cached).
-  const bool range =
-      cfg.scenario.name == ScenarioName::kRing && cfg.scenario.ring.length_is_range();
-  prepare_network(range ? cfg.scenario.ring.length_max_m : cfg.scenario.ring.length_min_m);
-
-  double v_cap = v_max_;
-  for (const auto& t : spec_.vtypes) v_cap = std::max(v_cap, t.max_speed_mps);
   const double a_abs_max = std::max(std::abs(cfg.env.action_min_mps2),
                                     std::abs(cfg.env.action_max_mps2));
-  collision_penalty_ =
-      cfg.env.collision_penalty < 0.0
-          ? default_collision_penalty(reward_params_, cfg.env.horizon, v_cap, a_abs_max)
-          : -cfg.env.collision_penalty;
+  collision_penalty_ = cfg.env.collision_penalty < 0.0
+                           ? default_collision_penalty(reward_params_, cfg.env.horizon,
+                                                       facts_->max_speed_mps, a_abs_max)
+                           : -cfg.env.collision_penalty;
 }
 
-void SumoMultiAgentEnv::prepare_network(double ring_length_m) {
-  const bool ring = cfg_.scenario.name == ScenarioName::kRing;
-  const long key = ring ? std::lround(ring_length_m) : 0;
-  auto it = nets_.find(key);
-  if (it == nets_.end()) {
-    CachedNet net;
-    net.spec = ring ? scenario::build_ring(cfg_, static_cast<double>(key))
-                    : scenario::build_scenario(cfg_);
-    const std::string dir =
-        (std::filesystem::path(work_dir_) /
-         (ring ? net.spec.name + "_L" + std::to_string(key) : net.spec.name))
-            .string();
-    std::filesystem::create_directories(dir);
-    scenario::WriteOptions wo;
-    wo.net_dir = dir;
-    wo.netconvert = cfg_.sumo.netconvert;
-    wo.netconvert_timeout_s = cfg_.sumo.netconvert_timeout_s;
-    wo.config_source = cfg_.source;
-    net.files = scenario::write_scenario(net.spec, wo);
-    net.layout = scenario::read_layout(net.files.net_xml, net.spec);
-    it = nets_.emplace(key, std::move(net)).first;
+SumoMultiAgentEnv::Impl::~Impl() {
+  if (owned_sim_) {
+    try {
+      owned_sim_->close();
+    } catch (...) {
+    }
   }
-  if (net_ == &it->second) return;
-  net_ = &it->second;
-  ring_length_m_ = ring ? static_cast<double>(key) : 0.0;
-  spec_ = net_->spec;
-  layout_ = net_->layout;
-  build_tables();
-  ordered_loop_ = tiles_the_lap();
-  type_length_m_.clear();
-  for (const auto& t : spec_.vtypes) type_length_m_[t.id] = t.length_m;
-  if (spec_.closed && static_cast<int>(spec_.vehicles.size()) > capacity_)
-    throw RuntimeError("scenario has more initial vehicles than traffic.vehicles");
 }
+
+// ---------------------------------------------------------------------------------------------
+// the public interface
+
+const EnvDims& SumoMultiAgentEnv::dims() const { return impl_->dims_; }
+const EnvOutput& SumoMultiAgentEnv::reset(std::uint64_t seed) {
+  impl_->reset(seed);
+  return impl_->out_;
+}
+const EnvOutput& SumoMultiAgentEnv::step(const Eigen::Ref<const Eigen::VectorXf>& actions) {
+  impl_->step(actions);
+  return impl_->out_;
+}
+const EnvOutput& SumoMultiAgentEnv::output() const { return impl_->out_; }
+const std::vector<VehicleRecord>& SumoMultiAgentEnv::vehicles() const { return impl_->vehicles(); }
+int SumoMultiAgentEnv::vehicle_count() const { return static_cast<int>(impl_->active_.size()); }
+void SumoMultiAgentEnv::set_cav_control(bool enabled) { impl_->cav_control_ = enabled; }
+bool SumoMultiAgentEnv::cav_control() const { return impl_->cav_control_; }
+void SumoMultiAgentEnv::set_sim_timing(bool enabled) { impl_->sim_->set_timing(enabled); }
+double SumoMultiAgentEnv::sim_busy_s() const { return impl_->sim_->busy_s(); }
+double SumoMultiAgentEnv::network_length_m() const { return impl_->net_->layout.total_length_m; }
+double SumoMultiAgentEnv::ring_length_m() const { return impl_->net_->ring_length_m; }
+int SumoMultiAgentEnv::sumo_seed() const { return impl_->sumo_seed_; }
+const std::vector<std::string>& SumoMultiAgentEnv::sumo_args() const { return impl_->sim_->args(); }
+const std::string& SumoMultiAgentEnv::sumo_version() const { return impl_->sim_->version(); }
+double SumoMultiAgentEnv::collision_penalty() const { return impl_->collision_penalty_; }
+double SumoMultiAgentEnv::speed_limit_mps() const { return impl_->v_max_; }
+long SumoMultiAgentEnv::arrived_total() const { return impl_->arrived_total_; }
 
 // ---------------------------------------------------------------------------------------------
 // episode
 
 // The simulator's arguments of the current episode.
-std::vector<std::string> SumoMultiAgentEnv::start_args() const {
+std::vector<std::string> SumoMultiAgentEnv::Impl::start_args() const {
   return {"sumo",
-                                         "-c",
-                                         net_->files.sumocfg,
-                                         "--step-length",
-                                         fmt(dt_s_),
-                                         "--seed",
-                                         std::to_string(sumo_seed_),
-                                         "--time-to-teleport",
-                                         "-1",
-                                         "--collision.check-junctions",
-                                         "true",
-                                         "--collision.action",
-                                         "warn",
-                                         "--collision.mingap-factor",
-                                         "0",
-                                         "--no-step-log",
-                                         "true",
-                                         "--no-warnings",
-                                         "true"};
+          "-c",
+          net_->files.sumocfg,
+          "--step-length",
+          fmt(dt_s_),
+          "--seed",
+          std::to_string(sumo_seed_),
+          "--time-to-teleport",
+          "-1",
+          "--collision.check-junctions",
+          "true",
+          "--collision.action",
+          "warn",
+          "--collision.mingap-factor",
+          "0",
+          "--no-step-log",
+          "true",
+          "--no-warnings",
+          "true"};
 }
 
-const EnvOutput& SumoMultiAgentEnv::reset(std::uint64_t seed) {
+void SumoMultiAgentEnv::Impl::reset(std::uint64_t seed) {
   sumo_seed_ = static_cast<int>(sim::stream_seed(seed, sim::EpisodeStream::kSumo) % 2147483648ULL);
   noise_rng_.seed(sim::stream_seed(seed, sim::EpisodeStream::kNoise));
   normal_.reset();
-  if (cfg_.scenario.name == ScenarioName::kRing && cfg_.scenario.ring.length_is_range()) {
+  if (facts_->ring_length_range) {
     std::mt19937_64 len_rng(sim::stream_seed(seed, sim::EpisodeStream::kRingLength));
-    const long lo = std::lround(std::ceil(cfg_.scenario.ring.length_min_m));
-    const long hi = std::lround(std::floor(cfg_.scenario.ring.length_max_m));
+    const long lo = facts_->ring_length_min_m, hi = facts_->ring_length_max_m;
     std::uniform_int_distribution<long> dist(lo, std::max(lo, hi));
-    prepare_network(static_cast<double>(dist(len_rng)));
+    net_ = &scenario_->ring_network(dist(len_rng));
   }
 
   sim_->start(start_args());
 
-  // Empty vehicle table.
-  active_.clear();
-  free_.clear();
-  for (int r = capacity_ - 1; r >= 0; --r) free_.push_back(r);
-  index_.clear();
-  std::fill(slot_rec_.begin(), slot_rec_.end(), -1);
-  next_slot_ = 0;
+  clear_vehicles();
   controlling_ = false;
   collided_ = false;
-  arrived_total_ = 0;
   arrived_step_ = 0;
   collisions_step_ = 0;
   out_.step = 0;
@@ -231,8 +211,9 @@ const EnvOutput& SumoMultiAgentEnv::reset(std::uint64_t seed) {
   out_.done = false;
   out_.collided = false;
 
-  if (spec_.closed) {
-    for (const auto& v : spec_.vehicles) {
+  const scenario::ScenarioSpec& spec = net_->spec;
+  if (spec.closed) {
+    for (const auto& v : spec.vehicles) {
       sim::VehicleInsert ins;
       ins.id = v.id;
       ins.route_id = v.route_id;
@@ -248,9 +229,9 @@ const EnvOutput& SumoMultiAgentEnv::reset(std::uint64_t seed) {
   if (sim_->colliding_number() > 0) collided_ = true;
   register_departed();
   read_state();
-  if (spec_.closed && active_.size() != spec_.vehicles.size()) {
-    throw RuntimeError("scenario '" + spec_.name + "': only " + std::to_string(active_.size()) +
-                       " of " + std::to_string(spec_.vehicles.size()) +
+  if (spec.closed && active_.size() != spec.vehicles.size()) {
+    throw RuntimeError("scenario '" + spec.name + "': only " + std::to_string(active_.size()) +
+                       " of " + std::to_string(spec.vehicles.size()) +
                        " initial vehicles could be inserted");
   }
   for (int k = 0; k < cfg_.env.warmup_steps && !collided_; ++k) sim_step(nullptr);
@@ -262,10 +243,9 @@ const EnvOutput& SumoMultiAgentEnv::reset(std::uint64_t seed) {
   out_.reward = 0.0f;
   out_.done = collided_;
   out_.collided = collided_;
-  return out_;
 }
 
-const EnvOutput& SumoMultiAgentEnv::step(const Eigen::Ref<const Eigen::VectorXf>& actions) {
+void SumoMultiAgentEnv::Impl::step(const Eigen::Ref<const Eigen::VectorXf>& actions) {
   if (out_.done) throw RuntimeError("SumoMultiAgentEnv::step called after the episode ended");
   if (actions.size() != dims_.max_agents)
     throw RuntimeError("SumoMultiAgentEnv::step: actions must have max_agents entries");
@@ -277,10 +257,9 @@ const EnvOutput& SumoMultiAgentEnv::step(const Eigen::Ref<const Eigen::VectorXf>
   out_.done = collided_ || out_.step >= dims_.horizon;
   out_.collided = collided_;
   if (collided_) out_.reward += static_cast<float>(collision_penalty_);
-  return out_;
 }
 
-void SumoMultiAgentEnv::sim_step(const Eigen::Ref<const Eigen::VectorXf>* actions) {
+void SumoMultiAgentEnv::Impl::sim_step(const Eigen::Ref<const Eigen::VectorXf>* actions) {
   const bool policy = actions != nullptr && controlling_ && cav_control_;
   const double noise_std = sim::idm_noise_std(idm_, dt_s_);
   for (const int r : active_) {
@@ -288,12 +267,12 @@ void SumoMultiAgentEnv::sim_step(const Eigen::Ref<const Eigen::VectorXf>* action
     h.commanded = false;
     h.sumo_driven = false;
     const bool policy_driven = policy && h.slot >= 0;
-    const int mode = policy_driven ? cav_speed_mode_ : human_speed_mode_;
+    const int mode = policy_driven ? facts_->cav_speed_mode : facts_->human_speed_mode;
     if (mode != h.speed_mode) {
       sim_->set_speed_mode(ids_[r], mode);
       h.speed_mode = mode;
     }
-    const bool internal = lanes_[h.lane_ref].internal;
+    const bool internal = net_->lanes[h.lane_ref].internal;
     if (internal || (sumo_humans_ && !policy_driven)) {
       // Inside a junction SUMO drives (as in Flow), and everywhere it drives the vehicles of
       // human.controller sumo: release any speed hold.
@@ -334,7 +313,7 @@ void SumoMultiAgentEnv::sim_step(const Eigen::Ref<const Eigen::VectorXf>* action
     collided_ = true;
     collisions_step_ += (colliding + 1) / 2;
   }
-  if (!spec_.closed) {
+  if (!facts_->closed) {
     remove_arrived();
     register_departed();
   }

@@ -4,11 +4,21 @@
 #include <cmath>
 
 #include "cavg/common/error.hpp"
-#include "cavg/env/sumo_env.hpp"
+#include "env/sumo_env_impl.hpp"
 
 namespace cavg::env {
 
-void SumoMultiAgentEnv::register_departed() {
+void SumoMultiAgentEnv::Impl::clear_vehicles() {
+  active_.clear();
+  free_.clear();
+  for (int r = capacity_ - 1; r >= 0; --r) free_.push_back(r);
+  index_.clear();
+  std::fill(slot_rec_.begin(), slot_rec_.end(), -1);
+  next_slot_ = 0;
+  arrived_total_ = 0;
+}
+
+void SumoMultiAgentEnv::Impl::register_departed() {
   sim_->departed_ids(departed_buf_);
   for (const std::string& id : departed_buf_) {
     if (free_.empty())
@@ -21,17 +31,17 @@ void SumoMultiAgentEnv::register_departed() {
     sim_->type_id(id, type_buf_);
     h.cav = type_buf_ == "cav";
     h.min_gap_m = sim_->type_min_gap_m(type_buf_);
-    auto len = type_length_m_.find(type_buf_);
-    h.length_m = len != type_length_m_.end() ? len->second : 5.0;
-    sim_->set_speed_mode(id, human_speed_mode_);
-    h.speed_mode = human_speed_mode_;
-    if (h.cav && multi_lane_) sim_->set_lane_change_mode(id, 512);
+    auto len = net_->type_length_m.find(type_buf_);
+    h.length_m = len != net_->type_length_m.end() ? len->second : 5.0;
+    sim_->set_speed_mode(id, facts_->human_speed_mode);
+    h.speed_mode = facts_->human_speed_mode;
+    if (h.cav && facts_->multi_lane) sim_->set_lane_change_mode(id, 512);
     index_.insert(ids_, r);
     active_.push_back(r);
   }
 }
 
-void SumoMultiAgentEnv::remove_arrived() {
+void SumoMultiAgentEnv::Impl::remove_arrived() {
   if (sim_->arrived_number() == 0) return;
   sim_->arrived_ids(arrived_buf_);
   for (const std::string& id : arrived_buf_) {
@@ -48,7 +58,7 @@ void SumoMultiAgentEnv::remove_arrived() {
   }
 }
 
-void SumoMultiAgentEnv::read_state() {
+void SumoMultiAgentEnv::Impl::read_state() {
   for (const int r : active_) {
     Veh& h = vehs_[r];
     const std::string& id = ids_[r];
@@ -64,15 +74,15 @@ void SumoMultiAgentEnv::read_state() {
     // Single-lane edges: still on the lane iff the position advanced by exactly v_new * dt (a
     // lane change shifts it by at least the shortest lane length, 0.1 m).
     constexpr double kSameLaneTolM = 1e-6;
-    if (single_lane_edges_ && h.lane_ref >= 0 &&
+    if (net_->single_lane_edges && h.lane_ref >= 0 &&
         std::abs(h.lane_pos - (old_pos + h.v * dt_s_)) <= kSameLaneTolM)
       continue;
     std::string& lane = lane_buf_[r];
     sim_->lane_id(id, str_buf_);
     if (h.lane_ref < 0 || str_buf_ != lane) {
       lane.swap(str_buf_);
-      auto li = lane_index_.find(lane);
-      if (li == lane_index_.end())
+      auto li = net_->lane_index.find(lane);
+      if (li == net_->lane_index.end())
         throw SumoError("lane '" + lane + "' is not in the network layout", sim_->time_s(), id);
       h.lane_ref = li->second;
     }
@@ -92,22 +102,22 @@ void SumoMultiAgentEnv::read_state() {
       l.follower_gap = h.gap;
     }
   }
-  if (spec_.closed) {
+  if (net_->spec.closed) {
     // Continuous router: on the last edge of its route a vehicle gets the loop route of its edge.
     for (const int r : active_) {
       Veh& h = vehs_[r];
-      const LaneInfo& li = lanes_[h.lane_ref];
+      const scenario::LaneInfo& li = net_->lanes[h.lane_ref];
       if (li.internal) continue;
       if (h.route_last_edge >= 0 && li.edge != h.route_last_edge) continue;
-      const EdgeInfo& e = edges_[li.edge];
+      const scenario::EdgeInfo& e = net_->edges[li.edge];
       if (e.loop_route < 0) continue;
-      sim_->set_route_id(ids_[r], loop_route_ids_[e.loop_route]);
+      sim_->set_route_id(ids_[r], net_->loop_route_ids[e.loop_route]);
       h.route_last_edge = e.loop_last_edge;
     }
   }
 }
 
-void SumoMultiAgentEnv::assign_new_slots() {
+void SumoMultiAgentEnv::Impl::assign_new_slots() {
   if (next_slot_ >= dims_.max_agents) return;
   for (const int r : active_) {
     Veh& h = vehs_[r];

@@ -9,7 +9,7 @@
 
 #include "cavg/env/graph.hpp"
 #include "cavg/env/reward.hpp"
-#include "cavg/env/sumo_env.hpp"
+#include "env/id_index.hpp"
 #include "cavg/sim/idm.hpp"
 
 namespace cavg::env {

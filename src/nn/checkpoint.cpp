@@ -136,9 +136,12 @@ void save_checkpoint(const std::filesystem::path& file, const ParamStore& store,
   write_file_atomic(file.string(), w.bytes().data(), w.bytes().size());
 }
 
-std::string load_checkpoint(const std::filesystem::path& file, ParamStore& store, Adam* adam,
-                            const std::string& architecture) {
-  const std::string name = file.string();
+namespace {
+
+// The whole file, its magic, format version and checksum verified; `body` gets the size of the
+// checksummed part.
+std::vector<char> read_verified_file(const std::filesystem::path& file, const std::string& name,
+                                     std::size_t& body) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError("checkpoint '" + name + "': cannot open file");
   std::vector<char> buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -159,14 +162,19 @@ std::string load_checkpoint(const std::filesystem::path& file, ParamStore& store
     throw InputError("checkpoint '" + name + "': format version " + std::to_string(version) +
                      ", this build reads version " + std::to_string(kCheckpointVersion));
   }
-  const std::size_t body = buf.size() - sizeof(std::uint64_t);
+  body = buf.size() - sizeof(std::uint64_t);
   std::uint64_t stored_sum;
   std::memcpy(&stored_sum, buf.data() + body, sizeof(stored_sum));
   if (fnv1a64(buf.data(), body) != stored_sum) {
     throw InputError("checkpoint '" + name + "': truncated or corrupt (checksum mismatch)");
   }
+  return buf;
+}
 
-  Reader r(buf, body, name);
+// The header after the magic and the parameter values, checked against `store` and
+// `architecture`.
+std::vector<Mat> read_parameters(Reader& r, const ParamStore& store,
+                                 const std::string& architecture, const std::string& name) {
   char magic[sizeof(kMagic)];
   r.raw(magic, sizeof(magic));
   r.pod<std::uint32_t>();
@@ -194,24 +202,47 @@ std::string load_checkpoint(const std::filesystem::path& file, ParamStore& store
     values[i].resize(rows, cols);
     r.mat_values(values[i]);
   }
-  const auto has_adam = r.pod<std::uint8_t>();
-  if (has_adam > 1) r.fail("truncated or corrupt (bad optimiser flag)");
+  return values;
+}
+
+// The optimiser record: its step and the moments of every parameter (shaped like `values`).
+struct AdamRecord {
   std::int64_t step = 0;
   std::vector<Mat> m, v;
+};
+
+// The optimiser record, if the file has one; `need` (resuming) makes its absence an error.
+AdamRecord read_adam(Reader& r, const std::vector<Mat>& values, bool need) {
+  AdamRecord a;
+  const auto has_adam = r.pod<std::uint8_t>();
+  if (has_adam > 1) r.fail("truncated or corrupt (bad optimiser flag)");
   if (has_adam == 1) {
-    step = r.pod<std::int64_t>();
-    if (step < 0) r.fail("truncated or corrupt (negative optimiser step)");
-    m.resize(count);
-    v.resize(count);
-    for (std::uint32_t i = 0; i < count; ++i) {
-      m[i].resize(values[i].rows(), values[i].cols());
-      v[i].resize(values[i].rows(), values[i].cols());
-      r.mat_values(m[i]);
-      r.mat_values(v[i]);
+    a.step = r.pod<std::int64_t>();
+    if (a.step < 0) r.fail("truncated or corrupt (negative optimiser step)");
+    a.m.resize(values.size());
+    a.v.resize(values.size());
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      a.m[i].resize(values[i].rows(), values[i].cols());
+      a.v[i].resize(values[i].rows(), values[i].cols());
+      r.mat_values(a.m[i]);
+      r.mat_values(a.v[i]);
     }
-  } else if (adam != nullptr) {
+  } else if (need) {
     r.fail("holds no optimiser state, but resuming needs it");
   }
+  return a;
+}
+
+}  // namespace
+
+std::string load_checkpoint(const std::filesystem::path& file, ParamStore& store, Adam* adam,
+                            const std::string& architecture) {
+  const std::string name = file.string();
+  std::size_t body = 0;
+  const std::vector<char> buf = read_verified_file(file, name, body);
+  Reader r(buf, body, name);
+  std::vector<Mat> values = read_parameters(r, store, architecture, name);
+  AdamRecord state = read_adam(r, values, adam != nullptr);
   std::string blob = r.str(body);
   if (r.pos() != body) r.fail("truncated or corrupt (trailing bytes)");
   if (adam != nullptr && adam->first_moments().size() != store.size()) {
@@ -219,8 +250,8 @@ std::string load_checkpoint(const std::filesystem::path& file, ParamStore& store
   }
 
   // Everything validated: commit.
-  for (std::uint32_t i = 0; i < count; ++i) store.at(i).value = std::move(values[i]);
-  if (adam != nullptr) adam->set_state(step, std::move(m), std::move(v));
+  for (std::size_t i = 0; i < values.size(); ++i) store.at(i).value = std::move(values[i]);
+  if (adam != nullptr) adam->set_state(state.step, std::move(state.m), std::move(state.v));
   return blob;
 }
 

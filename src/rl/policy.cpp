@@ -1,38 +1,20 @@
 #include "cavg/rl/policy.hpp"
 
 #include <cmath>
-#include <sstream>
 
 #include "cavg/common/error.hpp"
 #include "cavg/nn/heads.hpp"
 #include "cavg/nn/trunks.hpp"
+#include "rl/policies.hpp"
 
 namespace cavg::rl {
 
 namespace {
 
-constexpr float kHalfLog2Pi = 0.91893853320467274f;  // 0.5 * log(2 pi)
-
+using namespace policies;
 using Eigen::VectorXf;
 using nn::Mat;
 using nn::MatI;
-
-nn::GaussianHeadSettings head_settings(const Config& cfg, const env::EnvDims& dims,
-                                       int action_dim) {
-  nn::GaussianHeadSettings s;
-  s.action_dim = action_dim;
-  s.action_min = dims.action_min;
-  s.action_max = dims.action_max;
-  s.init_log_std = static_cast<float>(cfg.model.init_log_std);
-  return s;
-}
-
-std::string dims_string(const char* method, const env::EnvDims& d) {
-  std::ostringstream os;
-  os << method << "(agents=" << d.max_agents << ",obs=" << d.obs_dim << ",K=" << d.neighbor_slots()
-     << ",a=[" << d.action_min << "," << d.action_max << "])";
-  return os.str();
-}
 
 /// Policies with one unit per agent slot (marl_cavg, mappo): shared head and per-row bookkeeping.
 class MultiAgentBase : public ActorCritic {
@@ -276,143 +258,6 @@ class MappoPolicy final : public MultiAgentBase {
   const Mat* src_obs_ = nullptr;
 };
 
-/// Centralised single-agent PPO: one unit per frame, action_dim = max_agents.
-class CentralPolicy final : public ActorCritic {
- public:
-  CentralPolicy(const Config& cfg, const env::EnvDims& dims, std::uint64_t seed) : dims_(dims) {
-    std::mt19937_64 rng(seed);
-    nn::MlpTrunkSettings s;
-    s.in_dim = dims.central_obs_dim();
-    s.hidden = cfg.model.hidden;
-    s.layers = 2;
-    actor_ = std::make_unique<nn::MlpTrunk>(store_, "actor", s, rng);
-    pi_ = std::make_unique<nn::GaussianHead>(store_, "actor.pi", actor_->out_dim(),
-                                             head_settings(cfg, dims, dims.max_agents), rng);
-    critic_ = std::make_unique<nn::MlpTrunk>(store_, "critic", s, rng);
-    vhead_ = std::make_unique<nn::ValueHead>(store_, "critic.v", critic_->out_dim(), rng);
-  }
-  const env::EnvDims& dims() const override { return dims_; }
-  int units_per_frame() const override { return 1; }
-  void unit_mask(const Eigen::Ref<const VectorXf>& alive,
-                 Eigen::Ref<VectorXf> mask) const override {
-    mask(0) = alive.maxCoeff() > 0.5f ? 1.0f : 0.0f;
-  }
-  nn::ParamStore& params() override { return store_; }
-  float log_std_mean() const override { return pi_->log_std().mean(); }
-  double gemm_flops(const FrameBatch& b) const override {
-    const int a = dims_.max_agents;
-    double frames = 0.0;
-    for (int f = 0; f < b.frames; ++f) frames += b.alive.middleRows(f * a, a).maxCoeff() > 0.5f;
-    const double heads = 2.0 * 3.0 * (actor_->out_dim() * a + critic_->out_dim());
-    return frames * (actor_->gemm_flops_per_sample() + critic_->gemm_flops_per_sample() + heads);
-  }
-  std::string architecture() const override {
-    return dims_string("ppo_central", dims_) + "|actor:" + actor_->architecture() +
-           "|critic:" + critic_->architecture();
-  }
-
-  void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result) override {
-    const int a = dims_.max_agents;
-    x_.resize(1, dims_.central_obs_dim());
-    x_ = out.central_obs;
-    const Mat& mean = pi_->forward(actor_->forward(x_));
-    act_.resize(1, a);
-    if (rng != nullptr) {
-      pi_->sample(*rng, act_, &noise_);
-    } else {
-      act_ = mean;
-    }
-    alive_.resize(1, a);
-    alive_ = out.alive.transpose();
-    result.actions = act_.row(0).transpose();
-    result.log_prob.resize(1);
-    result.log_prob(0) = masked_log_prob(0);
-    const Mat& v = vhead_->forward(critic_->forward(x_));
-    result.value.resize(1);
-    result.value(0) = v(0, 0);
-  }
-
-  using ActorCritic::values;
-
-  void values(const FrameInputs& in, VectorXf& value) override {
-    x_.resize(1, dims_.central_obs_dim());
-    x_ = *in.central_obs;
-    const Mat& v = vhead_->forward(critic_->forward(x_));
-    value.resize(1);
-    value(0) = v(0, 0);
-  }
-
-  void evaluate(const FrameBatch& b, EvalOutput& result) override {
-    const int f = b.frames, a = dims_.max_agents;
-    pi_->forward(actor_->forward(b.central_obs));
-    act_.resize(f, a);
-    alive_.resize(f, a);
-    for (int i = 0; i < f; ++i) {
-      for (int s = 0; s < a; ++s) {
-        act_(i, s) = b.actions(i * a + s, 0);
-        alive_(i, s) = b.alive(i * a + s, 0);
-      }
-    }
-    result.log_prob.resize(f);
-    result.entropy.resize(f);
-    const nn::RowVec ls = pi_->log_std();
-    for (int i = 0; i < f; ++i) {
-      result.log_prob(i) = masked_log_prob(i);
-      float h = 0.0f;
-      for (int s = 0; s < a; ++s) h += alive_(i, s) * (0.5f + kHalfLog2Pi + ls(s));
-      result.entropy(i) = h;
-    }
-    const Mat& v = vhead_->forward(critic_->forward(b.central_obs));
-    result.value = v.col(0);
-  }
-
-  void backward(const FrameBatch& b, const Eigen::Ref<const VectorXf>& d_log_prob,
-                const Eigen::Ref<const VectorXf>& d_value,
-                const Eigen::Ref<const VectorXf>& d_entropy) override {
-    const int f = b.frames, a = dims_.max_agents;
-    const Mat& mean = pi_->mean();
-    const nn::RowVec ls = pi_->log_std();
-    d_mean_.resize(f, a);
-    nn::RowVec d_ls = nn::RowVec::Zero(a);
-    for (int s = 0; s < a; ++s) {
-      const float inv_var = std::exp(-2.0f * ls(s));
-      for (int i = 0; i < f; ++i) {
-        const float m = alive_(i, s);
-        const float diff = act_(i, s) - mean(i, s);
-        d_mean_(i, s) = m * d_log_prob(i) * diff * inv_var;
-        d_ls(s) += m * (d_log_prob(i) * (diff * diff * inv_var - 1.0f) + d_entropy(i));
-      }
-    }
-    pi_->add_log_std_grad(d_ls);
-    const Mat& dx = pi_->backward_mean(d_mean_, true);
-    actor_->backward(dx, false);
-    d_v_ = d_value;
-    const Mat& dc = vhead_->backward(d_v_, true);
-    critic_->backward(dc, false);
-  }
-
- private:
-  /// Sum over alive slots of log N(act | mean, std^2) for row i of the last forward.
-  float masked_log_prob(int i) const {
-    const Mat& mean = pi_->mean();
-    const nn::RowVec ls = pi_->log_std();
-    float lp = 0.0f;
-    for (int s = 0; s < dims_.max_agents; ++s) {
-      if (alive_(i, s) < 0.5f) continue;
-      const float z = (act_(i, s) - mean(i, s)) * std::exp(-ls(s));
-      lp += -0.5f * z * z - ls(s) - kHalfLog2Pi;
-    }
-    return lp;
-  }
-
-  env::EnvDims dims_;
-  nn::ParamStore store_;
-  std::unique_ptr<nn::MlpTrunk> actor_, critic_;
-  std::unique_ptr<nn::GaussianHead> pi_;
-  std::unique_ptr<nn::ValueHead> vhead_;
-  Mat x_, act_, alive_, d_mean_, d_v_;
-};
-
 }  // namespace
 
 void FrameBatch::resize(const env::EnvDims& dims, int n_frames) {
@@ -455,7 +300,7 @@ std::unique_ptr<ActorCritic> make_policy(const Config& cfg, const env::EnvDims& 
     case MethodName::kMappo:
       return std::make_unique<MappoPolicy>(cfg, dims, init_seed);
     case MethodName::kPpo:
-      return std::make_unique<CentralPolicy>(cfg, dims, init_seed);
+      return policies::make_central_policy(cfg, dims, init_seed);
     case MethodName::kIdm:
       throw ConfigError(cfg.source, "method.name",
                         "'idm' is a fixed controller and cannot be trained (use `cavg simulate`)");

@@ -1,0 +1,40 @@
+// The helpers the policy classes share and the factory of the one that lives in its own file
+// (internal to rl/): policy.cpp holds marl_cavg's and mappo's policies, central_policy.cpp the
+// centralised PPO's.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include "cavg/nn/heads.hpp"
+#include "cavg/rl/policy.hpp"
+
+namespace cavg::rl::policies {
+
+constexpr float kHalfLog2Pi = 0.91893853320467274f;  // 0.5 * log(2 pi)
+
+inline nn::GaussianHeadSettings head_settings(const Config& cfg, const env::EnvDims& dims,
+                                              int action_dim) {
+  nn::GaussianHeadSettings s;
+  s.action_dim = action_dim;
+  s.action_min = dims.action_min;
+  s.action_max = dims.action_max;
+  s.init_log_std = static_cast<float>(cfg.model.init_log_std);
+  return s;
+}
+
+/// "<method>(agents=..,obs=..,K=..,a=[min,max])": the dimensions part of an architecture string.
+inline std::string dims_string(const char* method, const env::EnvDims& d) {
+  std::ostringstream os;
+  os << method << "(agents=" << d.max_agents << ",obs=" << d.obs_dim << ",K=" << d.neighbor_slots()
+     << ",a=[" << d.action_min << "," << d.action_max << "])";
+  return os.str();
+}
+
+/// Centralised single-agent PPO (method ppo): one unit per frame, action_dim = max_agents.
+std::unique_ptr<ActorCritic> make_central_policy(const Config& cfg, const env::EnvDims& dims,
+                                                 std::uint64_t seed);
+
+}  // namespace cavg::rl::policies

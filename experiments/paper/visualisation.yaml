@@ -6,7 +6,10 @@ name: visualisation
 scenarios:
   ring:
     config: ../ring-v0.yaml
-    set: {traffic.penetration: 0.4, traffic.max_agents: 9, env.target_speed_mps: 5.555555555555555}
+    # CAVs: a learned residual on car following capped at v0 = 3 m/s, below the ring's
+    # 3.45 m/s uniform-flow speed (README, "Waves"); chosen on pilot seeds 301-303.
+    set: {traffic.penetration: 0.4, traffic.max_agents: 9, env.target_speed_mps: 5.555555555555555,
+          env.action_mode: idm_residual, env.residual_v0_mps: 3.0}
 methods: [idm, marl_cavg]
 seeds: 1
 set:

@@ -1,0 +1,15 @@
+# The paper's tables on the figure eight and the merge: every method, 5 seeds, 100 episodes
+# (the runs of tables.yaml on these two scenarios, with the same labels, overrides and names).
+#   cavg sweep --config experiments/paper/tables_eight_merge.yaml --out sweeps/tables-em --jobs 2
+name: paper-tables-eight-merge
+scenarios:
+  figure_eight:            # 14 vehicles, 7 CAVs, target 30 km/h (the caption; eight-v0 has 25)
+    config: ../eight-v0.yaml
+    set: {env.target_speed_mps: 8.333333333333334}
+  merge:                   # PR 0.25, horizon 600, target 30 km/h; inflow 2000 veh/h (merge-v2)
+    config: ../merge-v2.yaml
+methods: [idm, ddpg, ppo, maddpg, mappo, marl_cavg]
+seeds: 5
+set:
+  train.episodes: 100
+  eval.episodes: 3

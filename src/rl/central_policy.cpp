@@ -18,15 +18,16 @@ using nn::Mat;
 /// Centralised single-agent PPO: one unit per frame, action_dim = max_agents.
 class CentralPolicy final : public ActorCritic {
  public:
-  CentralPolicy(const Config& cfg, const env::EnvDims& dims, std::uint64_t seed) : dims_(dims) {
+  CentralPolicy(const ModelConfig& model, const env::EnvDims& dims, std::uint64_t seed)
+      : dims_(dims) {
     std::mt19937_64 rng(seed);
     nn::MlpTrunkSettings s;
     s.in_dim = dims.central_obs_dim();
-    s.hidden = cfg.model.hidden;
+    s.hidden = model.hidden;
     s.layers = 2;
     actor_ = std::make_unique<nn::MlpTrunk>(store_, "actor", s, rng);
     pi_ = std::make_unique<nn::GaussianHead>(store_, "actor.pi", actor_->out_dim(),
-                                             head_settings(cfg, dims, dims.max_agents), rng);
+                                             head_settings(model, dims, dims.max_agents), rng);
     critic_ = std::make_unique<nn::MlpTrunk>(store_, "critic", s, rng);
     vhead_ = std::make_unique<nn::ValueHead>(store_, "critic.v", critic_->out_dim(), rng);
   }
@@ -154,10 +155,10 @@ class CentralPolicy final : public ActorCritic {
 
 }  // namespace
 
-std::unique_ptr<ActorCritic> policies::make_central_policy(const Config& cfg,
+std::unique_ptr<ActorCritic> policies::make_central_policy(const ModelConfig& model,
                                                            const env::EnvDims& dims,
                                                            std::uint64_t seed) {
-  return std::make_unique<CentralPolicy>(cfg, dims, seed);
+  return std::make_unique<CentralPolicy>(model, dims, seed);
 }
 
 }  // namespace cavg::rl

@@ -41,7 +41,7 @@ OffPolicySettings off_policy_settings_from_config(const Config& cfg, const env::
   s.action_min = dims.action_min;
   s.action_max = dims.action_max;
   s.gamma = cfg.train.gamma;
-  s.tau = cfg.train.tau;
+  s.tau = cfg.train.off_policy.tau;
   s.lr = cfg.train.lr;
   s.max_grad_norm = cfg.train.max_grad_norm;
   return s;

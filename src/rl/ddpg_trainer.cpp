@@ -31,20 +31,21 @@ namespace {
 constexpr const char* kBlobMagic = "cavg-rl-offpolicy-state 1";
 
 void validate_train_config(const Config& cfg) {
+  const OffPolicyConfig& off = cfg.train.off_policy;
   if (cfg.train.episodes < 1) {
     throw ConfigError(cfg.source, "train.episodes", "must be >= 1");
   }
-  if (cfg.train.batch_size < 1) {
+  if (off.batch_size < 1) {
     throw ConfigError(cfg.source, "train.batch_size",
                       "must be >= 1 for " + std::string(to_string(cfg.method.name)));
   }
-  if (cfg.train.replay_size < 1) {
+  if (off.replay_size < 1) {
     throw ConfigError(cfg.source, "train.replay_size", "must be >= 1");
   }
-  if (!(cfg.train.tau > 0.0 && cfg.train.tau <= 1.0)) {
+  if (!(off.tau > 0.0 && off.tau <= 1.0)) {
     throw ConfigError(cfg.source, "train.tau", "must lie in (0, 1]");
   }
-  if (cfg.train.warm_start_steps < 0) {
+  if (off.warm_start_steps < 0) {
     throw ConfigError(cfg.source, "train.warm_start_steps", "must be >= 0");
   }
 }
@@ -62,13 +63,14 @@ class OffPolicyAlgorithm final : public TrainingAlgorithm {
   OffPolicyAlgorithm(const Config& cfg, env::MultiAgentEnv& env, const OffPolicySettings& settings,
                      GradientReducer* reducer)
       : cfg_(cfg),
+        off_(cfg.train.off_policy),
         env_(env),
         dims_(env.dims()),
         rank_(reducer ? reducer->rank() : 0),
         ranks_(reducer ? reducer->size() : 1),
         group_(reducer ? reducer : &single_process_),
         learner_(settings, derive_seed(cfg.seed, SeedStream::kInit, 0)),
-        replay_(cfg.train.replay_size, dims_.max_agents, dims_.obs_dim),
+        replay_(off_.replay_size, dims_.max_agents, dims_.obs_dim),
         act_rng_(derive_seed(cfg.seed, SeedStream::kPolicy, 0, static_cast<std::uint64_t>(rank_))),
         sample_rng_(
             derive_seed(cfg.seed, SeedStream::kMinibatch, 0, static_cast<std::uint64_t>(rank_))),
@@ -150,6 +152,7 @@ class OffPolicyAlgorithm final : public TrainingAlgorithm {
   void gradient_step();
 
   const Config& cfg_;
+  const OffPolicyConfig& off_;  ///< cfg_.train.off_policy
   env::MultiAgentEnv& env_;
   const env::EnvDims dims_;
   const int rank_, ranks_;
@@ -174,8 +177,8 @@ void OffPolicyAlgorithm::choose_actions(const env::EnvOutput& cur) {
   const int a = dims_.max_agents;
   const float scale = 0.5f * (dims_.action_max - dims_.action_min);
   const float offset = 0.5f * (dims_.action_max + dims_.action_min);
-  const float noise_std = static_cast<float>(cfg_.train.exploration_std);
-  if (sync_steps_ < cfg_.train.warm_start_steps && cfg_.train.warm_start_uniform) {
+  const float noise_std = static_cast<float>(off_.exploration_std);
+  if (sync_steps_ < off_.warm_start_steps && off_.warm_start_uniform) {
     for (int i = 0; i < a; ++i) u_(i) = 2.0f * nn::uniform01(act_rng_) - 1.0f;
   } else {
     // The warm start (unless uniform) already acts with the untrained actor, whose output is
@@ -195,11 +198,11 @@ void OffPolicyAlgorithm::choose_actions(const env::EnvOutput& cur) {
 // After a lockstep env step: a gradient step every train.update_every_steps steps once the warm
 // start is over (every worker joins the collective, with or without a batch of its own).
 void OffPolicyAlgorithm::gradient_step() {
-  if (sync_steps_ <= cfg_.train.warm_start_steps ||
-      sync_steps_ % cfg_.train.update_every_steps != 0)
+  if (sync_steps_ <= off_.warm_start_steps ||
+      sync_steps_ % off_.update_every_steps != 0)
     return;
-  const bool ready = replay_.size() >= cfg_.train.batch_size;
-  if (ready) replay_.sample(cfg_.train.batch_size, sample_rng_, batch_);
+  const bool ready = replay_.size() >= off_.batch_size;
+  if (ready) replay_.sample(off_.batch_size, sample_rng_, batch_);
   if (ready || ranks_ > 1) {
     const OffPolicyStats step = learner_.update(batch_, ready);
     if (step.grad_steps > 0) stats_.accumulate(step);
@@ -208,7 +211,7 @@ void OffPolicyAlgorithm::gradient_step() {
 
 UpdateData OffPolicyAlgorithm::update(int, int first, int) {
   const int e = first;  // one episode per worker per update
-  exploring_ = sync_steps_ < cfg_.train.warm_start_steps;
+  exploring_ = sync_steps_ < off_.warm_start_steps;
   stats_ = OffPolicyStats();
   const float reward_scale = static_cast<float>(cfg_.train.reward_scale);  // learner's reward
   const std::uint64_t seed = derive_seed(cfg_.seed, SeedStream::kTrainEpisodes,

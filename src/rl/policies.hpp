@@ -15,13 +15,13 @@ namespace cavg::rl::policies {
 
 constexpr float kHalfLog2Pi = 0.91893853320467274f;  // 0.5 * log(2 pi)
 
-inline nn::GaussianHeadSettings head_settings(const Config& cfg, const env::EnvDims& dims,
+inline nn::GaussianHeadSettings head_settings(const ModelConfig& model, const env::EnvDims& dims,
                                               int action_dim) {
   nn::GaussianHeadSettings s;
   s.action_dim = action_dim;
   s.action_min = dims.action_min;
   s.action_max = dims.action_max;
-  s.init_log_std = static_cast<float>(cfg.model.init_log_std);
+  s.init_log_std = static_cast<float>(model.init_log_std);
   return s;
 }
 
@@ -34,7 +34,8 @@ inline std::string dims_string(const char* method, const env::EnvDims& d) {
 }
 
 /// Centralised single-agent PPO (method ppo): one unit per frame, action_dim = max_agents.
-std::unique_ptr<ActorCritic> make_central_policy(const Config& cfg, const env::EnvDims& dims,
+std::unique_ptr<ActorCritic> make_central_policy(const ModelConfig& model,
+                                                 const env::EnvDims& dims,
                                                  std::uint64_t seed);
 
 }  // namespace cavg::rl::policies

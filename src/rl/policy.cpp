@@ -102,14 +102,14 @@ class MultiAgentBase : public ActorCritic {
   /// Builds the single-frame copies of the actor and critic trunks and heads in a scratch store
   /// (their initial values are discarded) and binds them to the parameters in store_.
   template <class Trunk, class Settings>
-  void make_frame_copies(const Config& cfg, const Settings& actor_settings,
+  void make_frame_copies(const ModelConfig& model, const Settings& actor_settings,
                          const Settings& critic_settings, std::unique_ptr<Trunk>& actor_frame,
                          std::unique_ptr<Trunk>& critic_frame) {
     nn::ParamStore scratch;
     std::mt19937_64 scratch_rng(0);
     actor_frame = std::make_unique<Trunk>(scratch, "actor", actor_settings, scratch_rng);
     pi_frame_ = std::make_unique<nn::GaussianHead>(scratch, "actor.pi", actor_frame->out_dim(),
-                                                   head_settings(cfg, dims_, 1), scratch_rng);
+                                                   head_settings(model, dims_, 1), scratch_rng);
     critic_frame = std::make_unique<Trunk>(scratch, "critic", critic_settings, scratch_rng);
     vhead_frame_ = std::make_unique<nn::ValueHead>(scratch, "critic.v", critic_frame->out_dim(),
                                                    scratch_rng);
@@ -128,22 +128,21 @@ class MultiAgentBase : public ActorCritic {
 
 class CavgPolicy final : public MultiAgentBase {
  public:
-  CavgPolicy(const Config& cfg, const env::EnvDims& dims, std::uint64_t seed)
+  CavgPolicy(const ModelConfig& model, const env::EnvDims& dims, std::uint64_t seed)
       : MultiAgentBase(dims) {
     std::mt19937_64 rng(seed);
     nn::CavgTrunkSettings ts;
     ts.obs_dim = dims.obs_dim;
-    ts.encoder_hidden = ts.encoder_out = ts.gcn_out = cfg.model.hidden;
-    ts.heads = cfg.model.heads;
-    ts.attention_dim =
-        cfg.model.heads > 0 ? cfg.model.heads * cfg.model.head_dim : cfg.model.hidden;
-    ts.attention_out = cfg.model.hidden;
+    ts.encoder_hidden = ts.encoder_out = ts.gcn_out = model.hidden;
+    ts.heads = model.heads;
+    ts.attention_dim = model.heads > 0 ? model.heads * model.head_dim : model.hidden;
+    ts.attention_out = model.hidden;
     actor_ = std::make_unique<nn::CavgTrunk>(store_, "actor", ts, rng);
     pi_ = std::make_unique<nn::GaussianHead>(store_, "actor.pi", actor_->out_dim(),
-                                             head_settings(cfg, dims, 1), rng);
+                                             head_settings(model, dims, 1), rng);
     critic_ = std::make_unique<nn::CavgTrunk>(store_, "critic", ts, rng);
     vhead_ = std::make_unique<nn::ValueHead>(store_, "critic.v", critic_->out_dim(), rng);
-    make_frame_copies(cfg, ts, ts, actor_frame_, critic_frame_);
+    make_frame_copies(model, ts, ts, actor_frame_, critic_frame_);
   }
   double gemm_flops(const FrameBatch& b) const override {
     double rows = 0.0;
@@ -198,21 +197,21 @@ class CavgPolicy final : public MultiAgentBase {
 
 class MappoPolicy final : public MultiAgentBase {
  public:
-  MappoPolicy(const Config& cfg, const env::EnvDims& dims, std::uint64_t seed)
+  MappoPolicy(const ModelConfig& model, const env::EnvDims& dims, std::uint64_t seed)
       : MultiAgentBase(dims) {
     std::mt19937_64 rng(seed);
     nn::MlpTrunkSettings as;
     as.in_dim = dims.obs_dim;
-    as.hidden = cfg.model.hidden;
+    as.hidden = model.hidden;
     as.layers = 2;
     actor_ = std::make_unique<nn::MlpTrunk>(store_, "actor", as, rng);
     pi_ = std::make_unique<nn::GaussianHead>(store_, "actor.pi", actor_->out_dim(),
-                                             head_settings(cfg, dims, 1), rng);
+                                             head_settings(model, dims, 1), rng);
     nn::MlpTrunkSettings cs = as;
     cs.in_dim = dims.obs_dim + dims.central_obs_dim();
     critic_ = std::make_unique<nn::MlpTrunk>(store_, "critic", cs, rng);
     vhead_ = std::make_unique<nn::ValueHead>(store_, "critic.v", critic_->out_dim(), rng);
-    make_frame_copies(cfg, as, cs, actor_frame_, critic_frame_);
+    make_frame_copies(model, as, cs, actor_frame_, critic_frame_);
   }
   double gemm_flops(const FrameBatch& b) const override {
     const double rows = b.alive.sum();
@@ -296,11 +295,11 @@ std::unique_ptr<ActorCritic> make_policy(const Config& cfg, const env::EnvDims& 
                                          std::uint64_t init_seed) {
   switch (cfg.method.name) {
     case MethodName::kMarlCavg:
-      return std::make_unique<CavgPolicy>(cfg, dims, init_seed);
+      return std::make_unique<CavgPolicy>(cfg.model, dims, init_seed);
     case MethodName::kMappo:
-      return std::make_unique<MappoPolicy>(cfg, dims, init_seed);
+      return std::make_unique<MappoPolicy>(cfg.model, dims, init_seed);
     case MethodName::kPpo:
-      return policies::make_central_policy(cfg, dims, init_seed);
+      return policies::make_central_policy(cfg.model, dims, init_seed);
     case MethodName::kIdm:
       throw ConfigError(cfg.source, "method.name",
                         "'idm' is a fixed controller and cannot be trained (use `cavg simulate`)");

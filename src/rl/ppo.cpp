@@ -10,21 +10,21 @@
 
 namespace cavg::rl {
 
-PpoSettings ppo_settings_from_config(const Config& cfg, int rows_per_frame) {
+PpoSettings ppo_settings_from_config(const TrainConfig& train, const PpoConfig& ppo,
+                                     int rows_per_frame) {
   PpoSettings s;
-  const TrainConfig& t = cfg.train;
-  s.epochs = t.epochs;
-  s.minibatches = t.minibatches;
-  s.minibatch_frames = std::max(1, static_cast<int>(std::lround(static_cast<double>(t.minibatch) /
+  s.epochs = ppo.epochs;
+  s.minibatches = ppo.minibatches;
+  s.minibatch_frames = std::max(1, static_cast<int>(std::lround(static_cast<double>(ppo.minibatch) /
                                                                 std::max(1, rows_per_frame))));
-  s.clip = t.clip;
-  s.vf_coef = t.vf_coef;
-  s.ent_coef = t.ent_coef;
-  s.max_grad_norm = t.max_grad_norm;
-  s.normalize_advantages = t.normalize_advantages;
-  s.lr = t.lr;
-  s.gamma = t.gamma;
-  s.gae_lambda = t.gae_lambda;
+  s.clip = ppo.clip;
+  s.vf_coef = ppo.vf_coef;
+  s.ent_coef = ppo.ent_coef;
+  s.max_grad_norm = train.max_grad_norm;
+  s.normalize_advantages = ppo.normalize_advantages;
+  s.lr = train.lr;
+  s.gamma = train.gamma;
+  s.gae_lambda = ppo.gae_lambda;
   return s;
 }
 

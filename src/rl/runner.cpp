@@ -22,9 +22,9 @@ OnPolicyRunner::OnPolicyRunner(const Config& cfg, env::MultiAgentEnv& env, int r
   policy_ = make_policy(cfg, dims, derive_seed(cfg.seed, SeedStream::kInit, 0));
   policy_->noise().set_rho(cfg.train.noise_anticorrelation);
   const int rows_per_frame = policy_->units_per_frame() == 1 ? 1 : dims.max_agents;
-  learner_ = std::make_unique<PpoLearner>(*policy_, ppo_settings_from_config(cfg, rows_per_frame),
-                                          derive_seed(cfg.seed, SeedStream::kMinibatch, 0,
-                                                      static_cast<std::uint64_t>(rank)));
+  learner_ = std::make_unique<PpoLearner>(
+      *policy_, ppo_settings_from_config(cfg.train, cfg.train.ppo, rows_per_frame),
+      derive_seed(cfg.seed, SeedStream::kMinibatch, 0, static_cast<std::uint64_t>(rank)));
   const int capacity = std::max(1, cfg.train.episodes_per_update) * std::max(1, dims.horizon);
   buffer_ = std::make_unique<RolloutBuffer>(dims, policy_->units_per_frame(), capacity);
   const int units = policy_->units_per_frame();

@@ -82,9 +82,9 @@ class MpiOffPolicy : public ::testing::TestWithParam<MethodName> {
                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     cfg_ = small_config(GetParam());
     cfg_.train.episodes = 6;
-    cfg_.train.replay_size = 40;
-    cfg_.train.batch_size = 12;  // rank r's replay fills a batch at a different round
-    cfg_.train.warm_start_steps = 4;
+    cfg_.train.off_policy.replay_size = 40;
+    cfg_.train.off_policy.batch_size = 12;  // rank r's replay fills a batch at a different round
+    cfg_.train.off_policy.warm_start_steps = 4;
     cfg_.train.checkpoint_every = 100;
   }
   void TearDown() override {

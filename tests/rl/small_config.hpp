@@ -19,8 +19,8 @@ inline Config small_config(MethodName method) {
   cfg.model.init_log_std = -0.5;
   cfg.train.episodes = 6;
   cfg.train.episodes_per_update = 1;
-  cfg.train.epochs = 2;
-  cfg.train.minibatch = 8;
+  cfg.train.ppo.epochs = 2;
+  cfg.train.ppo.minibatch = 8;
   cfg.train.lr = 3e-3;
   cfg.train.checkpoint_every = 2;
   cfg.env.sim_step_s = 0.1;

@@ -88,8 +88,8 @@ TEST_P(Learning, MeanMovesToTheTarget) {
   Config cfg = test::small_config(GetParam());
   cfg.train.episodes = 640;
   cfg.train.episodes_per_update = 16;
-  cfg.train.epochs = 4;
-  cfg.train.minibatch = 16;
+  cfg.train.ppo.epochs = 4;
+  cfg.train.ppo.minibatch = 16;
   cfg.train.lr = 1e-2;
   cfg.train.checkpoint_every = 100;
   TempDir tmp(std::string("learn_") + to_string(GetParam()));
@@ -393,15 +393,15 @@ TEST(Trainer, MinibatchesFixTheAdamStepsOfEveryMethod) {
     Config cfg = test::small_config(m);
     cfg.train.episodes = 4;
     cfg.train.episodes_per_update = 2;  // 12 frames per update
-    cfg.train.epochs = 3;
-    cfg.train.minibatches = 5;
+    cfg.train.ppo.epochs = 3;
+    cfg.train.ppo.minibatches = 5;
     TempDir tmp(std::string("budget_") + to_string(m));
     train(cfg, env, opts(tmp.sub("fixed")));
     EXPECT_EQ(adam_steps(tmp.sub("fixed")), (std::vector<int>{15, 15})) << to_string(m);
     // Rows per minibatch instead: 16 rows are 4 frames of 4 agents (3 minibatches per epoch), but
     // 16 frames of the centralised policy (one minibatch larger than the 12-frame rollout).
-    cfg.train.minibatches = 0;
-    cfg.train.minibatch = 16;
+    cfg.train.ppo.minibatches = 0;
+    cfg.train.ppo.minibatch = 16;
     train(cfg, env, opts(tmp.sub("rows")));
     const int per_update = m == MethodName::kPpo ? 3 : 9;
     EXPECT_EQ(adam_steps(tmp.sub("rows")), (std::vector<int>{per_update, per_update}))

@@ -21,12 +21,13 @@ inline Config small_config(MethodName method) {
   cfg.train.episodes = 6;
   cfg.train.lr = 3e-3;
   cfg.train.gamma = 0.9;
-  cfg.train.tau = 0.05;
-  cfg.train.batch_size = 8;
-  cfg.train.replay_size = 20;
-  cfg.train.exploration_std = 0.2;
-  cfg.train.warm_start_steps = 10;
-  cfg.train.update_every_steps = 1;  // a gradient step per env step (the tests count them)
+  cfg.train.off_policy.tau = 0.05;
+  cfg.train.off_policy.batch_size = 8;
+  cfg.train.off_policy.replay_size = 20;
+  cfg.train.off_policy.exploration_std = 0.2;
+  cfg.train.off_policy.warm_start_steps = 10;
+  // a gradient step per env step (the tests count them)
+  cfg.train.off_policy.update_every_steps = 1;
   cfg.train.max_grad_norm = 1.0;
   cfg.train.checkpoint_every = 2;
   cfg.train.reward_scale = 1.0;  // the fake rewards are O(1) already

@@ -107,12 +107,13 @@ TEST_P(Learning, ActorMovesToTheTargets) {
   cfg.model.hidden = 32;
   cfg.train.episodes = 300;
   cfg.train.gamma = 0.0;
-  cfg.train.batch_size = 64;
-  cfg.train.replay_size = 2000;
-  cfg.train.warm_start_steps = 100;
-  cfg.train.warm_start_uniform = true;  // a bandit: cover the action range before learning
-  cfg.train.exploration_std = 0.3;
-  cfg.train.tau = 0.05;
+  cfg.train.off_policy.batch_size = 64;
+  cfg.train.off_policy.replay_size = 2000;
+  cfg.train.off_policy.warm_start_steps = 100;
+  // a bandit: cover the action range before learning
+  cfg.train.off_policy.warm_start_uniform = true;
+  cfg.train.off_policy.exploration_std = 0.3;
+  cfg.train.off_policy.tau = 0.05;
   cfg.train.checkpoint_every = 1000;
   const TrainResult r = train_off_policy(cfg, env, options_for(tmp.sub("run")));
   EXPECT_EQ(r.updates, 300);
@@ -150,9 +151,9 @@ TEST(OffPolicyTrainer, WarmStartColumnsAndReplaySize) {
   TempDir tmp("warm");
   FakeEnv env(offpolicy_settings());  // horizon 6
   Config cfg = small_config(MethodName::kMaddpg);
-  cfg.train.warm_start_steps = 14;
-  cfg.train.batch_size = 8;
-  cfg.train.replay_size = 20;
+  cfg.train.off_policy.warm_start_steps = 14;
+  cfg.train.off_policy.batch_size = 8;
+  cfg.train.off_policy.replay_size = 20;
   cfg.train.episodes = 5;
   train_off_policy(cfg, env, options_for(tmp.sub("run")));
   const auto t = table(tmp.sub("run") + "/metrics.csv");
@@ -179,10 +180,10 @@ TEST(OffPolicyTrainer, UpdateEveryStepsThinsTheGradientSteps) {
   TempDir tmp("every");
   FakeEnv env(offpolicy_settings());  // horizon 6
   Config cfg = small_config(MethodName::kDdpg);
-  cfg.train.warm_start_steps = 0;
-  cfg.train.batch_size = 2;
+  cfg.train.off_policy.warm_start_steps = 0;
+  cfg.train.off_policy.batch_size = 2;
   cfg.train.episodes = 3;
-  cfg.train.update_every_steps = 4;
+  cfg.train.off_policy.update_every_steps = 4;
   train_off_policy(cfg, env, options_for(tmp.sub("run")));
   const auto t = table(tmp.sub("run") + "/metrics.csv");
   ASSERT_EQ(t.size(), 4u);
@@ -201,7 +202,8 @@ TEST(OffPolicyTrainer, TheLearnerSeesScaledRewardsAndMetricsStayUnscaled) {
     FakeEnv env(offpolicy_settings());  // horizon 6
     Config cfg = small_config(MethodName::kDdpg);
     cfg.train.gamma = 0.0;  // target = learner reward
-    cfg.train.warm_start_steps = 11;  // episode 2 (steps 7-12) has exactly one gradient step
+    // episode 2 (steps 7-12) has exactly one gradient step
+    cfg.train.off_policy.warm_start_steps = 11;
     cfg.train.episodes = 2;
     cfg.train.reward_scale = scale;
     const std::string dir = tmp.sub("s" + std::to_string(scale));
@@ -229,8 +231,8 @@ std::vector<float> warm_start_actions(bool uniform) {
   FakeEnv env(s);
   Config cfg = small_config(MethodName::kDdpg);
   cfg.train.episodes = 20;
-  cfg.train.warm_start_steps = 1000;  // never leaves the warm start
-  cfg.train.warm_start_uniform = uniform;
+  cfg.train.off_policy.warm_start_steps = 1000;  // never leaves the warm start
+  cfg.train.off_policy.warm_start_uniform = uniform;
   train_off_policy(cfg, env, options_for(tmp.sub("run")));
   return env.applied();
 }
@@ -257,7 +259,7 @@ TEST(OffPolicyTrainer, WarmStartActionsAreUniformInTheBounds) {
 // The default warm start (method.md "Exploration in traffic") acts with the untrained actor, whose
 // output is near the action centre, plus the exploration noise: not uniform over the bounds.
 TEST(OffPolicyTrainer, DefaultWarmStartIsTheActorPlusExplorationNoise) {
-  ASSERT_FALSE(small_config(MethodName::kDdpg).train.warm_start_uniform);
+  ASSERT_FALSE(small_config(MethodName::kDdpg).train.off_policy.warm_start_uniform);
   const std::vector<float> a = warm_start_actions(false);
   ASSERT_EQ(a.size(), 4000u);
   double mean, var;
@@ -279,8 +281,8 @@ TEST(OffPolicyTrainer, ExplorationNoiseHasStdExplorationTimesHalfRange) {
   FakeEnv env(s);
   Config cfg = small_config(MethodName::kMaddpg);
   cfg.train.episodes = 20;
-  cfg.train.warm_start_steps = 0;
-  cfg.train.exploration_std = 0.1;
+  cfg.train.off_policy.warm_start_steps = 0;
+  cfg.train.off_policy.exploration_std = 0.1;
   cfg.train.lr = 0.0;  // the actor never changes: applied = mu(o) + noise
   train_off_policy(cfg, env, options_for(tmp.sub("run")));
   // The deterministic actions of the untrained actor, from its checkpoint (lr 0: unchanged).
@@ -435,7 +437,7 @@ TEST(OffPolicyTrainer, BadInputsAreRejected) {
     EXPECT_EQ(e.key(), "method.name");
   }
   Config bad = small_config(MethodName::kDdpg);
-  bad.train.tau = 0.0;
+  bad.train.off_policy.tau = 0.0;
   try {
     train_off_policy(bad, env, options_for(tmp.sub("t")));
     FAIL();
@@ -443,7 +445,7 @@ TEST(OffPolicyTrainer, BadInputsAreRejected) {
     EXPECT_EQ(e.key(), "train.tau");
   }
   bad = small_config(MethodName::kDdpg);
-  bad.train.batch_size = 0;
+  bad.train.off_policy.batch_size = 0;
   EXPECT_THROW(train_off_policy(bad, env, options_for(tmp.sub("b"))), ConfigError);
 
   // Resume from a directory that is not a run.
@@ -470,7 +472,7 @@ TEST(OffPolicyTrainer, BadInputsAreRejected) {
   EXPECT_EQ(read_text_file(tmp.sub("run") + "/metrics.csv"), before);
   // Resume with another replay size: the stored ring does not fit.
   Config resized = cfg;
-  resized.train.replay_size = 7;
+  resized.train.off_policy.replay_size = 7;
   resized.train.episodes = 3;
   try {
     train_off_policy(resized, env, ro);

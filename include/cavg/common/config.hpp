@@ -149,39 +149,51 @@ struct MethodConfig {
   MethodName name = MethodName::kMarlCavg;
 };
 
-struct TrainConfig {
-  int episodes = 100;           ///< total training episodes
-  int episodes_per_update = 1;  ///< rollout length in episodes
+/// The PPO family's update settings (ppo, mappo, marl_cavg). YAML keys stay flat: train.epochs,
+/// train.clip, ...
+struct PpoConfig {
   int epochs = 4;
   int minibatch = 4096;         ///< samples (time x agent) per minibatch, used when minibatches = 0
   /// Minibatches per epoch, whatever the method and agent count: every PPO-family update makes
   /// epochs * minibatches Adam steps (method.md "Optimisation budget"). 0 = from train.minibatch.
   int minibatches = 32;
-  double lr = 3e-4;
-  double gamma = 0.99;
   double gae_lambda = 0.95;
   double clip = 0.2;
   double vf_coef = 0.5;
   double ent_coef = 0.0;
-  double max_grad_norm = 0.5;
   bool normalize_advantages = true;
-  double reward_scale = 0.01;  ///< the learner sees reward * reward_scale (metrics are unscaled)
-  int checkpoint_every = 5;  ///< updates
-  // off-policy methods (DDPG, MADDPG)
+};
+
+/// The off-policy methods' settings (ddpg, maddpg). YAML keys stay flat: train.replay_size, ...
+struct OffPolicyConfig {
   int replay_size = 200000;
   int batch_size = 256;
   double tau = 0.005;
   double exploration_std = 0.2;
+  /// Warm start: actions uniform over the bounds (true), or the untrained actor plus the
+  /// exploration noise (false).
+  bool warm_start_uniform = false;
+  int warm_start_steps = 1000;
+  int update_every_steps = 4;  ///< one gradient step every N env steps
+};
+
+/// The training settings: those every method uses, then one section per method family. Every key
+/// is train.<name> in YAML, whatever its section.
+struct TrainConfig {
+  int episodes = 100;           ///< total training episodes
+  int episodes_per_update = 1;  ///< rollout length in episodes
+  double lr = 3e-4;
+  double gamma = 0.99;
+  double max_grad_norm = 0.5;  ///< global gradient clipping of every network (0 = none)
+  double reward_scale = 0.01;  ///< the learner sees reward * reward_scale (metrics are unscaled)
+  int checkpoint_every = 5;  ///< updates
   /// Anti-correlation rho of the training-time action noise, every method (method.md
   /// "Exploration in traffic"): the unit noise of step t is (e_t - rho e_(t-1)) / sqrt(1 + rho^2)
   /// with e i.i.d. N(0, 1), so each step's noise keeps its variance while its sum over steps,
   /// the speed a CAV drifts by, shrinks by (1 - rho) / sqrt(1 + rho^2). 0 = independent noise.
   double noise_anticorrelation = 0.0;
-  /// Off-policy warm start: actions uniform over the bounds (true), or the untrained actor plus
-  /// the exploration noise (false).
-  bool warm_start_uniform = false;
-  int warm_start_steps = 1000;
-  int update_every_steps = 4;  ///< off-policy: one gradient step every N env steps
+  PpoConfig ppo;
+  OffPolicyConfig off_policy;
 };
 
 struct EvalConfig {

@@ -41,10 +41,11 @@ struct PpoSettings {
   double gae_lambda = 0.95;
 };
 
-/// From cfg.train; minibatch frames = max(1, round(train.minibatch / rows_per_frame)) with
-/// rows_per_frame = max_agents for multi-agent policies (the matrix rows a frame occupies) and 1
-/// for the centralised policy.
-PpoSettings ppo_settings_from_config(const Config& cfg, int rows_per_frame);
+/// From the settings every method shares (lr, gamma, max_grad_norm) and the PPO section; minibatch
+/// frames = max(1, round(train.minibatch / rows_per_frame)) with rows_per_frame = max_agents for
+/// multi-agent policies (the matrix rows a frame occupies) and 1 for the centralised policy.
+PpoSettings ppo_settings_from_config(const TrainConfig& train, const PpoConfig& ppo,
+                                     int rows_per_frame);
 
 /// Statistics of one update, averaged over every minibatch of every epoch (explained_variance is
 /// of the rollout's values against its returns, before the update; lr is the rate used).

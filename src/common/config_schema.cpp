@@ -152,6 +152,8 @@ void add_env_keys(Schema& s) {
                "idm_residual base IDM v0 (0 = human.v0_mps)");
   s.add_double("env.residual_time_headway_s", CAVG_REF(double, env.residual_time_headway_s), 0,
                100, "idm_residual base IDM T (0 = human.time_headway_s)");
+  s.add_double("env.residual_a_max_mps2", CAVG_REF(double, env.residual_a_max_mps2), 0, 20,
+               "idm_residual base IDM a (0 = human.a_max_mps2)");
   s.add_double("env.w_v", CAVG_REF(double, env.w_v), 0, 1000, "speed weight");
   s.add_double("env.w_a", CAVG_REF(double, env.w_a), 0, 1000, "acceleration weight");
   s.add_double("env.w_h", CAVG_REF(double, env.w_h), 0, 1000, "headway weight");

@@ -80,6 +80,7 @@ SumoMultiAgentEnv::Impl::Impl(const Config& cfg, const scenario::CompiledScenari
   if (cfg.env.residual_v0_mps > 0.0) residual_idm_.v0_mps = cfg.env.residual_v0_mps;
   if (cfg.env.residual_time_headway_s > 0.0)
     residual_idm_.time_headway_s = cfg.env.residual_time_headway_s;
+  if (cfg.env.residual_a_max_mps2 > 0.0) residual_idm_.a_max_mps2 = cfg.env.residual_a_max_mps2;
   graph_params_ = GraphParams::from(cfg.graph, cfg.env.target_speed_mps);
   reward_params_ = RewardParams::from(cfg);
   sumo_humans_ = cfg.human.controller == HumanController::kSumo;

@@ -174,5 +174,29 @@ TEST_F(FakeSimEnv, IdmResidualAddsTheActionToItsOwnBaseIdm) {
   EXPECT_GT(std::abs(sim::idm_accel(human, v[0], v[1], gap(0), true) - 0.25 - a_cav0), 1e-6);
 }
 
+TEST_F(FakeSimEnv, IdmResidualBaseTakesItsOwnMaximumAcceleration) {
+  // env.residual_a_max_mps2 replaces a in the CAVs' base IDM only. From rest behind standing
+  // leaders every IDM term scales with a: a CAV's base is 1.5 (1 - (2 / gap)^2), a human's
+  // 1 - (2 / gap)^2, and the action adds to the CAV's.
+  cfg_.env.action_mode = ActionMode::kIdmResidual;
+  cfg_.env.residual_a_max_mps2 = 1.5;
+  cfg_.env.action_max_mps2 = 3.0;  // the base is about 1.5: keep the sum inside the bounds
+  cavg_test::FakeTrafficSim sim(spec_, layout_);
+  SumoMultiAgentEnv env(cfg_, dir_ + "/env", sim);
+  env.reset(7);
+  sim.commands.clear();
+  Eigen::VectorXf actions(2);
+  actions << 0.25f, -0.5f;
+  env.step(actions);
+  const double g[4] = {x_[1] - x_[0] - 5.0, x_[2] - x_[1] - 5.0, x_[3] - x_[2] - 5.0,
+                       x_[0] + L_ - x_[3] - 5.0};  // gap ahead of cav_0, human_0, cav_1, human_1
+  ASSERT_EQ(sim.commands.size(), 4u);
+  EXPECT_EQ(sim.commands[0].first, "cav_0");
+  EXPECT_NEAR(sim.commands[0].second, 0.1 * (1.5 * idm_from_rest(g[0]) + 0.25), 1e-6);
+  EXPECT_NEAR(sim.commands[2].second, 0.1 * (1.5 * idm_from_rest(g[2]) - 0.5), 1e-6);
+  EXPECT_NEAR(sim.commands[1].second, 0.1 * idm_from_rest(g[1]), 1e-9);
+  EXPECT_NEAR(sim.commands[3].second, 0.1 * idm_from_rest(g[3]), 1e-9);
+}
+
 }  // namespace
 }  // namespace cavg::env

@@ -117,10 +117,11 @@ struct EnvConfig {
   double action_max_mps2 = 1.0;
   /// accel: a = clip(action); idm_residual: a = clip(a_IDM + action), both to the action bounds.
   ActionMode action_mode = ActionMode::kAccel;
-  /// The car-following base of idm_residual: the human IDM with these two values replaced when
-  /// they are > 0 (0: the human's v0 and T).
+  /// The car-following base of idm_residual: the human IDM with these values replaced when they
+  /// are > 0 (0: the human's v0, T and a).
   double residual_v0_mps = 0.0;
   double residual_time_headway_s = 0.0;
+  double residual_a_max_mps2 = 0.0;
   double w_v = 2.0;
   double w_a = 4.0;
   double w_h = 0.1;

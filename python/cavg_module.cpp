@@ -226,11 +226,8 @@ class PyPolicy {
   Eigen::VectorXf actions_;
 };
 
-}  // namespace
-
-PYBIND11_MODULE(_core, m) {
-  m.doc() = "cavg: multi-agent SUMO env (libsumo) and trained policies, array form";
-
+// cavg.Error and its subclasses, and the translation of the C++ errors into them.
+void register_errors(py::module_& m) {
   static py::exception<cavg::Error> error(m, "Error", PyExc_RuntimeError);
   static py::exception<cavg::ConfigError> config_error(m, "ConfigError", error.ptr());
   static py::exception<cavg::InputError> input_error(m, "InputError", error.ptr());
@@ -255,10 +252,10 @@ PYBIND11_MODULE(_core, m) {
       error(e.what());
     }
   });
+}
 
-  m.def("eval_seeds", &cavg::run::eval_seeds, py::arg("run_seed"), py::arg("episodes"),
-        "The episode seeds cavg eval uses for a run with config seed `run_seed`.");
-
+// cavg.Env: PyEnv's constructor, reset/step and read-only views of its latest output.
+void bind_env(py::module_& m) {
   py::class_<PyEnv>(m, "Env",
                     "Env(config, sets=[], work_dir=''): the multi-agent SUMO env of a cavg YAML "
                     "config (`sets`: 'dotted.key=value' overrides as --set). One per process "
@@ -311,7 +308,10 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("sumo_args", [](const PyEnv& e) { return e.env().sumo_args(); })
       .def("set_cav_control", [](PyEnv& e, bool on) { e.env().set_cav_control(on); }, py::arg("enabled"),
            "False: CAVs drive with the human IDM and the actions are ignored (the IDM baseline).");
+}
 
+// cavg.Policy: PyPolicy, a run directory's trained policy.
+void bind_policy(py::module_& m) {
   py::class_<PyPolicy>(m, "Policy",
                        "Policy(run_dir, env): the trained policy of a run directory for env's "
                        "dims, deterministic (mean action clipped to the bounds).")
@@ -320,4 +320,15 @@ PYBIND11_MODULE(_core, m) {
       .def("act_arrays", &PyPolicy::act_arrays, py::arg("obs"), py::arg("alive"),
            py::arg("nbr_idx"), py::arg("nbr_w"), "Actions (max_agents,) for one frame's arrays.")
       .def_property_readonly("method", &PyPolicy::method);
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "cavg: multi-agent SUMO env (libsumo) and trained policies, array form";
+  register_errors(m);
+  m.def("eval_seeds", &cavg::run::eval_seeds, py::arg("run_seed"), py::arg("episodes"),
+        "The episode seeds cavg eval uses for a run with config seed `run_seed`.");
+  bind_env(m);
+  bind_policy(m);
 }

@@ -261,11 +261,8 @@ int bench_suite_command(const Args& a, const std::string& work) {
   return 0;
 }
 
-}  // namespace
-
-int cmd_bench(int argc, char** argv) {
-  const Args a = parse_args(argc, argv, "bench", {"json", "only", "out", "reps", "suite", "jobs"});
-  if (print_help_if_asked(a, kBenchUsage)) return 0;
+// The flags' combinations cmd_bench() refuses (UsageError).
+void check_bench_args(const Args& a) {
   if (!a.only.empty() && a.only != "env" && a.only != "nn" && a.only != "train" &&
       a.only != "train-mpi")
     throw UsageError("cavg bench: --only takes env, nn, train or train-mpi, not '" + a.only + "'");
@@ -273,6 +270,109 @@ int cmd_bench(int argc, char** argv) {
     throw UsageError("cavg bench: --suite and --only exclude each other");
   if (a.suite.empty() && a.jobs > 0) throw UsageError("cavg bench: --jobs needs --suite");
   if (a.reps == 0) throw UsageError("cavg bench: --reps must be at least 1");
+}
+
+// The env figure: the env step against a bare SUMO step (prints its line unless --json).
+JsonObject bench_env_figure(const Args& a, const std::string& work) {
+  const int env_reps = a.reps > 0 ? a.reps : 7;
+  const env::EnvBenchResult r =
+      env::run_env_bench(path_join(work, "env"), 3000, 300, "netconvert", env_reps);
+  if (!a.json)
+    std::printf(
+        "env step (ring-v2, 22 veh, 17 CAVs; median, min-max of %d interleaved blocks of %d "
+        "steps): %s us   bare SUMO step: %s us   ratio %s   %s env steps/s   (targets: ratio "
+        "<= 1.25, >= 10000 steps/s)\n",
+        r.reps, r.steps, format_spread(r.env_us).c_str(), format_spread(r.sumo_us).c_str(),
+        format_spread(r.ratios, "%.3f").c_str(), format_spread(r.steps_per_s, "%.0f").c_str());
+  return JsonObject()
+      .set("steps", r.steps)
+      .set("reps", r.reps)
+      .set("env_step_us", r.env_step_us)
+      .set("sumo_step_us", r.sumo_step_us)
+      .set("ratio", r.ratio)
+      .set("env_steps_per_s", r.env_steps_per_s)
+      .set("env_step_us_spread", spread_json(r.env_us))
+      .set("sumo_step_us_spread", spread_json(r.sumo_us))
+      .set("ratio_spread", spread_json(r.ratios))
+      .set("env_steps_per_s_spread", spread_json(r.steps_per_s))
+      .set("sumo_version", r.sumo_version);
+}
+
+// The nn figure: the actor-critic's fwd+bwd against a plain GEMM (printed unless `json`).
+JsonObject bench_nn_figure(bool json, int reps) {
+  nn::BenchSettings s;
+  s.batch = 4096;
+  s.frame_agents = 17;
+  std::vector<nn::BenchResult> rs;
+  std::vector<double> sps, model, gemm, ratio;
+  for (int k = 0; k < reps; ++k) {
+    rs.push_back(nn::bench_actor_critic(s));
+    sps.push_back(rs.back().samples_per_s);
+    model.push_back(rs.back().model_gflops);
+    gemm.push_back(rs.back().gemm_gflops);
+    ratio.push_back(rs.back().ratio);
+  }
+  const nn::BenchResult& r = rs.front();
+  const Spread sp = spread_of(sps), mp = spread_of(model), gp = spread_of(gemm),
+               rp = spread_of(ratio);
+  if (!json)
+    std::printf(
+        "CAVG actor-critic fwd+bwd (batch %d, %d heads; median, min-max of %d): %s samples/s, "
+        "%s GFLOP/s   plain GEMM %dx%dx%d: %s GFLOP/s   ratio %s (target >= 0.30)\n",
+        r.batch, r.heads, reps, format_spread(sp, "%.0f").c_str(), format_spread(mp).c_str(),
+        r.gemm_m, r.gemm_n, r.gemm_k, format_spread(gp).c_str(),
+        format_spread(rp, "%.3f").c_str());
+  return JsonObject()
+      .set("batch", r.batch)
+      .set("heads", r.heads)
+      .set("reps", static_cast<long long>(reps))
+      .set("samples_per_s", sp.median)
+      .set("model_gflops", mp.median)
+      .set("gemm_gflops", gp.median)
+      .set("ratio", rp.median)
+      .set("samples_per_s_spread", spread_json(sp))
+      .set("model_gflops_spread", spread_json(mp))
+      .set("gemm_gflops_spread", spread_json(gp))
+      .set("ratio_spread", spread_json(rp));
+}
+
+// The training figures into `j` (each printed unless --json): ring-v2 ("train"), with MPI built
+// (not under mpirun) the same with 2 ranks ("train_mpi"), and merge-v2 ("train_merge").
+void bench_train_figures(const Args& a, const std::string& work, int reps, JsonObject& j) {
+  rl::TrainBenchResult r, merge;
+  j.set("train", bench_train_scenario(train_bench_config(), "ring-v2", path_join(work, "train"),
+                                      a.json, reps, r));
+  if (rl::mpi_built() && !rl::launched_by_mpi()) {
+    // The 2-rank figure, measured right after the 1-rank one (same config and updates; each
+    // rank collects its own episode per update, so 2 ranks take twice the env steps).
+    std::string why;
+    const double two = two_rank_train_figure(path_join(work, "train_mpi"), why);
+    if (two > 0) {
+      const double speedup = r.env_steps_per_s > 0 ? two / r.env_steps_per_s : 0.0;
+      j.set("train_mpi", JsonObject()
+                             .set("ranks", 2LL)
+                             .set("env_steps_per_s", two)
+                             .set("env_steps_per_s_1rank", r.env_steps_per_s)
+                             .set("speedup", speedup));
+      if (!a.json)
+        std::printf(
+            "training with 2 MPI ranks: %.0f env steps/s incl. updates   speed-up over the "
+            "median 1-rank run %.2fx (target >= 1.7 on 2 cores)\n",
+            two, speedup);
+    } else if (!a.json) {
+      std::printf("training with 2 MPI ranks: not measured (%s)\n", why.c_str());
+    }
+  }
+  j.set("train_merge", bench_train_scenario(merge_train_bench_config(), "merge-v2",
+                                            path_join(work, "train_merge"), a.json, reps, merge));
+}
+
+}  // namespace
+
+int cmd_bench(int argc, char** argv) {
+  const Args a = parse_args(argc, argv, "bench", {"json", "only", "out", "reps", "suite", "jobs"});
+  if (print_help_if_asked(a, kBenchUsage)) return 0;
+  check_bench_args(a);
   if (a.only == "train-mpi") return bench_train_group(a);
   const std::string work =
       a.out.empty() ? (std::filesystem::temp_directory_path() /
@@ -288,95 +388,9 @@ int cmd_bench(int argc, char** argv) {
   const bool all = a.only.empty();
   const int reps = a.reps > 0 ? a.reps : 5;
   JsonObject j;
-
-  if (all || a.only == "env") {
-    const int env_reps = a.reps > 0 ? a.reps : 7;
-    const env::EnvBenchResult r =
-        env::run_env_bench(path_join(work, "env"), 3000, 300, "netconvert", env_reps);
-    j.set("env", JsonObject()
-                     .set("steps", r.steps)
-                     .set("reps", r.reps)
-                     .set("env_step_us", r.env_step_us)
-                     .set("sumo_step_us", r.sumo_step_us)
-                     .set("ratio", r.ratio)
-                     .set("env_steps_per_s", r.env_steps_per_s)
-                     .set("env_step_us_spread", spread_json(r.env_us))
-                     .set("sumo_step_us_spread", spread_json(r.sumo_us))
-                     .set("ratio_spread", spread_json(r.ratios))
-                     .set("env_steps_per_s_spread", spread_json(r.steps_per_s))
-                     .set("sumo_version", r.sumo_version));
-    if (!a.json)
-      std::printf(
-          "env step (ring-v2, 22 veh, 17 CAVs; median, min-max of %d interleaved blocks of %d "
-          "steps): %s us   bare SUMO step: %s us   ratio %s   %s env steps/s   (targets: ratio "
-          "<= 1.25, >= 10000 steps/s)\n",
-          r.reps, r.steps, format_spread(r.env_us).c_str(), format_spread(r.sumo_us).c_str(),
-          format_spread(r.ratios, "%.3f").c_str(), format_spread(r.steps_per_s, "%.0f").c_str());
-  }
-  if (all || a.only == "nn") {
-    nn::BenchSettings s;
-    s.batch = 4096;
-    s.frame_agents = 17;
-    std::vector<nn::BenchResult> rs;
-    std::vector<double> sps, model, gemm, ratio;
-    for (int k = 0; k < reps; ++k) {
-      rs.push_back(nn::bench_actor_critic(s));
-      sps.push_back(rs.back().samples_per_s);
-      model.push_back(rs.back().model_gflops);
-      gemm.push_back(rs.back().gemm_gflops);
-      ratio.push_back(rs.back().ratio);
-    }
-    const nn::BenchResult& r = rs.front();
-    const Spread sp = spread_of(sps), mp = spread_of(model), gp = spread_of(gemm),
-                 rp = spread_of(ratio);
-    j.set("nn", JsonObject()
-                    .set("batch", r.batch)
-                    .set("heads", r.heads)
-                    .set("reps", static_cast<long long>(reps))
-                    .set("samples_per_s", sp.median)
-                    .set("model_gflops", mp.median)
-                    .set("gemm_gflops", gp.median)
-                    .set("ratio", rp.median)
-                    .set("samples_per_s_spread", spread_json(sp))
-                    .set("model_gflops_spread", spread_json(mp))
-                    .set("gemm_gflops_spread", spread_json(gp))
-                    .set("ratio_spread", spread_json(rp)));
-    if (!a.json)
-      std::printf(
-          "CAVG actor-critic fwd+bwd (batch %d, %d heads; median, min-max of %d): %s samples/s, "
-          "%s GFLOP/s   plain GEMM %dx%dx%d: %s GFLOP/s   ratio %s (target >= 0.30)\n",
-          r.batch, r.heads, reps, format_spread(sp, "%.0f").c_str(), format_spread(mp).c_str(),
-          r.gemm_m, r.gemm_n, r.gemm_k, format_spread(gp).c_str(),
-          format_spread(rp, "%.3f").c_str());
-  }
-  if (all || a.only == "train") {
-    rl::TrainBenchResult r, merge;
-    j.set("train", bench_train_scenario(train_bench_config(), "ring-v2", path_join(work, "train"),
-                                        a.json, reps, r));
-    if (rl::mpi_built() && !rl::launched_by_mpi()) {
-      // The 2-rank figure, measured right after the 1-rank one (same config and updates; each
-      // rank collects its own episode per update, so 2 ranks take twice the env steps).
-      std::string why;
-      const double two = two_rank_train_figure(path_join(work, "train_mpi"), why);
-      if (two > 0) {
-        const double speedup = r.env_steps_per_s > 0 ? two / r.env_steps_per_s : 0.0;
-        j.set("train_mpi", JsonObject()
-                               .set("ranks", 2LL)
-                               .set("env_steps_per_s", two)
-                               .set("env_steps_per_s_1rank", r.env_steps_per_s)
-                               .set("speedup", speedup));
-        if (!a.json)
-          std::printf(
-              "training with 2 MPI ranks: %.0f env steps/s incl. updates   speed-up over the "
-              "median 1-rank run %.2fx (target >= 1.7 on 2 cores)\n",
-              two, speedup);
-      } else if (!a.json) {
-        std::printf("training with 2 MPI ranks: not measured (%s)\n", why.c_str());
-      }
-    }
-    j.set("train_merge", bench_train_scenario(merge_train_bench_config(), "merge-v2",
-                                              path_join(work, "train_merge"), a.json, reps, merge));
-  }
+  if (all || a.only == "env") j.set("env", bench_env_figure(a, work));
+  if (all || a.only == "nn") j.set("nn", bench_nn_figure(a.json, reps));
+  if (all || a.only == "train") bench_train_figures(a, work, reps, j);
   if (a.json) std::fputs(j.dump().c_str(), stdout);
   if (a.out.empty()) std::filesystem::remove_all(work);
   return 0;

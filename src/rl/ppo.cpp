@@ -40,15 +40,17 @@ std::vector<double> PpoStats::values() const {
           static_cast<double>(minibatches)};
 }
 
-PpoLoss ppo_loss(const Eigen::Ref<const Eigen::VectorXf>& log_prob,
-                 const Eigen::Ref<const Eigen::VectorXf>& old_log_prob,
-                 const Eigen::Ref<const Eigen::VectorXf>& advantages,
-                 const Eigen::Ref<const Eigen::VectorXf>& value,
-                 const Eigen::Ref<const Eigen::VectorXf>& returns,
-                 const Eigen::Ref<const Eigen::VectorXf>& entropy,
-                 const Eigen::Ref<const Eigen::VectorXf>& mask, const PpoSettings& s,
-                 Eigen::VectorXf& d_log_prob, Eigen::VectorXf& d_value,
-                 Eigen::VectorXf& d_entropy) {
+PpoLoss ppo_loss(const PpoLossInputs& in, const PpoSettings& s, PpoLossGrads& grads) {
+  const auto& log_prob = in.log_prob;
+  const auto& old_log_prob = in.old_log_prob;
+  const auto& advantages = in.advantages;
+  const auto& value = in.value;
+  const auto& returns = in.returns;
+  const auto& entropy = in.entropy;
+  const auto& mask = in.mask;
+  Eigen::VectorXf& d_log_prob = grads.d_log_prob;
+  Eigen::VectorXf& d_value = grads.d_value;
+  Eigen::VectorXf& d_entropy = grads.d_entropy;
   const Eigen::Index n = log_prob.size();
   d_log_prob.setZero(n);
   d_value.setZero(n);
@@ -145,8 +147,8 @@ void PpoLearner::minibatch_step(int update_index, PpoStats& stats) {
   PpoLoss loss;
   if (have_data) {
     policy_.evaluate(batch_, eval_);
-    loss = ppo_loss(eval_.log_prob, old_lp_, adv_, eval_.value, ret_, eval_.entropy, mask_,
-                    settings_, d_lp_, d_v_, d_ent_);
+    loss = ppo_loss({eval_.log_prob, old_lp_, adv_, eval_.value, ret_, eval_.entropy, mask_},
+                    settings_, grads_);
     stats.gemm_flops += policy_.gemm_flops(batch_);
   }
   if (reducer_) {
@@ -154,7 +156,7 @@ void PpoLearner::minibatch_step(int update_index, PpoStats& stats) {
     // statistics (over the workers that had data): the clipping, the finiteness checks and the
     // Adam step below all see the same averaged values, so parameters stay bit-identical.
     params.zero_grad();
-    if (have_data) policy_.backward(batch_, d_lp_, d_v_, d_ent_);
+    if (have_data) policy_.backward(batch_, grads_.d_log_prob, grads_.d_value, grads_.d_entropy);
     std::vector<double> ls = {loss.policy_loss, loss.value_loss, loss.entropy, loss.approx_kl,
                               loss.clip_frac};
     if (average_gradients(*reducer_, params, ls, have_data) == 0) return;
@@ -169,7 +171,7 @@ void PpoLearner::minibatch_step(int update_index, PpoStats& stats) {
   check_finite(loss.entropy, update_index, "entropy");
   if (!reducer_) {
     params.zero_grad();
-    policy_.backward(batch_, d_lp_, d_v_, d_ent_);
+    policy_.backward(batch_, grads_.d_log_prob, grads_.d_value, grads_.d_entropy);
   }
   const double gnorm = settings_.max_grad_norm > 0 ? params.clip_grad_norm(settings_.max_grad_norm)
                                                    : params.grad_norm();
@@ -185,6 +187,81 @@ void PpoLearner::minibatch_step(int update_index, PpoStats& stats) {
   ++stats.minibatches;
 }
 
+// Normalises the advantages of the masked units to mean 0 and std 1 over the whole rollout (of
+// every worker, with a reducer); unmasked units get 0.
+void PpoLearner::normalize_advantages(RolloutBuffer& buffer, int frames) {
+  RowMatXf& adv = buffer.advantages();
+  const RowMatXf& mask = buffer.mask();
+  double n = 0, s = 0, ss = 0;
+  for (int t = 0; t < frames; ++t) {
+    for (Eigen::Index u = 0; u < adv.cols(); ++u) {
+      if (mask(t, u) < 0.5f) continue;
+      n += 1;
+      s += adv(t, u);
+      ss += static_cast<double>(adv(t, u)) * adv(t, u);
+    }
+  }
+  if (reducer_) {  // statistics of all workers' rollouts
+    std::vector<double> sums = {n, s, ss};
+    reducer_->sum(sums);
+    n = sums[0];
+    s = sums[1];
+    ss = sums[2];
+  }
+  if (n > 0) {
+    const double mean = s / n;
+    const double stddev = std::sqrt(std::max(0.0, ss / n - mean * mean));
+    for (int t = 0; t < frames; ++t) {
+      for (Eigen::Index u = 0; u < adv.cols(); ++u) {
+        adv(t, u) =
+            mask(t, u) > 0.5f ? static_cast<float>((adv(t, u) - mean) / (stddev + 1e-8)) : 0.0f;
+      }
+    }
+  }
+}
+
+// Minibatches per epoch of a rollout of `frames` frames: train.minibatches (at most one per
+// frame), else ceil(frames / minibatch_frames); with a reducer the most any worker needs (a
+// worker with fewer frames gets smaller minibatches), so the collectives pair up.
+int PpoLearner::minibatch_count(int frames) {
+  int n_mb = settings_.minibatches > 0
+                 ? std::min(frames, settings_.minibatches)
+                 : (frames + settings_.minibatch_frames - 1) / settings_.minibatch_frames;
+  if (reducer_) {
+    std::vector<double> counts(reducer_->size(), 0.0);
+    counts[reducer_->rank()] = n_mb;
+    reducer_->sum(counts);
+    for (double c : counts) n_mb = std::max(n_mb, static_cast<int>(c));
+  }
+  return n_mb;
+}
+
+// One epoch: the frames shuffled, then `n_mb` minibatches of (nearly) equal size, each padded
+// with empty frames to exactly ceil(frames / n_mb) frames, so that every minibatch has the same
+// row count and the layers never reallocate within an update.
+void PpoLearner::run_epoch(RolloutBuffer& buffer, int n_mb, int update_index, PpoStats& stats) {
+  const int frames = buffer.frames();
+  const int per = (frames + n_mb - 1) / n_mb;
+  std::iota(order_.begin(), order_.end(), 0);
+  // Fisher-Yates with a portable index draw.
+  for (int i = frames - 1; i > 0; --i) {
+    const int j = static_cast<int>(rng_() % static_cast<std::uint64_t>(i + 1));
+    std::swap(order_[i], order_[j]);
+  }
+  for (int j = 0; j < n_mb; ++j) {
+    const int start = static_cast<int>(static_cast<std::int64_t>(j) * frames / n_mb);
+    const int end = static_cast<int>(static_cast<std::int64_t>(j + 1) * frames / n_mb);
+    ids_.assign(order_.begin() + start, order_.begin() + end);
+    ids_.resize(per, -1);
+    buffer.gather(ids_, batch_);
+    buffer.gather_units(buffer.log_prob(), ids_, old_lp_);
+    buffer.gather_units(buffer.advantages(), ids_, adv_);
+    buffer.gather_units(buffer.returns(), ids_, ret_);
+    buffer.gather_units(buffer.mask(), ids_, mask_);
+    minibatch_step(update_index, stats);
+  }
+}
+
 PpoStats PpoLearner::update(RolloutBuffer& buffer, int update_index) {
   PpoStats stats;
   stats.lr = settings_.lr;
@@ -198,74 +275,13 @@ PpoStats PpoLearner::update(RolloutBuffer& buffer, int update_index) {
     reducer_->sum(ev);
     stats.explained_variance = ev[0] / reducer_->size();
   }
-
-  RowMatXf& adv = buffer.advantages();
-  const RowMatXf& mask = buffer.mask();
-  if (settings_.normalize_advantages) {
-    double n = 0, s = 0, ss = 0;
-    for (int t = 0; t < frames; ++t) {
-      for (Eigen::Index u = 0; u < adv.cols(); ++u) {
-        if (mask(t, u) < 0.5f) continue;
-        n += 1;
-        s += adv(t, u);
-        ss += static_cast<double>(adv(t, u)) * adv(t, u);
-      }
-    }
-    if (reducer_) {  // statistics of all workers' rollouts
-      std::vector<double> sums = {n, s, ss};
-      reducer_->sum(sums);
-      n = sums[0];
-      s = sums[1];
-      ss = sums[2];
-    }
-    if (n > 0) {
-      const double mean = s / n;
-      const double stddev = std::sqrt(std::max(0.0, ss / n - mean * mean));
-      for (int t = 0; t < frames; ++t) {
-        for (Eigen::Index u = 0; u < adv.cols(); ++u) {
-          adv(t, u) =
-              mask(t, u) > 0.5f ? static_cast<float>((adv(t, u) - mean) / (stddev + 1e-8)) : 0.0f;
-        }
-      }
-    }
-  }
+  if (settings_.normalize_advantages) normalize_advantages(buffer, frames);
 
   order_.resize(frames);
-  // Minibatches of (nearly) equal size, padded with empty frames to exactly `per` frames, so that
-  // every minibatch has the same row count and the layers never reallocate within an update.
-  int n_mb = settings_.minibatches > 0
-                 ? std::min(frames, settings_.minibatches)
-                 : (frames + settings_.minibatch_frames - 1) / settings_.minibatch_frames;
-  if (reducer_) {
-    // Every worker runs the same number of minibatch steps (the most any worker needs; a worker
-    // with fewer frames gets smaller minibatches), so the collectives pair up.
-    std::vector<double> counts(reducer_->size(), 0.0);
-    counts[reducer_->rank()] = n_mb;
-    reducer_->sum(counts);
-    for (double c : counts) n_mb = std::max(n_mb, static_cast<int>(c));
-  }
+  const int n_mb = minibatch_count(frames);
   if (n_mb == 0) return stats;  // every worker's rollout is empty
-  const int per = (frames + n_mb - 1) / n_mb;
-  for (int epoch = 0; epoch < settings_.epochs; ++epoch) {
-    std::iota(order_.begin(), order_.end(), 0);
-    // Fisher-Yates with a portable index draw.
-    for (int i = frames - 1; i > 0; --i) {
-      const int j = static_cast<int>(rng_() % static_cast<std::uint64_t>(i + 1));
-      std::swap(order_[i], order_[j]);
-    }
-    for (int j = 0; j < n_mb; ++j) {
-      const int start = static_cast<int>(static_cast<std::int64_t>(j) * frames / n_mb);
-      const int end = static_cast<int>(static_cast<std::int64_t>(j + 1) * frames / n_mb);
-      ids_.assign(order_.begin() + start, order_.begin() + end);
-      ids_.resize(per, -1);
-      buffer.gather(ids_, batch_);
-      buffer.gather_units(buffer.log_prob(), ids_, old_lp_);
-      buffer.gather_units(buffer.advantages(), ids_, adv_);
-      buffer.gather_units(buffer.returns(), ids_, ret_);
-      buffer.gather_units(buffer.mask(), ids_, mask_);
-      minibatch_step(update_index, stats);
-    }
-  }
+  for (int epoch = 0; epoch < settings_.epochs; ++epoch)
+    run_epoch(buffer, n_mb, update_index, stats);
   if (stats.minibatches > 0) {
     const double k = 1.0 / stats.minibatches;
     stats.policy_loss *= k;

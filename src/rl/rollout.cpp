@@ -6,11 +6,13 @@
 
 namespace cavg::rl {
 
-void compute_gae(const Eigen::Ref<const Eigen::VectorXf>& rewards,
-                 const Eigen::Ref<const RowMatXf>& values,
-                 const Eigen::Ref<const RowMatXf>& next_values,
-                 const Eigen::Ref<const RowMatXf>& mask, const Eigen::Ref<const RowMatXf>& cont,
-                 double gamma, double lambda, RowMatXf& advantages, RowMatXf& returns) {
+void compute_gae(const GaeInputs& in, double gamma, double lambda, RowMatXf& advantages,
+                 RowMatXf& returns) {
+  const auto& rewards = in.rewards;
+  const auto& values = in.values;
+  const auto& next_values = in.next_values;
+  const auto& mask = in.mask;
+  const auto& cont = in.cont;
   const Eigen::Index t_len = values.rows(), units = values.cols();
   advantages.resize(t_len, units);
   returns.resize(t_len, units);
@@ -94,8 +96,9 @@ void RolloutBuffer::set_outcome(int frame, float reward, bool episode_end,
 void RolloutBuffer::compute_advantages(double gamma, double lambda) {
   const int t = frames_;
   RowMatXf adv, ret;
-  compute_gae(reward_.head(t), value_.topRows(t), next_value_.topRows(t), mask_.topRows(t),
-              cont_.topRows(t), gamma, lambda, adv, ret);
+  compute_gae({reward_.head(t), value_.topRows(t), next_value_.topRows(t), mask_.topRows(t),
+               cont_.topRows(t)},
+              gamma, lambda, adv, ret);
   adv_.topRows(t) = adv;
   ret_.topRows(t) = ret;
 }

@@ -31,7 +31,7 @@ TEST(Gae, HandComputedTerminalTruncationAndMonteCarlo) {
   // Terminal at the end: next value 0. gamma 0.9, lambda 0.8:
   // G2 = 3; G1 = 2 + 0.9 (0.2 * 1.5 + 0.8 * 3) = 4.43; G0 = 1 + 0.9 (0.2 * 1 + 0.8 * 4.43)
   // = 4.3696.
-  compute_gae(r, v, col({1.0f, 1.5f, 0.0f}), mask, cont, 0.9, 0.8, adv, ret);
+  compute_gae({r, v, col({1.0f, 1.5f, 0.0f}), mask, cont}, 0.9, 0.8, adv, ret);
   EXPECT_NEAR(ret(2, 0), 3.0, 1e-5);
   EXPECT_NEAR(ret(1, 0), 4.43, 1e-5);
   EXPECT_NEAR(ret(0, 0), 4.3696, 1e-5);
@@ -39,15 +39,15 @@ TEST(Gae, HandComputedTerminalTruncationAndMonteCarlo) {
   EXPECT_NEAR(adv(1, 0), 3.43, 1e-5);
   EXPECT_NEAR(adv(2, 0), 1.5, 1e-5);
   // Truncation at the horizon bootstraps from V(s_T) = 2: G2 = 3 + 1.8 = 4.8.
-  compute_gae(r, v, col({1.0f, 1.5f, 2.0f}), mask, cont, 0.9, 0.8, adv, ret);
+  compute_gae({r, v, col({1.0f, 1.5f, 2.0f}), mask, cont}, 0.9, 0.8, adv, ret);
   EXPECT_NEAR(ret(2, 0), 4.8, 1e-5);
   EXPECT_NEAR(ret(1, 0), 2 + 0.9 * (0.2 * 1.5 + 0.8 * 4.8), 1e-5);
   // lambda = 1: Monte-Carlo return 1 + 0.9 * 2 + 0.81 * 3 = 5.23 (terminal end).
-  compute_gae(r, v, col({1.0f, 1.5f, 0.0f}), mask, cont, 0.9, 1.0, adv, ret);
+  compute_gae({r, v, col({1.0f, 1.5f, 0.0f}), mask, cont}, 0.9, 1.0, adv, ret);
   EXPECT_NEAR(ret(0, 0), 5.23, 1e-5);
   EXPECT_NEAR(adv(0, 0), 5.23 - 0.5, 1e-5);
   // lambda = 0: one-step TD target r + gamma V'.
-  compute_gae(r, v, col({1.0f, 1.5f, 0.0f}), mask, cont, 0.9, 0.0, adv, ret);
+  compute_gae({r, v, col({1.0f, 1.5f, 0.0f}), mask, cont}, 0.9, 0.0, adv, ret);
   EXPECT_NEAR(ret(0, 0), 1.9, 1e-5);
   EXPECT_NEAR(ret(1, 0), 2 + 0.9 * 1.5, 1e-5);
 }
@@ -94,7 +94,7 @@ TEST(Gae, MatchesNStepReturnDefinition) {
   const RandomRollout ro(40, 3, rng, /*consistent=*/false);
   const double gamma = 0.97, lambda = 0.9;
   RowMatXf adv, ret;
-  compute_gae(ro.r, ro.v, ro.nv, ro.mask, ro.cont, gamma, lambda, adv, ret);
+  compute_gae({ro.r, ro.v, ro.nv, ro.mask, ro.cont}, gamma, lambda, adv, ret);
   for (int k = 0; k < 3; ++k) {
     for (int t = 0; t < 40; ++t) {
       if (ro.mask(t, k) < 0.5f) {
@@ -123,7 +123,7 @@ TEST(Gae, EqualsStandardDeltaRecursionWhenNextValuesAreStoredValues) {
   const RandomRollout ro(50, 2, rng, /*consistent=*/true);
   const double gamma = 0.99, lambda = 0.95;
   RowMatXf adv, ret;
-  compute_gae(ro.r, ro.v, ro.nv, ro.mask, ro.cont, gamma, lambda, adv, ret);
+  compute_gae({ro.r, ro.v, ro.nv, ro.mask, ro.cont}, gamma, lambda, adv, ret);
   for (int k = 0; k < 2; ++k) {
     double a_next = 0.0;
     for (int t = 49; t >= 0; --t) {

@@ -40,8 +40,9 @@ TEST(PpoLoss, ClippingOnHandMadeRatios) {
   s.clip = 0.2;
   s.vf_coef = 0.5;
   s.ent_coef = 0.01;
-  VectorXf dlp, dv, dent;
-  const PpoLoss l = ppo_loss(lp, old, adv, v, ret, ent, mask, s, dlp, dv, dent);
+  PpoLossGrads g;
+  const PpoLoss l = ppo_loss({lp, old, adv, v, ret, ent, mask}, s, g);
+  const VectorXf &dlp = g.d_log_prob, &dv = g.d_value, &dent = g.d_entropy;
   // surrogate terms: min(1.5*2, 1.2*2) = 2.4; min(-1.5, -1.2) = -1.5; min(0.5, 0.8) = 0.5;
   // min(-1.5, -2.4) = -2.4; min(0.55, 0.55) = 0.55 -> policy_loss = -(2.4-1.5+0.5-2.4+0.55)/5
   EXPECT_NEAR(l.policy_loss, -(2.4 - 1.5 + 0.5 - 2.4 + 0.55) / 5, 1e-6);
@@ -64,11 +65,12 @@ TEST(PpoLoss, ClippingOnHandMadeRatios) {
   EXPECT_NEAR(dent(0), -0.01 / 5, 1e-9);
   // The same gradients by finite differences of the loss in log_prob (no sample near a kink).
   for (int i = 0; i < 5; ++i) {
-    VectorXf p = lp, m = lp, a, b, c;
+    VectorXf p = lp, m = lp;
+    PpoLossGrads unused;
     p(i) += 1e-3f;
     m(i) -= 1e-3f;
-    const double fd = (ppo_loss(p, old, adv, v, ret, ent, mask, s, a, b, c).loss -
-                       ppo_loss(m, old, adv, v, ret, ent, mask, s, a, b, c).loss) /
+    const double fd = (ppo_loss({p, old, adv, v, ret, ent, mask}, s, unused).loss -
+                       ppo_loss({m, old, adv, v, ret, ent, mask}, s, unused).loss) /
                       2e-3;
     EXPECT_NEAR(fd, dlp(i), 2e-4) << i;
   }
@@ -83,12 +85,12 @@ struct LossSetup {
 double full_loss(ActorCritic& policy, const FrameBatch& b, const LossSetup& ls, bool backward) {
   EvalOutput ev;
   policy.evaluate(b, ev);
-  VectorXf dlp, dv, dent;
-  const PpoLoss l = ppo_loss(ev.log_prob, ls.old_lp, ls.adv, ev.value, ls.ret, ev.entropy, ls.mask,
-                             ls.s, dlp, dv, dent);
+  PpoLossGrads g;
+  const PpoLoss l =
+      ppo_loss({ev.log_prob, ls.old_lp, ls.adv, ev.value, ls.ret, ev.entropy, ls.mask}, ls.s, g);
   if (backward) {
     policy.params().zero_grad();
-    policy.backward(b, dlp, dv, dent);
+    policy.backward(b, g.d_log_prob, g.d_value, g.d_entropy);
   }
   return l.loss;
 }

@@ -74,14 +74,16 @@ struct PpoStats {
 struct PpoLoss {
   double loss = 0, policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_frac = 0;
 };
-PpoLoss ppo_loss(const Eigen::Ref<const Eigen::VectorXf>& log_prob,
-                 const Eigen::Ref<const Eigen::VectorXf>& old_log_prob,
-                 const Eigen::Ref<const Eigen::VectorXf>& advantages,
-                 const Eigen::Ref<const Eigen::VectorXf>& value,
-                 const Eigen::Ref<const Eigen::VectorXf>& returns,
-                 const Eigen::Ref<const Eigen::VectorXf>& entropy,
-                 const Eigen::Ref<const Eigen::VectorXf>& mask, const PpoSettings& settings,
-                 Eigen::VectorXf& d_log_prob, Eigen::VectorXf& d_value, Eigen::VectorXf& d_entropy);
+/// The per-sample inputs of ppo_loss(), all of one length.
+struct PpoLossInputs {
+  Eigen::Ref<const Eigen::VectorXf> log_prob, old_log_prob, advantages, value, returns, entropy,
+      mask;
+};
+/// The gradients ppo_loss() writes (resized to the inputs' length).
+struct PpoLossGrads {
+  Eigen::VectorXf d_log_prob, d_value, d_entropy;
+};
+PpoLoss ppo_loss(const PpoLossInputs& in, const PpoSettings& settings, PpoLossGrads& grads);
 
 /// 1 - Var(returns - values) / Var(returns) over masked entries (0 when Var(returns) = 0).
 double explained_variance(const Eigen::Ref<const RowMatXf>& values,
@@ -117,6 +119,12 @@ class PpoLearner {
   /// Loss, backward, (averaging,) clipping and Adam step of the minibatch gathered in batch_ and
   /// the *_ vectors; adds its statistics to `stats`.
   void minibatch_step(int update_index, PpoStats& stats);
+  /// Normalises the rollout's advantages (update(), when settings().normalize_advantages).
+  void normalize_advantages(RolloutBuffer& buffer, int frames);
+  /// Minibatches per epoch of a rollout of `frames` frames (a collective with a reducer).
+  int minibatch_count(int frames);
+  /// One epoch of `n_mb` minibatch steps over the shuffled frames of `buffer`.
+  void run_epoch(RolloutBuffer& buffer, int n_mb, int update_index, PpoStats& stats);
 
   ActorCritic& policy_;
   GradientReducer* reducer_ = nullptr;
@@ -126,7 +134,8 @@ class PpoLearner {
   FrameBatch batch_;
   EvalOutput eval_;
   std::vector<int> order_, ids_;
-  Eigen::VectorXf old_lp_, adv_, ret_, mask_, d_lp_, d_v_, d_ent_;
+  Eigen::VectorXf old_lp_, adv_, ret_, mask_;
+  PpoLossGrads grads_;
 };
 
 }  // namespace cavg::rl

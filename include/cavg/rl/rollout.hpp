@@ -29,11 +29,12 @@ using RowMatXi = env::RowMatXi;
 /// (delta = r + gamma V' - V, A = delta + gamma lambda A'); lambda = 1 gives the Monte-Carlo return
 /// (bootstrapped only at a truncation), lambda = 0 the one-step TD target. rewards (T), the others
 /// (T x U); outputs are resized.
-void compute_gae(const Eigen::Ref<const Eigen::VectorXf>& rewards,
-                 const Eigen::Ref<const RowMatXf>& values,
-                 const Eigen::Ref<const RowMatXf>& next_values,
-                 const Eigen::Ref<const RowMatXf>& mask, const Eigen::Ref<const RowMatXf>& cont,
-                 double gamma, double lambda, RowMatXf& advantages, RowMatXf& returns);
+struct GaeInputs {
+  Eigen::Ref<const Eigen::VectorXf> rewards;
+  Eigen::Ref<const RowMatXf> values, next_values, mask, cont;
+};
+void compute_gae(const GaeInputs& in, double gamma, double lambda, RowMatXf& advantages,
+                 RowMatXf& returns);
 
 /// Frames of a rollout, preallocated for `capacity_frames`; add() never allocates.
 class RolloutBuffer {

@@ -123,19 +123,14 @@ double project_run(const ProbeResult& p, bool idm, int probe_episodes, int episo
          (eval_episodes - 1 + extra_eval_episodes) * p.eval_episode_s;
 }
 
-SuiteBenchResult bench_suite(const Suite& suite, const std::vector<RunSpec>& runs,
-                             const SuiteBenchOptions& opt) {
-  if (opt.probe_episodes < 2) throw ConfigError("bench", "probe_episodes", "must be >= 2");
-  const std::string exe = opt.executable.empty() ? own_executable() : opt.executable;
-  auto log = [&](const std::string& s) {
-    if (opt.log) opt.log(s);
-  };
-  SuiteBenchResult res;
-  res.jobs = std::max(1, opt.jobs);
-  make_dirs(opt.work_dir);
+namespace {
 
-  // One probe per (scenario, method), standing for the first of its runs.
-  std::map<std::pair<std::string, std::string>, std::size_t> probe_of;
+using ProbeIndex = std::map<std::pair<std::string, std::string>, std::size_t>;
+
+// One probe per (scenario, method), standing for the first of its runs; `probe_of` maps the pair
+// to its probe.
+std::vector<Probe> make_probes(const std::vector<RunSpec>& runs, const SuiteBenchOptions& opt,
+                               ProbeIndex& probe_of) {
   std::vector<Probe> probes;
   for (const RunSpec& r : runs) {
     const auto key = std::make_pair(r.scenario, r.method);
@@ -145,8 +140,15 @@ SuiteBenchResult bench_suite(const Suite& suite, const std::vector<RunSpec>& run
     }
     ++probes[probe_of[key]].result.runs;
   }
+  return probes;
+}
 
-  const double t0 = now_s();
+// Runs every probe's steps, `jobs` probes at a time, timing each step; throws on a failed step.
+void run_probes(std::vector<Probe>& probes, const std::string& exe, int jobs,
+                const SuiteBenchOptions& opt) {
+  auto log = [&](const std::string& s) {
+    if (opt.log) opt.log(s);
+  };
   std::size_t next_probe = 0;
   std::vector<std::size_t> running;
   auto launch = [&](Probe& p) {
@@ -156,7 +158,7 @@ SuiteBenchResult bench_suite(const Suite& suite, const std::vector<RunSpec>& run
     p.pid = spawn_logged(exe, s.argv, path_join(opt.work_dir, p.result.run + ".log"));
   };
   while (next_probe < probes.size() || !running.empty()) {
-    while (next_probe < probes.size() && static_cast<int>(running.size()) < res.jobs) {
+    while (next_probe < probes.size() && static_cast<int>(running.size()) < jobs) {
       log("probe  " + probes[next_probe].result.run);
       launch(probes[next_probe]);
       running.push_back(next_probe++);
@@ -184,9 +186,11 @@ SuiteBenchResult bench_suite(const Suite& suite, const std::vector<RunSpec>& run
       running.erase(it);
     }
   }
-  res.probe_wall_s = now_s() - t0;
+}
 
-  // Every run's projection, from its own resolved config.
+// Every run's projection, from its own resolved config, into res.run_s and its probe's mean.
+void project_runs(const Suite& suite, const std::vector<RunSpec>& runs, std::vector<Probe>& probes,
+                  ProbeIndex& probe_of, const SuiteBenchOptions& opt, SuiteBenchResult& res) {
   for (const RunSpec& r : runs) {
     ProbeResult& p = probes[probe_of[{r.scenario, r.method}]].result;
     const Config cfg = load_config(r.config_path, r.sets);
@@ -202,6 +206,25 @@ SuiteBenchResult bench_suite(const Suite& suite, const std::vector<RunSpec>& run
     res.run_s.push_back(s);
     p.projected_run_s += s / p.runs;
   }
+}
+
+}  // namespace
+
+SuiteBenchResult bench_suite(const Suite& suite, const std::vector<RunSpec>& runs,
+                             const SuiteBenchOptions& opt) {
+  if (opt.probe_episodes < 2) throw ConfigError("bench", "probe_episodes", "must be >= 2");
+  const std::string exe = opt.executable.empty() ? own_executable() : opt.executable;
+  SuiteBenchResult res;
+  res.jobs = std::max(1, opt.jobs);
+  make_dirs(opt.work_dir);
+  ProbeIndex probe_of;
+  std::vector<Probe> probes = make_probes(runs, opt, probe_of);
+
+  const double t0 = now_s();
+  run_probes(probes, exe, res.jobs, opt);
+  res.probe_wall_s = now_s() - t0;
+
+  project_runs(suite, runs, probes, probe_of, opt, res);
   for (double s : res.run_s) res.cpu_s += s;
   res.wall_s = project_wall(res.run_s, res.jobs);
   for (auto& p : probes) res.probes.push_back(p.result);

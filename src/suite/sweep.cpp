@@ -127,6 +127,96 @@ std::string sanitize_name(const std::string& value) {
   return s.empty() ? "_" : s;
 }
 
+namespace {
+
+// The `scenarios` mapping: label -> a config path, or {config, set}; paths relative to base_dir.
+std::vector<SuiteScenario> parse_scenarios(const YAML::Node& sc, const std::string& source,
+                                           const std::string& base_dir) {
+  if (!sc || !sc.IsMap() || sc.size() == 0)
+    throw ConfigError(source, "scenarios", "expected a non-empty mapping label -> config");
+  std::vector<SuiteScenario> out;
+  for (const auto& kv : sc) {
+    SuiteScenario e;
+    e.label = kv.first.as<std::string>();
+    if (sanitize_name(e.label) != e.label || e.label.find("__") != std::string::npos)
+      throw ConfigError(source, "scenarios." + e.label,
+                        "labels may use only [A-Za-z0-9._+-], without '__'");
+    std::string rel;
+    if (kv.second.IsScalar()) {
+      rel = kv.second.Scalar();
+    } else if (kv.second.IsMap()) {
+      check_keys(kv.second, source, "scenarios." + e.label, {"config", "set"});
+      if (!kv.second["config"])
+        throw ConfigError(source, "scenarios." + e.label + ".config", "missing");
+      rel = kv.second["config"].as<std::string>();
+      e.sets = sets_of(kv.second["set"], source, "scenarios." + e.label + ".set");
+    } else {
+      throw ConfigError(source, "scenarios." + e.label, "expected a path or {config, set}");
+    }
+    fs::path p(rel);
+    if (p.is_relative()) p = fs::path(base_dir) / p;
+    e.config_path = fs::absolute(p).lexically_normal().string();
+    out.push_back(e);
+  }
+  return out;
+}
+
+// The `methods` list, each one a method name.
+std::vector<std::string> parse_methods(const YAML::Node& m, const std::string& source) {
+  std::vector<std::string> out;
+  for (const auto& v : value_list(m, source, "methods")) {
+    if (!is_valid_method(v))
+      throw ConfigError(source, "methods", "unknown method '" + v +
+                                               "' (idm, ppo, ddpg, mappo, maddpg, marl_cavg)");
+    out.push_back(v);
+  }
+  return out;
+}
+
+// `seeds`: a count N (seeds 1..N) or an explicit list, without repeats.
+std::vector<std::uint64_t> parse_seeds(const YAML::Node& sd, const std::string& source) {
+  std::vector<std::uint64_t> out;
+  if (!sd) throw ConfigError(source, "seeds", "missing (a count or a list)");
+  if (sd.IsScalar()) {
+    const long long n = sd.as<long long>();
+    if (n < 1 || n > 100000) throw ConfigError(source, "seeds", "count must be in [1, 100000]");
+    for (long long i = 1; i <= n; ++i) out.push_back(static_cast<std::uint64_t>(i));
+  } else if (sd.IsSequence() && sd.size() > 0) {
+    for (std::size_t i = 0; i < sd.size(); ++i) out.push_back(sd[i].as<std::uint64_t>());
+  } else {
+    throw ConfigError(source, "seeds", "expected a count or a non-empty list");
+  }
+  if (std::set<std::uint64_t>(out.begin(), out.end()).size() != out.size())
+    throw ConfigError(source, "seeds", "seeds repeat");
+  return out;
+}
+
+// The optional `sweep` {key, values} and `eval` {key, values, set} sections, into `s`.
+void parse_sweep_and_eval(const YAML::Node& root, const std::string& source, Suite& s) {
+  if (const YAML::Node sw = root["sweep"]) {
+    if (!sw.IsMap()) throw ConfigError(source, "sweep", "expected {key, values}");
+    check_keys(sw, source, "sweep", {"key", "values"});
+    if (!sw["key"]) throw ConfigError(source, "sweep.key", "missing");
+    s.sweep_key = sw["key"].as<std::string>();
+    s.sweep_values = value_list(sw["values"], source, "sweep.values");
+  }
+  if (const YAML::Node ev = root["eval"]) {
+    if (!ev.IsMap()) throw ConfigError(source, "eval", "expected {key, values, set}");
+    check_keys(ev, source, "eval", {"key", "values", "set"});
+    if (!ev["key"]) throw ConfigError(source, "eval.key", "missing");
+    s.eval_key = ev["key"].as<std::string>();
+    s.eval_values = value_list(ev["values"], source, "eval.values");
+    s.eval_sets = sets_of(ev["set"], source, "eval.set");
+    std::set<std::string> dirs;
+    for (const auto& v : s.eval_values)
+      if (!dirs.insert(sanitize_name(v)).second)
+        throw ConfigError(source, "eval.values", "two values share the directory eval_" +
+                                                     sanitize_name(v));
+  }
+}
+
+}  // namespace
+
 Suite parse_suite(const std::string& yaml_text, const std::string& source,
                   const std::string& base_dir) {
   YAML::Node root;
@@ -141,78 +231,11 @@ Suite parse_suite(const std::string& yaml_text, const std::string& source,
   s.source = source;
   try {
     s.name = root["name"] ? root["name"].as<std::string>() : fs::path(source).stem().string();
-
-    const YAML::Node sc = root["scenarios"];
-    if (!sc || !sc.IsMap() || sc.size() == 0)
-      throw ConfigError(source, "scenarios", "expected a non-empty mapping label -> config");
-    for (const auto& kv : sc) {
-      SuiteScenario e;
-      e.label = kv.first.as<std::string>();
-      if (sanitize_name(e.label) != e.label || e.label.find("__") != std::string::npos)
-        throw ConfigError(source, "scenarios." + e.label,
-                          "labels may use only [A-Za-z0-9._+-], without '__'");
-      std::string rel;
-      if (kv.second.IsScalar()) {
-        rel = kv.second.Scalar();
-      } else if (kv.second.IsMap()) {
-        check_keys(kv.second, source, "scenarios." + e.label, {"config", "set"});
-        if (!kv.second["config"])
-          throw ConfigError(source, "scenarios." + e.label + ".config", "missing");
-        rel = kv.second["config"].as<std::string>();
-        e.sets = sets_of(kv.second["set"], source, "scenarios." + e.label + ".set");
-      } else {
-        throw ConfigError(source, "scenarios." + e.label, "expected a path or {config, set}");
-      }
-      fs::path p(rel);
-      if (p.is_relative()) p = fs::path(base_dir) / p;
-      e.config_path = fs::absolute(p).lexically_normal().string();
-      s.scenarios.push_back(e);
-    }
-
-    const YAML::Node m = root["methods"];
-    for (const auto& v : value_list(m, source, "methods")) {
-      if (!is_valid_method(v))
-        throw ConfigError(source, "methods", "unknown method '" + v +
-                                                 "' (idm, ppo, ddpg, mappo, maddpg, marl_cavg)");
-      s.methods.push_back(v);
-    }
-
-    const YAML::Node sd = root["seeds"];
-    if (!sd) throw ConfigError(source, "seeds", "missing (a count or a list)");
-    if (sd.IsScalar()) {
-      const long long n = sd.as<long long>();
-      if (n < 1 || n > 100000) throw ConfigError(source, "seeds", "count must be in [1, 100000]");
-      for (long long i = 1; i <= n; ++i) s.seeds.push_back(static_cast<std::uint64_t>(i));
-    } else if (sd.IsSequence() && sd.size() > 0) {
-      for (std::size_t i = 0; i < sd.size(); ++i) s.seeds.push_back(sd[i].as<std::uint64_t>());
-    } else {
-      throw ConfigError(source, "seeds", "expected a count or a non-empty list");
-    }
-    if (std::set<std::uint64_t>(s.seeds.begin(), s.seeds.end()).size() != s.seeds.size())
-      throw ConfigError(source, "seeds", "seeds repeat");
-
+    s.scenarios = parse_scenarios(root["scenarios"], source, base_dir);
+    s.methods = parse_methods(root["methods"], source);
+    s.seeds = parse_seeds(root["seeds"], source);
     s.sets = sets_of(root["set"], source, "set");
-
-    if (const YAML::Node sw = root["sweep"]) {
-      if (!sw.IsMap()) throw ConfigError(source, "sweep", "expected {key, values}");
-      check_keys(sw, source, "sweep", {"key", "values"});
-      if (!sw["key"]) throw ConfigError(source, "sweep.key", "missing");
-      s.sweep_key = sw["key"].as<std::string>();
-      s.sweep_values = value_list(sw["values"], source, "sweep.values");
-    }
-    if (const YAML::Node ev = root["eval"]) {
-      if (!ev.IsMap()) throw ConfigError(source, "eval", "expected {key, values, set}");
-      check_keys(ev, source, "eval", {"key", "values", "set"});
-      if (!ev["key"]) throw ConfigError(source, "eval.key", "missing");
-      s.eval_key = ev["key"].as<std::string>();
-      s.eval_values = value_list(ev["values"], source, "eval.values");
-      s.eval_sets = sets_of(ev["set"], source, "eval.set");
-      std::set<std::string> dirs;
-      for (const auto& v : s.eval_values)
-        if (!dirs.insert(sanitize_name(v)).second)
-          throw ConfigError(source, "eval.values", "two values share the directory eval_" +
-                                                       sanitize_name(v));
-    }
+    parse_sweep_and_eval(root, source, s);
   } catch (const YAML::Exception& e) {
     throw ConfigError(source, "", std::string("bad value: ") + e.what());
   }

@@ -1,0 +1,75 @@
+// Helpers of the off-policy trainer tests (trainer_test.cpp, trainer_resume_test.cpp): a
+// temporary directory, metrics.csv as rows and cells, and train options.
+#pragma once
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cavg/common/files.hpp"
+#include "cavg/rl/ddpg.hpp"
+#include "cavg/rl/trainer.hpp"
+
+namespace cavg::rl::offtest {
+
+namespace fs = std::filesystem;
+
+class TempDir {
+ public:
+  explicit TempDir(const std::string& tag) {
+    path_ = (fs::temp_directory_path() / ("cavg_offp_" + tag + "_" + std::to_string(::getpid())))
+                .string();
+    fs::remove_all(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  std::string sub(const std::string& name) const { return path_join(path_, name); }
+
+ private:
+  std::string path_;
+};
+
+inline std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::string cur;
+  std::istringstream is(s);
+  while (std::getline(is, cur, sep)) out.push_back(cur);
+  return out;
+}
+
+/// metrics.csv rows without wall_s (column 3) and env_steps_per_s (last column).
+inline std::vector<std::string> deterministic_rows(const std::string& path) {
+  std::vector<std::string> rows;
+  for (const std::string& line : split(read_text_file(path), '\n')) {
+    std::vector<std::string> f = split(line, ',');
+    f.erase(f.begin() + 3);
+    f.pop_back();
+    std::string r;
+    for (const std::string& x : f) r += x + ",";
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+inline int column(const std::string& name) {
+  const std::vector<std::string> h = split(off_policy_metrics_header(), ',');
+  for (std::size_t i = 0; i < h.size(); ++i)
+    if (h[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+inline std::vector<std::vector<std::string>> table(const std::string& path) {
+  std::vector<std::vector<std::string>> t;
+  for (const std::string& line : split(read_text_file(path), '\n')) t.push_back(split(line, ','));
+  return t;
+}
+
+inline TrainOptions options_for(const std::string& dir) {
+  TrainOptions o;
+  o.out_dir = dir;
+  return o;
+}
+
+}  // namespace cavg::rl::offtest

@@ -95,6 +95,56 @@ double full_loss(ActorCritic& policy, const FrameBatch& b, const LossSetup& ls, 
   return l.loss;
 }
 
+// The rest of `ls` for n units: old log-probs shifted from `log_prob` so that the ratios straddle
+// the clip range, seeded random advantages and returns, and the loss coefficients.
+void fill_loss_setup(const VectorXf& log_prob, int n, LossSetup& ls) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<float> u(-1, 1);
+  const float shifts[5] = {-0.5f, -0.1f, 0.05f, 0.12f, 0.4f};  // ratios 0.61 .. 1.49
+  ls.old_lp.resize(n);
+  ls.adv.resize(n);
+  ls.ret.resize(n);
+  for (int i = 0; i < n; ++i) {
+    ls.old_lp(i) = log_prob(i) - shifts[i % 5];
+    ls.adv(i) = u(rng);
+    ls.ret(i) = u(rng);
+  }
+  ls.s.clip = 0.2;
+  ls.s.vf_coef = 0.5;
+  ls.s.ent_coef = 0.05;
+}
+
+// The analytic gradient of the full loss against central differences at about 6 entries of every
+// parameter; more than 20 entries are checked and a third of them must be non-zero.
+void expect_gradient_matches_finite_differences(ActorCritic& policy, const FrameBatch& b,
+                                                const LossSetup& ls) {
+  full_loss(policy, b, ls, true);
+  nn::ParamStore& store = policy.params();
+  int checked = 0, nonzero = 0;
+  for (std::size_t p = 0; p < store.size(); ++p) {
+    nn::Param& prm = store.at(p);
+    const Eigen::Index total = prm.value.size();
+    const Eigen::Index step = std::max<Eigen::Index>(1, total / 6);
+    for (Eigen::Index e = 0; e < total; e += step) {
+      float& x = prm.value.data()[e];
+      const float x0 = x;
+      x = x0 + 1e-3f;
+      const double lp = full_loss(policy, b, ls, false);
+      x = x0 - 1e-3f;
+      const double lm = full_loss(policy, b, ls, false);
+      x = x0;
+      const double fd = (lp - lm) / 2e-3;
+      const double an = prm.grad.data()[e];
+      EXPECT_NEAR(an, fd, 2e-3 + 3e-2 * std::max(std::abs(an), std::abs(fd)))
+          << prm.name << "[" << e << "]";
+      ++checked;
+      if (std::abs(an) > 1e-4) ++nonzero;
+    }
+  }
+  EXPECT_GT(checked, 20);
+  EXPECT_GT(nonzero, checked / 3);  // the check is not vacuous
+}
+
 class PpoGradient : public ::testing::TestWithParam<MethodName> {};
 
 TEST_P(PpoGradient, FullLossMatchesFiniteDifferences) {
@@ -121,47 +171,9 @@ TEST_P(PpoGradient, FullLossMatchesFiniteDifferences) {
   }
   EvalOutput ev;
   policy.evaluate(b, ev);
-  const int n = static_cast<int>(ids.size()) * units;
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<float> u(-1, 1);
-  const float shifts[5] = {-0.5f, -0.1f, 0.05f, 0.12f, 0.4f};  // ratios 0.61 .. 1.49
-  ls.old_lp.resize(n);
-  ls.adv.resize(n);
-  ls.ret.resize(n);
-  for (int i = 0; i < n; ++i) {
-    ls.old_lp(i) = ev.log_prob(i) - shifts[i % 5];
-    ls.adv(i) = u(rng);
-    ls.ret(i) = u(rng);
-  }
-  ls.s.clip = 0.2;
-  ls.s.vf_coef = 0.5;
-  ls.s.ent_coef = 0.05;
+  fill_loss_setup(ev.log_prob, static_cast<int>(ids.size()) * units, ls);
 
-  full_loss(policy, b, ls, true);
-  nn::ParamStore& store = policy.params();
-  int checked = 0, nonzero = 0;
-  for (std::size_t p = 0; p < store.size(); ++p) {
-    nn::Param& prm = store.at(p);
-    const Eigen::Index total = prm.value.size();
-    const Eigen::Index step = std::max<Eigen::Index>(1, total / 6);
-    for (Eigen::Index e = 0; e < total; e += step) {
-      float& x = prm.value.data()[e];
-      const float x0 = x;
-      x = x0 + 1e-3f;
-      const double lp = full_loss(policy, b, ls, false);
-      x = x0 - 1e-3f;
-      const double lm = full_loss(policy, b, ls, false);
-      x = x0;
-      const double fd = (lp - lm) / 2e-3;
-      const double an = prm.grad.data()[e];
-      EXPECT_NEAR(an, fd, 2e-3 + 3e-2 * std::max(std::abs(an), std::abs(fd)))
-          << prm.name << "[" << e << "]";
-      ++checked;
-      if (std::abs(an) > 1e-4) ++nonzero;
-    }
-  }
-  EXPECT_GT(checked, 20);
-  EXPECT_GT(nonzero, checked / 3);  // the check is not vacuous
+  expect_gradient_matches_finite_differences(policy, b, ls);
 
   // Absent agents' rows (observations, neighbour data, actions) do not influence the loss; the
   // centralised policy ignores dead slots' actions (its input is central_obs).

@@ -112,8 +112,11 @@ TEST(Report, MeanAndSampleStd) {
   EXPECT_EQ(suite::mean_std({}).n, 0);
 }
 
-TEST(Report, MainTableHandComputedMeansAndStdsBesideThePaper) {
-  const std::string dir = tmpdir("main");
+namespace {
+
+// The runs of the main table: marl_cavg on the ring (3 seeds), idm, a failed seed, and mappo on
+// the merge (2 seeds).
+std::vector<FakeRun> main_table_runs() {
   std::vector<FakeRun> runs;
   // marl_cavg on the ring, 3 seeds.
   const double vel[] = {3.0, 3.5, 4.0}, acc[] = {0.2, 0.4, 0.6}, ret[] = {100, 200, 600};
@@ -149,6 +152,14 @@ TEST(Report, MainTableHandComputedMeansAndStdsBesideThePaper) {
     r.outflow = 1500 + 200 * i;
     runs.push_back(r);
   }
+  return runs;
+}
+
+}  // namespace
+
+TEST(Report, MainTableHandComputedMeansAndStdsBesideThePaper) {
+  const std::string dir = tmpdir("main");
+  const std::vector<FakeRun> runs = main_table_runs();
   fabricate(dir, runs);
 
   const suite::SweepData sw = suite::load_sweep(dir);

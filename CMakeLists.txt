@@ -175,6 +175,11 @@ if(CAVG_BUILD_TESTS)
       endif()
     endif()
   endforeach()
+  # The size limits of the sources: no file over 400 lines, no function over 80
+  # (tools/code_size.py, which measures functions with universal-ctags).
+  add_test(NAME code.size COMMAND ${PROJECT_SOURCE_DIR}/tools/code_size.py
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(code.size PROPERTIES LABELS code)
 endif()
 
 # The Python module `cavg` (pybind11) and its tests; the sumo-gui replay test; the main job's

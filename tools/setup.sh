@@ -15,6 +15,7 @@ packages=(
   pybind11-dev python3-dev python3-numpy  # the Python module `cavg` (build/python)
   xvfb xauth                      # `cavg replay` in sumo-gui headless (xvfb-run), the gui tests
   slurm-wlm munge procps          # `cavg sweep --slurm` (job arrays); tools/slurm_local.sh, the slurm test
+  universal-ctags                 # tools/code_size.py (the size limits of the sources; ctest code.size)
 )
 
 missing=()

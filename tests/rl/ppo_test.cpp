@@ -40,8 +40,9 @@ TEST(PpoLoss, ClippingOnHandMadeRatios) {
   s.clip = 0.2;
   s.vf_coef = 0.5;
   s.ent_coef = 0.01;
-  VectorXf dlp, dv, dent;
-  const PpoLoss l = ppo_loss(lp, old, adv, v, ret, ent, mask, s, dlp, dv, dent);
+  PpoLossGrads g;
+  const PpoLoss l = ppo_loss({lp, old, adv, v, ret, ent, mask}, s, g);
+  const VectorXf &dlp = g.d_log_prob, &dv = g.d_value, &dent = g.d_entropy;
   // surrogate terms: min(1.5*2, 1.2*2) = 2.4; min(-1.5, -1.2) = -1.5; min(0.5, 0.8) = 0.5;
   // min(-1.5, -2.4) = -2.4; min(0.55, 0.55) = 0.55 -> policy_loss = -(2.4-1.5+0.5-2.4+0.55)/5
   EXPECT_NEAR(l.policy_loss, -(2.4 - 1.5 + 0.5 - 2.4 + 0.55) / 5, 1e-6);
@@ -64,11 +65,12 @@ TEST(PpoLoss, ClippingOnHandMadeRatios) {
   EXPECT_NEAR(dent(0), -0.01 / 5, 1e-9);
   // The same gradients by finite differences of the loss in log_prob (no sample near a kink).
   for (int i = 0; i < 5; ++i) {
-    VectorXf p = lp, m = lp, a, b, c;
+    VectorXf p = lp, m = lp;
+    PpoLossGrads unused;
     p(i) += 1e-3f;
     m(i) -= 1e-3f;
-    const double fd = (ppo_loss(p, old, adv, v, ret, ent, mask, s, a, b, c).loss -
-                       ppo_loss(m, old, adv, v, ret, ent, mask, s, a, b, c).loss) /
+    const double fd = (ppo_loss({p, old, adv, v, ret, ent, mask}, s, unused).loss -
+                       ppo_loss({m, old, adv, v, ret, ent, mask}, s, unused).loss) /
                       2e-3;
     EXPECT_NEAR(fd, dlp(i), 2e-4) << i;
   }
@@ -83,14 +85,64 @@ struct LossSetup {
 double full_loss(ActorCritic& policy, const FrameBatch& b, const LossSetup& ls, bool backward) {
   EvalOutput ev;
   policy.evaluate(b, ev);
-  VectorXf dlp, dv, dent;
-  const PpoLoss l = ppo_loss(ev.log_prob, ls.old_lp, ls.adv, ev.value, ls.ret, ev.entropy, ls.mask,
-                             ls.s, dlp, dv, dent);
+  PpoLossGrads g;
+  const PpoLoss l =
+      ppo_loss({ev.log_prob, ls.old_lp, ls.adv, ev.value, ls.ret, ev.entropy, ls.mask}, ls.s, g);
   if (backward) {
     policy.params().zero_grad();
-    policy.backward(b, dlp, dv, dent);
+    policy.backward(b, g.d_log_prob, g.d_value, g.d_entropy);
   }
   return l.loss;
+}
+
+// The rest of `ls` for n units: old log-probs shifted from `log_prob` so that the ratios straddle
+// the clip range, seeded random advantages and returns, and the loss coefficients.
+void fill_loss_setup(const VectorXf& log_prob, int n, LossSetup& ls) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<float> u(-1, 1);
+  const float shifts[5] = {-0.5f, -0.1f, 0.05f, 0.12f, 0.4f};  // ratios 0.61 .. 1.49
+  ls.old_lp.resize(n);
+  ls.adv.resize(n);
+  ls.ret.resize(n);
+  for (int i = 0; i < n; ++i) {
+    ls.old_lp(i) = log_prob(i) - shifts[i % 5];
+    ls.adv(i) = u(rng);
+    ls.ret(i) = u(rng);
+  }
+  ls.s.clip = 0.2;
+  ls.s.vf_coef = 0.5;
+  ls.s.ent_coef = 0.05;
+}
+
+// The analytic gradient of the full loss against central differences at about 6 entries of every
+// parameter; more than 20 entries are checked and a third of them must be non-zero.
+void expect_gradient_matches_finite_differences(ActorCritic& policy, const FrameBatch& b,
+                                                const LossSetup& ls) {
+  full_loss(policy, b, ls, true);
+  nn::ParamStore& store = policy.params();
+  int checked = 0, nonzero = 0;
+  for (std::size_t p = 0; p < store.size(); ++p) {
+    nn::Param& prm = store.at(p);
+    const Eigen::Index total = prm.value.size();
+    const Eigen::Index step = std::max<Eigen::Index>(1, total / 6);
+    for (Eigen::Index e = 0; e < total; e += step) {
+      float& x = prm.value.data()[e];
+      const float x0 = x;
+      x = x0 + 1e-3f;
+      const double lp = full_loss(policy, b, ls, false);
+      x = x0 - 1e-3f;
+      const double lm = full_loss(policy, b, ls, false);
+      x = x0;
+      const double fd = (lp - lm) / 2e-3;
+      const double an = prm.grad.data()[e];
+      EXPECT_NEAR(an, fd, 2e-3 + 3e-2 * std::max(std::abs(an), std::abs(fd)))
+          << prm.name << "[" << e << "]";
+      ++checked;
+      if (std::abs(an) > 1e-4) ++nonzero;
+    }
+  }
+  EXPECT_GT(checked, 20);
+  EXPECT_GT(nonzero, checked / 3);  // the check is not vacuous
 }
 
 class PpoGradient : public ::testing::TestWithParam<MethodName> {};
@@ -119,47 +171,9 @@ TEST_P(PpoGradient, FullLossMatchesFiniteDifferences) {
   }
   EvalOutput ev;
   policy.evaluate(b, ev);
-  const int n = static_cast<int>(ids.size()) * units;
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<float> u(-1, 1);
-  const float shifts[5] = {-0.5f, -0.1f, 0.05f, 0.12f, 0.4f};  // ratios 0.61 .. 1.49
-  ls.old_lp.resize(n);
-  ls.adv.resize(n);
-  ls.ret.resize(n);
-  for (int i = 0; i < n; ++i) {
-    ls.old_lp(i) = ev.log_prob(i) - shifts[i % 5];
-    ls.adv(i) = u(rng);
-    ls.ret(i) = u(rng);
-  }
-  ls.s.clip = 0.2;
-  ls.s.vf_coef = 0.5;
-  ls.s.ent_coef = 0.05;
+  fill_loss_setup(ev.log_prob, static_cast<int>(ids.size()) * units, ls);
 
-  full_loss(policy, b, ls, true);
-  nn::ParamStore& store = policy.params();
-  int checked = 0, nonzero = 0;
-  for (std::size_t p = 0; p < store.size(); ++p) {
-    nn::Param& prm = store.at(p);
-    const Eigen::Index total = prm.value.size();
-    const Eigen::Index step = std::max<Eigen::Index>(1, total / 6);
-    for (Eigen::Index e = 0; e < total; e += step) {
-      float& x = prm.value.data()[e];
-      const float x0 = x;
-      x = x0 + 1e-3f;
-      const double lp = full_loss(policy, b, ls, false);
-      x = x0 - 1e-3f;
-      const double lm = full_loss(policy, b, ls, false);
-      x = x0;
-      const double fd = (lp - lm) / 2e-3;
-      const double an = prm.grad.data()[e];
-      EXPECT_NEAR(an, fd, 2e-3 + 3e-2 * std::max(std::abs(an), std::abs(fd)))
-          << prm.name << "[" << e << "]";
-      ++checked;
-      if (std::abs(an) > 1e-4) ++nonzero;
-    }
-  }
-  EXPECT_GT(checked, 20);
-  EXPECT_GT(nonzero, checked / 3);  // the check is not vacuous
+  expect_gradient_matches_finite_differences(policy, b, ls);
 
   // Absent agents' rows (observations, neighbour data, actions) do not influence the loss; the
   // centralised policy ignores dead slots' actions (its input is central_obs).

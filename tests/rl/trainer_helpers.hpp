@@ -14,25 +14,16 @@
 #include <gtest/gtest.h>
 
 #include "cavg/common/files.hpp"
+#include "../support/temp_dir.hpp"
 #include "cavg/rl/trainer.hpp"
 #include "small_config.hpp"
 
 namespace cavg::rl::test {
 
-namespace fs = std::filesystem;
-
-class TempDir {
+/// The temp directory of these tests (cavg_rl_<tag>_<pid>).
+class TempDir : public cavg_test::TempDir {
  public:
-  explicit TempDir(const std::string& tag) {
-    path_ = (fs::temp_directory_path() / ("cavg_rl_" + tag + "_" + std::to_string(::getpid())))
-                .string();
-    fs::remove_all(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string sub(const std::string& name) const { return path_join(path_, name); }
-
- private:
-  std::string path_;
+  explicit TempDir(const std::string& tag) : cavg_test::TempDir("rl", tag) {}
 };
 
 inline std::string slurp(const std::string& path) { return read_text_file(path); }

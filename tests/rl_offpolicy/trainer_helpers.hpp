@@ -10,25 +10,16 @@
 #include <vector>
 
 #include "cavg/common/files.hpp"
+#include "../support/temp_dir.hpp"
 #include "cavg/rl/ddpg.hpp"
 #include "cavg/rl/trainer.hpp"
 
 namespace cavg::rl::offtest {
 
-namespace fs = std::filesystem;
-
-class TempDir {
+/// The temp directory of these tests (cavg_offp_<tag>_<pid>).
+class TempDir : public cavg_test::TempDir {
  public:
-  explicit TempDir(const std::string& tag) {
-    path_ = (fs::temp_directory_path() / ("cavg_offp_" + tag + "_" + std::to_string(::getpid())))
-                .string();
-    fs::remove_all(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string sub(const std::string& name) const { return path_join(path_, name); }
-
- private:
-  std::string path_;
+  explicit TempDir(const std::string& tag) : cavg_test::TempDir("offp", tag) {}
 };
 
 inline std::vector<std::string> split(const std::string& s, char sep) {

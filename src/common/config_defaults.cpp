@@ -74,6 +74,10 @@ void apply_scenario_defaults(Config& c, const std::set<std::string>& given) {
       def("human.vtype.min_gap_m", c.human.vtype.min_gap_m, 2.5);
       def("human.vtype.speed_dev", c.human.vtype.speed_dev, 0.1);
       def("env.action_mode", c.env.action_mode, ActionMode::kIdmResidual);
+      // The residual's base accelerates up to the action bound, not the human IDM's 1 m/s^2:
+      // the merge's queue discharges at the rate its vehicles accelerate (README, "Human
+      // drivers, actions and the optimisation budget").
+      def("env.residual_a_max_mps2", c.env.residual_a_max_mps2, 1.5);
       break;
   }
   if (c.scenario.name != ScenarioName::kMerge && !given.count("traffic.max_agents")) {

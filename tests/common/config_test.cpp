@@ -71,6 +71,8 @@ TEST(Config, CalibratedHumansAndActionModePerScenario) {
   EXPECT_DOUBLE_EQ(merge.human.vtype.min_gap_m, 2.5);
   EXPECT_DOUBLE_EQ(merge.human.vtype.speed_dev, 0.1);
   EXPECT_EQ(merge.env.action_mode, ActionMode::kIdmResidual);
+  EXPECT_DOUBLE_EQ(merge.env.residual_a_max_mps2, 1.5);
+  EXPECT_DOUBLE_EQ(eight.env.residual_a_max_mps2, 0.0);  // the human's a
   const Config given = parse_config(
       "scenario: {name: merge}\nhuman: {controller: idm, vtype: {accel_mps2: 1.0}}\n"
       "env: {action_mode: accel}\n",

@@ -224,18 +224,26 @@ const Mat& MlpTrunk::forward(const Eigen::Ref<const Mat>& x) {
   return act_out_.back();
 }
 
-const Mat& MlpTrunk::backward(const Eigen::Ref<const Mat>& d_out, bool need_dx, bool param_grads) {
+Eigen::Index MlpTrunk::dx_col_multiple() {
+  return Eigen::internal::gebp_traits<float, float>::nr;
+}
+
+template <typename Top>
+const Mat& MlpTrunk::backward_panels(const Top& top, bool need_dx, bool param_grads,
+                                     Eigen::Index dx_first_col) {
   const Eigen::Index n = x_.rows(), h = settings_.hidden;
-  eigen_assert(d_out.rows() == n && d_out.cols() == h);
-  dx_.resize(need_dx ? n : 0, settings_.in_dim);
+  const Eigen::Index dx_cols = settings_.in_dim - dx_first_col;
+  if (dx_first_col < 0 || dx_cols < 0 || dx_first_col % dx_col_multiple() != 0) {
+    throw std::invalid_argument("MlpTrunk::backward: bad dx_first_col");
+  }
+  dx_.resize(need_dx ? n : 0, dx_cols);
   d_a_.resize(kMlpPanelRows, h);
   d_b_.resize(kMlpPanelRows, h);
   for (Eigen::Index r0 = 0; r0 < n; r0 += kMlpPanelRows) {
     const Eigen::Index m = std::min(kMlpPanelRows, n - r0);
     Mat* d = &d_a_;
     Mat* next = &d_b_;
-    activation_backward(settings_.activation, act_out_.back().middleRows(r0, m),
-                        d_out.middleRows(r0, m), d->topRows(m));
+    top(r0, m, d->topRows(m));
     for (std::size_t l = lin_.size(); l-- > 0;) {
       Param& w = lin_[l].weight();
       const auto dm = d->topRows(m);
@@ -245,7 +253,9 @@ const Mat& MlpTrunk::backward(const Eigen::Ref<const Mat>& d_out, bool need_dx, 
         lin_[l].bias().grad += dm.colwise().sum();
       }
       if (l == 0) {
-        if (need_dx) dx_.middleRows(r0, m).noalias() = dm * w.value.transpose();
+        if (need_dx) {
+          dx_.middleRows(r0, m).noalias() = dm * w.value.bottomRows(dx_cols).transpose();
+        }
         break;
       }
       auto dprev = next->topRows(m);
@@ -255,6 +265,35 @@ const Mat& MlpTrunk::backward(const Eigen::Ref<const Mat>& d_out, bool need_dx, 
     }
   }
   return dx_;
+}
+
+const Mat& MlpTrunk::backward(const Eigen::Ref<const Mat>& d_out, bool need_dx, bool param_grads,
+                              Eigen::Index dx_first_col) {
+  eigen_assert(d_out.rows() == x_.rows() && d_out.cols() == settings_.hidden);
+  const Mat& y = act_out_.back();
+  auto top = [&](Eigen::Index r0, Eigen::Index m, Eigen::Ref<Mat> d) {
+    activation_backward(settings_.activation, y.middleRows(r0, m), d_out.middleRows(r0, m), d);
+  };
+  return backward_panels(top, need_dx, param_grads, dx_first_col);
+}
+
+const Mat& MlpTrunk::backward_rank1(const Eigen::Ref<const Mat>& g, const Eigen::Ref<const Mat>& w,
+                                    bool need_dx, bool param_grads, Eigen::Index dx_first_col) {
+  eigen_assert(g.rows() == x_.rows() && g.cols() == 1);
+  eigen_assert(w.rows() == settings_.hidden && w.cols() == 1);
+  const Mat& y = act_out_.back();
+  auto top = [&](Eigen::Index r0, Eigen::Index m, Eigen::Ref<Mat> d) {
+    // Eigen's depth-1 product adds each g_r w_j onto +0, so a zero product is stored as +0.
+    for (Eigen::Index j = 0; j < d.cols(); ++j) {
+      const float wj = w(j, 0);
+      for (Eigen::Index i = 0; i < m; ++i) {
+        const float p = g(r0 + i, 0) * wj;
+        d(i, j) = p == 0.0f ? 0.0f : p;
+      }
+    }
+    activation_backward(settings_.activation, y.middleRows(r0, m), d, d);
+  };
+  return backward_panels(top, need_dx, param_grads, dx_first_col);
 }
 
 void MlpTrunk::bind_params(ParamStore& store) {

@@ -39,12 +39,10 @@ void out_forward(const Mat& x, const nn::Param& w, const nn::Param& b, Mat& y) {
   }
 }
 
-// Backward of out_forward at input x: adds dW, db and returns dx = dy W^T in `dx`.
-void out_backward(const Mat& x, const Mat& dy, nn::Param& w, nn::Param& b, Mat& dx) {
+// Backward of out_forward at input x: adds dW and db (dx = dy W^T is left to the caller).
+void out_param_grads(const Mat& x, const Mat& dy, nn::Param& w, nn::Param& b) {
   w.grad.noalias() += x.transpose() * dy;
   b.grad += dy.colwise().sum();
-  dx.resize(dy.rows(), w.value.rows());
-  dx.noalias() = dy * w.value.transpose();
 }
 
 }  // namespace
@@ -107,7 +105,13 @@ void OffPolicyActor::backward(const Eigen::Ref<const Mat>& du) {
       }
     }
   }
-  out_backward(*h_, dpre_, out_.weight(), out_.bias(), dh_);
+  out_param_grads(*h_, dpre_, out_.weight(), out_.bias());
+  if (dpre_.cols() == 1) {  // MADDPG: dh = dpre w^T is formed panel by panel in the trunk
+    trunk_.backward_rank1(dpre_, out_.weight().value, false);
+    return;
+  }
+  dh_.resize(dpre_.rows(), out_.weight().value.rows());
+  dh_.noalias() = dpre_ * out_.weight().value.transpose();
   trunk_.backward(dh_, false);
 }
 
@@ -138,9 +142,12 @@ const Mat& CentralCritic::forward(const Eigen::Ref<const Mat>& obs,
 const Mat& CentralCritic::backward(const Eigen::Ref<const Mat>& dq, bool need_du,
                                    bool param_grads) {
   const int a = agents_;
-  if (!param_grads) dh_.noalias() = dq * out_.weight().value.transpose();
-  const Mat& dh = param_grads ? out_.backward(dq, true) : dh_;
-  const Mat& dx = trunk_.backward(dh, need_du, param_grads);
+  if (param_grads) out_.backward(dq, /*need_dx=*/false);  // dW, db of the output layer
+  // dL/du needs the input gradient of the action columns only: from the kernel-width multiple
+  // at or below the first of them (the same entries as the full input gradient's).
+  const Eigen::Index mult = nn::MlpTrunk::dx_col_multiple();
+  const Eigen::Index first = need_du ? (a * obs_dim_ + a) / mult * mult : 0;
+  const Mat& dx = trunk_.backward_rank1(dq, out_.weight().value, need_du, param_grads, first);
   if (!need_du) {
     du_.resize(0, 0);
     return du_;

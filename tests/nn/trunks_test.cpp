@@ -168,5 +168,43 @@ TEST(MlpTrunk, PanelPipelineMatchesLayerByLayerReference) {
   EXPECT_DOUBLE_EQ(mlp.gemm_flops_per_sample(true), 2.0 * 3 * 4 * 3 + 2.0 * 4 * 4 * 3 * 2);
 }
 
+// The rank-1 output gradient and the partial input gradient give exactly the bits of the full
+// backward (several 128-row panels; the input width is not a multiple of the kernel width).
+TEST(MlpTrunk, Rank1AndPartialInputGradientAreBitIdentical) {
+  std::mt19937_64 rng(5);
+  ParamStore store;
+  MlpTrunkSettings s;
+  s.in_dim = 37;
+  s.hidden = 64;
+  MlpTrunk mlp(store, "m", s, rng);
+  const Mat x = random_mat(300, 37, 1.0f, rng);
+  const Mat g = random_mat(300, 1, 1.0f, rng);
+  const Mat w = random_mat(64, 1, 1.0f, rng);
+  const Mat d_out = g * w.transpose();
+  auto grads = [&] {
+    std::vector<Mat> v;
+    for (std::size_t p = 0; p < store.size(); ++p) v.push_back(store.at(p).grad);
+    return v;
+  };
+  store.zero_grad();
+  mlp.forward(x);
+  const Mat dx = mlp.backward(d_out, /*need_dx=*/true);
+  const std::vector<Mat> ref = grads();
+  const Eigen::Index first = 2 * MlpTrunk::dx_col_multiple();
+  for (bool rank1 : {false, true}) {
+    store.zero_grad();
+    mlp.forward(x);
+    const Mat part = rank1 ? mlp.backward_rank1(g, w, true, true, first)
+                           : mlp.backward(d_out, true, true, first);
+    ASSERT_EQ(part.cols(), 37 - first);
+    EXPECT_TRUE((part.array() == dx.rightCols(37 - first).array()).all()) << rank1;
+    const std::vector<Mat> got = grads();
+    for (std::size_t p = 0; p < got.size(); ++p) {
+      EXPECT_TRUE((got[p].array() == ref[p].array()).all()) << store.at(p).name << rank1;
+    }
+  }
+  EXPECT_THROW(mlp.backward(d_out, true, true, 1), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace cavg::nn

@@ -86,8 +86,20 @@ class MlpTrunk {
   const Mat& forward(const Eigen::Ref<const Mat>& x);
   /// d_out (N x hidden) -> adds parameter gradients (unless param_grads is false: then only the
   /// input gradient is computed); returns dx (N x in_dim) when need_dx, else an empty matrix.
+  /// dx_first_col > 0: dx holds only the input columns [dx_first_col, in_dim) (N x (in_dim -
+  /// dx_first_col)); a multiple of Eigen's kernel width (dx_col_multiple()) keeps every entry
+  /// bit-identical to the same column of the full dx.
   const Mat& backward(const Eigen::Ref<const Mat>& d_out, bool need_dx = false,
-                      bool param_grads = true);
+                      bool param_grads = true, Eigen::Index dx_first_col = 0);
+  /// backward(g * w^T, ...) of the trunk under a one-output linear layer (g: N x 1 that layer's
+  /// output gradient, w: hidden x 1 its weight), with d_out formed panel by panel instead of as an
+  /// N x hidden matrix; bit-identical to the product Eigen evaluates for g * w^T.
+  const Mat& backward_rank1(const Eigen::Ref<const Mat>& g, const Eigen::Ref<const Mat>& w,
+                            bool need_dx = false, bool param_grads = true,
+                            Eigen::Index dx_first_col = 0);
+  /// The column multiple of backward()'s dx_first_col (the register-block width of Eigen's
+  /// float GEMM kernel: a column keeps its place within its block).
+  static Eigen::Index dx_col_multiple();
   int out_dim() const { return settings_.hidden; }
   std::string architecture() const;
   /// GEMM FLOPs of one forward+backward per sample (2 k n per product: forward, dW, and dX for
@@ -97,6 +109,12 @@ class MlpTrunk {
   void bind_params(ParamStore& store);
 
  private:
+  // backward() and backward_rank1(): top(r0, m, d) writes the gradient of the last layer's
+  // pre-activation for rows [r0, r0 + m) into d (m x hidden).
+  template <typename Top>
+  const Mat& backward_panels(const Top& top, bool need_dx, bool param_grads,
+                             Eigen::Index dx_first_col);
+
   MlpTrunkSettings settings_;
   std::vector<Linear> lin_;  // parameter holders; the trunk runs the products itself
   Mat x_;                    // (N x in_dim) copy of the last input

@@ -106,7 +106,7 @@ class CentralCritic {
   int agents_, obs_dim_;
   nn::MlpTrunk trunk_;
   nn::Linear out_;
-  nn::Mat in_, alive_, du_, dh_;
+  nn::Mat in_, alive_, du_;
 };
 
 /// Statistics of gradient steps (means over the steps they cover).

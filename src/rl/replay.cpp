@@ -96,18 +96,33 @@ void ReplayBuffer::gather(const std::vector<int>& indices, ReplayBatch& out) con
   out.next_obs.resize(n, ad);
   out.next_alive.resize(n, a);
   out.terminal.resize(n, 1);
-  for (int b = 0; b < n; ++b) {
-    const int idx = indices[b];
-    if (idx < 0 || idx >= size_)
-      throw std::out_of_range("ReplayBuffer::gather: index out of range");
-    const float* p = record(idx);
-    for (int c = 0; c < ad; ++c) out.obs(b, c) = *p++;
-    for (int c = 0; c < a; ++c) out.alive(b, c) = *p++;
-    for (int c = 0; c < a; ++c) out.actions(b, c) = *p++;
-    out.reward(b, 0) = *p++;
-    for (int c = 0; c < ad; ++c) out.next_obs(b, c) = *p++;
-    for (int c = 0; c < a; ++c) out.next_alive(b, c) = *p++;
-    out.terminal(b, 0) = *p++;
+  // Blocks of kBlock records: each column of the batch then gets kBlock consecutive entries at
+  // a time instead of one entry per record (the batch matrices are column-major).
+  constexpr int kBlock = 8;
+  const float* rec[kBlock];
+  for (int b0 = 0; b0 < n; b0 += kBlock) {
+    const int m = std::min(kBlock, n - b0);
+    for (int q = 0; q < m; ++q) {
+      const int idx = indices[b0 + q];
+      if (idx < 0 || idx >= size_)
+        throw std::out_of_range("ReplayBuffer::gather: index out of range");
+      rec[q] = record(idx);
+    }
+    int off = 0;  // offset of the next field in a record
+    auto take = [&](nn::Mat& dst, int cols) {
+      for (int c = 0; c < cols; ++c) {
+        float* col = &dst(b0, c);
+        for (int q = 0; q < m; ++q) col[q] = rec[q][off + c];
+      }
+      off += cols;
+    };
+    take(out.obs, ad);
+    take(out.alive, a);
+    take(out.actions, a);
+    take(out.reward, 1);
+    take(out.next_obs, ad);
+    take(out.next_alive, a);
+    take(out.terminal, 1);
   }
 }
 

@@ -199,6 +199,21 @@ namespace {
 constexpr Eigen::Index kMlpPanelRows = 128;
 }  // namespace
 
+namespace {
+// One layer of the MLP pipeline on one panel: out = act(in w + b) (bias written first).
+template <typename In, typename Out>
+void mlp_layer_panel(const In& in, const Mat& w, const Mat& b, Activation act, Out out) {
+  if (out.cols() == 1) {  // a matrix-vector product: bias added after (as Linear)
+    out.noalias() = in * w;
+    out.array() += b(0, 0);
+  } else {
+    out.rowwise() = b.row(0);
+    out.noalias() += in * w;
+  }
+  apply_activation(act, out, out);
+}
+}  // namespace
+
 const Mat& MlpTrunk::forward(const Eigen::Ref<const Mat>& x) {
   eigen_assert(x.cols() == settings_.in_dim);
   const Eigen::Index n = x.rows();
@@ -210,18 +225,40 @@ const Mat& MlpTrunk::forward(const Eigen::Ref<const Mat>& x) {
       const Mat& w = lin_[l].weight().value;
       const Mat& b = lin_[l].bias().value;
       auto out = act_out_[l].middleRows(r0, m);
-      const auto in = l == 0 ? x_.middleRows(r0, m) : act_out_[l - 1].middleRows(r0, m);
-      if (out.cols() == 1) {  // a matrix-vector product: bias added after (as Linear)
-        out.noalias() = in * w;
-        out.array() += b(0, 0);
+      if (l == 0) {
+        mlp_layer_panel(x_.middleRows(r0, m), w, b, settings_.activation, out);
       } else {
-        out.rowwise() = b.row(0);
-        out.noalias() += in * w;
+        mlp_layer_panel(act_out_[l - 1].middleRows(r0, m), w, b, settings_.activation, out);
       }
-      apply_activation(settings_.activation, out, out);
     }
   }
   return act_out_.back();
+}
+
+void MlpTrunk::infer_linear1(const Eigen::Ref<const Mat>& x, const Mat& w, const Mat& b, Mat& y) {
+  eigen_assert(x.cols() == settings_.in_dim && w.rows() == settings_.hidden && w.cols() == 1);
+  const Eigen::Index n = x.rows();
+  y.resize(n, 1);
+  p_a_.resize(kMlpPanelRows, settings_.hidden);
+  p_b_.resize(kMlpPanelRows, settings_.hidden);
+  for (Eigen::Index r0 = 0; r0 < n; r0 += kMlpPanelRows) {
+    const Eigen::Index m = std::min(kMlpPanelRows, n - r0);
+    Mat* cur = &p_a_;
+    Mat* prev = &p_b_;
+    for (std::size_t l = 0; l < lin_.size(); ++l) {
+      const Mat& wl = lin_[l].weight().value;
+      const Mat& bl = lin_[l].bias().value;
+      if (l == 0) {
+        mlp_layer_panel(x.middleRows(r0, m), wl, bl, settings_.activation, cur->topRows(m));
+      } else {
+        mlp_layer_panel(prev->topRows(m), wl, bl, settings_.activation, cur->topRows(m));
+      }
+      std::swap(cur, prev);
+    }
+    // The matrix-vector product's rows do not depend on the other rows (as over the whole batch).
+    y.middleRows(r0, m).noalias() = prev->topRows(m) * w;
+  }
+  y.array() += b(0, 0);
 }
 
 Eigen::Index MlpTrunk::dx_col_multiple() {

@@ -100,7 +100,7 @@ void OffPolicyLearner::act(const env::EnvOutput& out, Eigen::VectorXf& u) {
 
 double OffPolicyLearner::critic_loss_grad(const ReplayBatch& batch, OffPolicyStats* stats) {
   const int b = batch.rows();
-  const Mat& u_next = actor_targ_->forward(batch.next_obs, batch.next_alive);
+  const Mat& u_next = actor_targ_->infer(batch.next_obs, batch.next_alive);
   const Mat& q_next = critic_targ_->forward(batch.next_obs, batch.next_alive, u_next);
   const float gamma = static_cast<float>(settings_.gamma);
   target_ = batch.reward.array() + gamma * (1.0f - batch.terminal.array()) * q_next.array();

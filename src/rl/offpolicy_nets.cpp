@@ -72,19 +72,42 @@ const Mat& OffPolicyActor::forward(const Eigen::Ref<const Mat>& obs,
     t_ = pre_.array().tanh();  // (B x A)
     u_ = t_.cwiseProduct(alive_);
   } else {
-    in_.resize(b * a, d);
-    for (int r = 0; r < b; ++r) {
-      for (int i = 0; i < a; ++i) in_.row(r * a + i) = obs.block(r, i * d, 1, d);
-    }
+    shared_input(obs);
     h_ = &trunk_.forward(in_);
     out_forward(*h_, out_.weight(), out_.bias(), pre_);
-    t_ = pre_.array().tanh();  // (B*A x 1)
-    u_.resize(b, a);
-    for (int r = 0; r < b; ++r) {
-      for (int i = 0; i < a; ++i) u_(r, i) = t_(r * a + i, 0) * alive_(r, i);
-    }
+    shared_output();
   }
   return u_;
+}
+
+const Mat& OffPolicyActor::infer(const Eigen::Ref<const Mat>& obs,
+                                 const Eigen::Ref<const Mat>& alive) {
+  if (kind_ == OffPolicyKind::kDdpg) return forward(obs, alive);
+  alive_ = alive;
+  shared_input(obs);
+  h_ = nullptr;
+  trunk_.infer_linear1(in_, out_.weight().value, out_.bias().value, pre_);
+  shared_output();
+  return u_;
+}
+
+// MADDPG: one row per (frame, slot) of obs (B x A*D) into in_ (B*A x D).
+void OffPolicyActor::shared_input(const Eigen::Ref<const Mat>& obs) {
+  const int b = static_cast<int>(obs.rows()), a = agents_, d = obs_dim_;
+  in_.resize(b * a, d);
+  for (int r = 0; r < b; ++r) {
+    for (int i = 0; i < a; ++i) in_.row(r * a + i) = obs.block(r, i * d, 1, d);
+  }
+}
+
+// MADDPG: u (B x A) = tanh(pre_) on alive slots, from pre_ (B*A x 1).
+void OffPolicyActor::shared_output() {
+  const int b = static_cast<int>(alive_.rows()), a = agents_;
+  t_ = pre_.array().tanh();  // (B*A x 1)
+  u_.resize(b, a);
+  for (int r = 0; r < b; ++r) {
+    for (int i = 0; i < a; ++i) u_(r, i) = t_(r * a + i, 0) * alive_(r, i);
+  }
 }
 
 void OffPolicyActor::bind_params(nn::ParamStore& store) {

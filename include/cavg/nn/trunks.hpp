@@ -84,6 +84,10 @@ class MlpTrunk {
   MlpTrunk(ParamStore& store, const std::string& prefix, const MlpTrunkSettings& settings,
            std::mt19937_64& rng);
   const Mat& forward(const Eigen::Ref<const Mat>& x);
+  /// y = forward(x) w + b for a one-output linear layer (w: hidden x 1, b: 1 x 1) without
+  /// keeping the activations (panel scratch only; no backward may follow). Bit-identical to
+  /// forward() followed by y = h w, y += b.
+  void infer_linear1(const Eigen::Ref<const Mat>& x, const Mat& w, const Mat& b, Mat& y);
   /// d_out (N x hidden) -> adds parameter gradients (unless param_grads is false: then only the
   /// input gradient is computed); returns dx (N x in_dim) when need_dx, else an empty matrix.
   /// dx_first_col > 0: dx holds only the input columns [dx_first_col, in_dim) (N x (in_dim -
@@ -120,6 +124,7 @@ class MlpTrunk {
   Mat x_;                    // (N x in_dim) copy of the last input
   std::vector<Mat> act_out_;
   Mat d_a_, d_b_, dx_;       // per-panel gradient scratch (kPanelRows x hidden), dx (N x in_dim)
+  Mat p_a_, p_b_;            // infer_linear1()'s per-panel activations
 };
 
 }  // namespace cavg::nn

@@ -74,12 +74,18 @@ class OffPolicyActor {
                  std::mt19937_64& rng);
   /// obs (B x A*D) slot-major, alive (B x A) -> u (B x A) in (-1, 1), exactly 0 on dead slots.
   const nn::Mat& forward(const Eigen::Ref<const nn::Mat>& obs, const Eigen::Ref<const nn::Mat>& alive);
+  /// forward() without keeping what backward() needs (MADDPG: the trunk's activations stay in
+  /// panel scratch); bit-identical output. No backward() may follow.
+  const nn::Mat& infer(const Eigen::Ref<const nn::Mat>& obs, const Eigen::Ref<const nn::Mat>& alive);
   /// du = dL/du (B x A) at the last forward; adds parameter gradients (dead slots contribute 0).
   void backward(const Eigen::Ref<const nn::Mat>& du);
   /// Re-points the actor at the same-named parameters of `store` (nn::Linear::bind_params).
   void bind_params(nn::ParamStore& store);
 
  private:
+  void shared_input(const Eigen::Ref<const nn::Mat>& obs);
+  void shared_output();
+
   OffPolicyKind kind_;
   int agents_, obs_dim_;
   nn::MlpTrunk trunk_;

@@ -199,6 +199,21 @@ namespace {
 constexpr Eigen::Index kMlpPanelRows = 128;
 }  // namespace
 
+namespace {
+// One layer of the MLP pipeline on one panel: out = act(in w + b) (bias written first).
+template <typename In, typename Out>
+void mlp_layer_panel(const In& in, const Mat& w, const Mat& b, Activation act, Out out) {
+  if (out.cols() == 1) {  // a matrix-vector product: bias added after (as Linear)
+    out.noalias() = in * w;
+    out.array() += b(0, 0);
+  } else {
+    out.rowwise() = b.row(0);
+    out.noalias() += in * w;
+  }
+  apply_activation(act, out, out);
+}
+}  // namespace
+
 const Mat& MlpTrunk::forward(const Eigen::Ref<const Mat>& x) {
   eigen_assert(x.cols() == settings_.in_dim);
   const Eigen::Index n = x.rows();
@@ -210,32 +225,62 @@ const Mat& MlpTrunk::forward(const Eigen::Ref<const Mat>& x) {
       const Mat& w = lin_[l].weight().value;
       const Mat& b = lin_[l].bias().value;
       auto out = act_out_[l].middleRows(r0, m);
-      const auto in = l == 0 ? x_.middleRows(r0, m) : act_out_[l - 1].middleRows(r0, m);
-      if (out.cols() == 1) {  // a matrix-vector product: bias added after (as Linear)
-        out.noalias() = in * w;
-        out.array() += b(0, 0);
+      if (l == 0) {
+        mlp_layer_panel(x_.middleRows(r0, m), w, b, settings_.activation, out);
       } else {
-        out.rowwise() = b.row(0);
-        out.noalias() += in * w;
+        mlp_layer_panel(act_out_[l - 1].middleRows(r0, m), w, b, settings_.activation, out);
       }
-      apply_activation(settings_.activation, out, out);
     }
   }
   return act_out_.back();
 }
 
-const Mat& MlpTrunk::backward(const Eigen::Ref<const Mat>& d_out, bool need_dx, bool param_grads) {
+void MlpTrunk::infer_linear1(const Eigen::Ref<const Mat>& x, const Mat& w, const Mat& b, Mat& y) {
+  eigen_assert(x.cols() == settings_.in_dim && w.rows() == settings_.hidden && w.cols() == 1);
+  const Eigen::Index n = x.rows();
+  y.resize(n, 1);
+  p_a_.resize(kMlpPanelRows, settings_.hidden);
+  p_b_.resize(kMlpPanelRows, settings_.hidden);
+  for (Eigen::Index r0 = 0; r0 < n; r0 += kMlpPanelRows) {
+    const Eigen::Index m = std::min(kMlpPanelRows, n - r0);
+    Mat* cur = &p_a_;
+    Mat* prev = &p_b_;
+    for (std::size_t l = 0; l < lin_.size(); ++l) {
+      const Mat& wl = lin_[l].weight().value;
+      const Mat& bl = lin_[l].bias().value;
+      if (l == 0) {
+        mlp_layer_panel(x.middleRows(r0, m), wl, bl, settings_.activation, cur->topRows(m));
+      } else {
+        mlp_layer_panel(prev->topRows(m), wl, bl, settings_.activation, cur->topRows(m));
+      }
+      std::swap(cur, prev);
+    }
+    // The matrix-vector product's rows do not depend on the other rows (as over the whole batch).
+    y.middleRows(r0, m).noalias() = prev->topRows(m) * w;
+  }
+  y.array() += b(0, 0);
+}
+
+Eigen::Index MlpTrunk::dx_col_multiple() {
+  return Eigen::internal::gebp_traits<float, float>::nr;
+}
+
+template <typename Top>
+const Mat& MlpTrunk::backward_panels(const Top& top, bool need_dx, bool param_grads,
+                                     Eigen::Index dx_first_col) {
   const Eigen::Index n = x_.rows(), h = settings_.hidden;
-  eigen_assert(d_out.rows() == n && d_out.cols() == h);
-  dx_.resize(need_dx ? n : 0, settings_.in_dim);
+  const Eigen::Index dx_cols = settings_.in_dim - dx_first_col;
+  if (dx_first_col < 0 || dx_cols < 0 || dx_first_col % dx_col_multiple() != 0) {
+    throw std::invalid_argument("MlpTrunk::backward: bad dx_first_col");
+  }
+  dx_.resize(need_dx ? n : 0, dx_cols);
   d_a_.resize(kMlpPanelRows, h);
   d_b_.resize(kMlpPanelRows, h);
   for (Eigen::Index r0 = 0; r0 < n; r0 += kMlpPanelRows) {
     const Eigen::Index m = std::min(kMlpPanelRows, n - r0);
     Mat* d = &d_a_;
     Mat* next = &d_b_;
-    activation_backward(settings_.activation, act_out_.back().middleRows(r0, m),
-                        d_out.middleRows(r0, m), d->topRows(m));
+    top(r0, m, d->topRows(m));
     for (std::size_t l = lin_.size(); l-- > 0;) {
       Param& w = lin_[l].weight();
       const auto dm = d->topRows(m);
@@ -245,7 +290,9 @@ const Mat& MlpTrunk::backward(const Eigen::Ref<const Mat>& d_out, bool need_dx, 
         lin_[l].bias().grad += dm.colwise().sum();
       }
       if (l == 0) {
-        if (need_dx) dx_.middleRows(r0, m).noalias() = dm * w.value.transpose();
+        if (need_dx) {
+          dx_.middleRows(r0, m).noalias() = dm * w.value.bottomRows(dx_cols).transpose();
+        }
         break;
       }
       auto dprev = next->topRows(m);
@@ -255,6 +302,35 @@ const Mat& MlpTrunk::backward(const Eigen::Ref<const Mat>& d_out, bool need_dx, 
     }
   }
   return dx_;
+}
+
+const Mat& MlpTrunk::backward(const Eigen::Ref<const Mat>& d_out, bool need_dx, bool param_grads,
+                              Eigen::Index dx_first_col) {
+  eigen_assert(d_out.rows() == x_.rows() && d_out.cols() == settings_.hidden);
+  const Mat& y = act_out_.back();
+  auto top = [&](Eigen::Index r0, Eigen::Index m, Eigen::Ref<Mat> d) {
+    activation_backward(settings_.activation, y.middleRows(r0, m), d_out.middleRows(r0, m), d);
+  };
+  return backward_panels(top, need_dx, param_grads, dx_first_col);
+}
+
+const Mat& MlpTrunk::backward_rank1(const Eigen::Ref<const Mat>& g, const Eigen::Ref<const Mat>& w,
+                                    bool need_dx, bool param_grads, Eigen::Index dx_first_col) {
+  eigen_assert(g.rows() == x_.rows() && g.cols() == 1);
+  eigen_assert(w.rows() == settings_.hidden && w.cols() == 1);
+  const Mat& y = act_out_.back();
+  auto top = [&](Eigen::Index r0, Eigen::Index m, Eigen::Ref<Mat> d) {
+    // Eigen's depth-1 product adds each g_r w_j onto +0, so a zero product is stored as +0.
+    for (Eigen::Index j = 0; j < d.cols(); ++j) {
+      const float wj = w(j, 0);
+      for (Eigen::Index i = 0; i < m; ++i) {
+        const float p = g(r0 + i, 0) * wj;
+        d(i, j) = p == 0.0f ? 0.0f : p;
+      }
+    }
+    activation_backward(settings_.activation, y.middleRows(r0, m), d, d);
+  };
+  return backward_panels(top, need_dx, param_grads, dx_first_col);
 }
 
 void MlpTrunk::bind_params(ParamStore& store) {

@@ -13,6 +13,7 @@
 #include "../support/temp_dir.hpp"
 #include "cavg/rl/ddpg.hpp"
 #include "cavg/rl/trainer.hpp"
+#include "small_config.hpp"
 
 namespace cavg::rl::offtest {
 
@@ -64,3 +65,16 @@ inline TrainOptions options_for(const std::string& dir) {
 }
 
 }  // namespace cavg::rl::offtest
+
+namespace cavg::rl {
+// The helpers the off-policy trainer tests use by their short names.
+using offtest::column;
+using offtest::deterministic_rows;
+using offtest::FakeEnv;
+using offtest::FakeEnvSettings;
+using offtest::offpolicy_settings;
+using offtest::options_for;
+using offtest::small_config;
+using offtest::table;
+using offtest::TempDir;
+}  // namespace cavg::rl

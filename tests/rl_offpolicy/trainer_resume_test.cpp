@@ -14,16 +14,6 @@
 namespace cavg::rl {
 namespace {
 
-using offtest::column;
-using offtest::deterministic_rows;
-using offtest::FakeEnv;
-using offtest::FakeEnvSettings;
-using offtest::offpolicy_settings;
-using offtest::options_for;
-using offtest::small_config;
-using offtest::table;
-using offtest::TempDir;
-
 /// Blob of a checkpoint with the wall_s line removed (the only non-deterministic entry).
 std::string deterministic_blob(const std::string& run_dir, OffPolicyLearner& into) {
   std::string blob = into.load(checkpoint_path(run_dir));

@@ -19,16 +19,6 @@
 namespace cavg::rl {
 namespace {
 
-using offtest::column;
-using offtest::deterministic_rows;
-using offtest::FakeEnv;
-using offtest::FakeEnvSettings;
-using offtest::offpolicy_settings;
-using offtest::options_for;
-using offtest::small_config;
-using offtest::table;
-using offtest::TempDir;
-
 TEST(OffPolicyTrainer, HeaderStartsWithTheInterfaceColumns) {
   const std::string h = off_policy_metrics_header();
   EXPECT_EQ(h.rfind("update,episodes,env_steps,wall_s,return_mean,velocity_mean_mps,"

@@ -129,7 +129,7 @@ void OffPolicyActor::backward(const Eigen::Ref<const Mat>& du) {
     }
   }
   out_param_grads(*h_, dpre_, out_.weight(), out_.bias());
-  if (dpre_.cols() == 1) {  // MADDPG: dh = dpre w^T is formed panel by panel in the trunk
+  if (kind_ == OffPolicyKind::kMaddpg) {  // dh = dpre w^T is formed panel by panel in the trunk
     trunk_.backward_rank1(dpre_, out_.weight().value, false);
     return;
   }

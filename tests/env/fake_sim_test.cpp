@@ -42,6 +42,12 @@ class FakeSimEnv : public ::testing::Test {
     for (int k = 0; k < 4; ++k) x_[k] = layout_.edge_offset_m.at(spec_.route_edges[k]);
   }
   void TearDown() override { fs::remove_all(dir_); }
+  /// The gap (m) ahead of vehicle k (cav_0, human_0, cav_1, human_1) at insertion: to the next
+  /// vehicle's back, 5 m long, around the ring.
+  double gap_ahead(int k) const {
+    const double ahead = k == 3 ? x_[0] + L_ : x_[k + 1];
+    return ahead - x_[k] - 5.0;
+  }
 
   Config cfg_;
   std::string dir_;
@@ -149,8 +155,7 @@ TEST_F(FakeSimEnv, IdmResidualAddsTheActionToItsOwnBaseIdm) {
   Eigen::VectorXf actions = Eigen::VectorXf::Zero(2);
   env.step(actions);
   // Step 1 from rest: every vehicle a = 1 - (2 / gap)^2, so v = 0.1 a.
-  const double g[4] = {x_[1] - x_[0] - 5.0, x_[2] - x_[1] - 5.0, x_[3] - x_[2] - 5.0,
-                       x_[0] + L_ - x_[3] - 5.0};  // gap ahead of cav_0, human_0, cav_1, human_1
+  const double g[4] = {gap_ahead(0), gap_ahead(1), gap_ahead(2), gap_ahead(3)};
   double v[4];
   for (int k = 0; k < 4; ++k) v[k] = 0.1 * idm_from_rest(g[k]);
   sim.commands.clear();
@@ -188,8 +193,7 @@ TEST_F(FakeSimEnv, IdmResidualBaseTakesItsOwnMaximumAcceleration) {
   Eigen::VectorXf actions(2);
   actions << 0.25f, -0.5f;
   env.step(actions);
-  const double g[4] = {x_[1] - x_[0] - 5.0, x_[2] - x_[1] - 5.0, x_[3] - x_[2] - 5.0,
-                       x_[0] + L_ - x_[3] - 5.0};  // gap ahead of cav_0, human_0, cav_1, human_1
+  const double g[4] = {gap_ahead(0), gap_ahead(1), gap_ahead(2), gap_ahead(3)};
   ASSERT_EQ(sim.commands.size(), 4u);
   EXPECT_EQ(sim.commands[0].first, "cav_0");
   EXPECT_NEAR(sim.commands[0].second, 0.1 * (1.5 * idm_from_rest(g[0]) + 0.25), 1e-6);

@@ -19,12 +19,13 @@
 #include "cavg/rl/bench.hpp"
 #include "cavg/rl/parallel.hpp"
 #include "cli/args.hpp"
+#include "cli/bench_figures.hpp"
 
 namespace cavg::cli {
 
 namespace {
 const char* kBenchUsage =
-    "usage: cavg bench [--json] [--only env|nn|train|train-mpi] [--reps N] [--out DIR]\n"
+    "usage: cavg bench [--json] [--only env|nn|train|offpolicy|train-mpi] [--reps N] [--out DIR]\n"
     "       cavg bench --suite FILE [--jobs N] [--out DIR]\n"
     "Every figure is the median, with min-max, of N repetitions (default 5; env: 7 interleaved\n"
     "env and bare-SUMO blocks); ratios are taken within each repetition.\n"
@@ -39,6 +40,8 @@ const char* kBenchUsage =
     "         start and warm-up) and other (rollout bookkeeping), naming the largest; in builds\n"
     "         with MPI also the ring-v2 figure with 2 ranks (a child `mpirun -np 2 cavg bench\n"
     "         --only train-mpi`) and the speed-up of 2 ranks over 1\n"
+    "  offpolicy  MADDPG's and DDPG's training throughput on ring-v2 with one gradient step\n"
+    "         per env step, and their cost per env step as a multiple of MARL-CAVG's (train)\n"
     "  train-mpi  the training figure of this process group; run it under mpirun (rank 0\n"
     "         prints the group's env steps/s, every rank collecting its own episodes)\n"
     "  --suite FILE  the projected wall time of the whole suite run by `cavg sweep --jobs N`:\n"
@@ -46,11 +49,6 @@ const char* kBenchUsage =
     "         1), N probes at a time; each run of the suite is projected from its probe with its\n"
     "         own episodes, and the runs are scheduled on N workers in suite order\n"
     "Generated networks and probe runs go to --out DIR (default: a temporary directory).\n";
-
-JsonObject spread_json(const Spread& s) {
-  return JsonObject().set("median", s.median).set("min", s.min).set("max", s.max).set(
-      "n", static_cast<long long>(s.n));
-}
 
 // The training benchmark's config: MARL-CAVG on ring-v2, one 1000-step episode per update.
 Config train_bench_config() {
@@ -264,8 +262,9 @@ int bench_suite_command(const Args& a, const std::string& work) {
 // The flags' combinations cmd_bench() refuses (UsageError).
 void check_bench_args(const Args& a) {
   if (!a.only.empty() && a.only != "env" && a.only != "nn" && a.only != "train" &&
-      a.only != "train-mpi")
-    throw UsageError("cavg bench: --only takes env, nn, train or train-mpi, not '" + a.only + "'");
+      a.only != "offpolicy" && a.only != "train-mpi")
+    throw UsageError("cavg bench: --only takes env, nn, train, offpolicy or train-mpi, not '" +
+                     a.only + "'");
   if (!a.suite.empty() && !a.only.empty())
     throw UsageError("cavg bench: --suite and --only exclude each other");
   if (a.suite.empty() && a.jobs > 0) throw UsageError("cavg bench: --jobs needs --suite");
@@ -391,6 +390,8 @@ int cmd_bench(int argc, char** argv) {
   if (all || a.only == "env") j.set("env", bench_env_figure(a, work));
   if (all || a.only == "nn") j.set("nn", bench_nn_figure(a.json, reps));
   if (all || a.only == "train") bench_train_figures(a, work, reps, j);
+  if (all || a.only == "offpolicy")
+    j.set("offpolicy", bench_offpolicy_figure(path_join(work, "offpolicy"), a.json, reps));
   if (a.json) std::fputs(j.dump().c_str(), stdout);
   if (a.out.empty()) std::filesystem::remove_all(work);
   return 0;

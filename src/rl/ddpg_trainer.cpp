@@ -12,6 +12,7 @@
 // replays (gathered on worker 0, which alone writes; scattered back on resume).
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <memory>
 
@@ -20,6 +21,7 @@
 #include "cavg/common/seeds.hpp"
 #include "cavg/nn/param_store.hpp"
 #include "cavg/nn/noise.hpp"
+#include "cavg/rl/bench.hpp"
 #include "cavg/rl/ddpg.hpp"
 #include "run_files.hpp"
 #include "training_loop.hpp"
@@ -129,6 +131,8 @@ class OffPolicyAlgorithm final : public TrainingAlgorithm {
   }
 
   UpdateData update(int k, int first, int count) override;
+  /// The gradient steps of the last update (episode).
+  int last_grad_steps() const { return stats_.grad_steps; }
   std::vector<std::string> metrics_cells(GradientReducer& group) override {
     std::vector<double> stored = {static_cast<double>(replay_.size())};
     group.sum(stored);  // every worker's replay
@@ -264,6 +268,30 @@ TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
   validate_train_config(cfg);  // after the method check of the settings
   OffPolicyAlgorithm algo(cfg, env, settings, options.reducer);
   return run_training(cfg, algo, options);
+}
+
+OffPolicyBenchResult bench_off_policy(const Config& cfg, env::MultiAgentEnv& env,
+                                      int timed_episodes) {
+  const OffPolicySettings settings = off_policy_settings_from_config(cfg, env.dims());
+  validate_train_config(cfg);
+  OffPolicyAlgorithm algo(cfg, env, settings, nullptr);
+  OffPolicyBenchResult r;
+  r.method = to_string(cfg.method.name);
+  // Untimed: episodes until the warm start is over and the replay holds a batch.
+  int e = 0;
+  for (std::int64_t steps = 0;
+       steps <= cfg.train.off_policy.warm_start_steps || steps < cfg.train.off_policy.batch_size;
+       ++e)
+    steps += algo.update(e, e, 1).env_steps;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < timed_episodes; ++k, ++e) {
+    r.env_steps += algo.update(e, e, 1).env_steps;
+    r.grad_steps += algo.last_grad_steps();
+  }
+  r.total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.episodes = timed_episodes;
+  r.env_steps_per_s = r.total_s > 0 ? static_cast<double>(r.env_steps) / r.total_s : 0.0;
+  return r;
 }
 
 run::PolicyFn load_off_policy(const std::string& run_dir, const Config& cfg,

@@ -12,6 +12,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/seeds.hpp"
+#include "cavg/rl/bench.hpp"
 #include "cavg/rl/ddpg.hpp"
 #include "small_config.hpp"
 #include "trainer_helpers.hpp"
@@ -112,6 +113,27 @@ TEST(OffPolicyTrainer, WarmStartColumnsAndReplaySize) {
   // Losses are zero while no gradient step has been made, non-zero after.
   EXPECT_EQ(t[1][column("critic_loss")], "0");
   EXPECT_NE(t[3][column("critic_loss")], "0");
+}
+
+// The bench times episodes after the warm start, with the gradient steps training takes there
+// (WarmStartColumnsAndReplaySize: 6 per 6-step episode once past step 14 with 8 stored).
+TEST(OffPolicyBench, TimesEpisodesAfterTheWarmStartWithTheirGradientSteps) {
+  FakeEnv env(offpolicy_settings());  // horizon 6
+  Config cfg = small_config(MethodName::kMaddpg);
+  cfg.train.off_policy.warm_start_steps = 14;
+  cfg.train.off_policy.batch_size = 8;
+  cfg.train.off_policy.replay_size = 20;
+  const OffPolicyBenchResult r = bench_off_policy(cfg, env, 2);
+  EXPECT_EQ(r.method, "maddpg");
+  EXPECT_EQ(r.episodes, 2);
+  EXPECT_EQ(r.env_steps, 12);
+  EXPECT_EQ(r.grad_steps, 12);
+  EXPECT_GT(r.total_s, 0.0);
+  EXPECT_NEAR(r.env_steps_per_s, 12 / r.total_s, 1e-9 * r.env_steps_per_s);
+  cfg.train.off_policy.update_every_steps = 4;  // 12 steps after 18: gradient steps at 20, 24, 28
+  EXPECT_EQ(bench_off_policy(cfg, env, 2).grad_steps, 3);
+  Config on = small_config(MethodName::kMarlCavg);
+  EXPECT_THROW(bench_off_policy(on, env, 1), ConfigError);
 }
 
 TEST(OffPolicyTrainer, UpdateEveryStepsThinsTheGradientSteps) {

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 
 #include "cavg/common/config.hpp"
 #include "cavg/env/multi_agent_env.hpp"
@@ -58,5 +59,21 @@ const char* largest_cost(const TrainBenchResult& r);
 /// disk) and times them. Episode seeds as in training. ConfigError as train() for bad methods.
 TrainBenchResult bench_training(const Config& cfg, env::MultiAgentEnv& env,
                                 const TrainBenchSettings& settings);
+
+struct OffPolicyBenchResult {
+  std::string method;
+  int episodes = 0;              ///< timed episodes
+  std::int64_t env_steps = 0;    ///< env steps of the timed episodes
+  std::int64_t grad_steps = 0;   ///< gradient steps taken in them
+  double total_s = 0.0;          ///< wall time of the timed episodes (env, actions, gradient steps)
+  double env_steps_per_s = 0.0;  ///< env_steps / total_s, gradient steps included
+};
+
+/// The off-policy training throughput of cfg.method.name (ddpg or maddpg) on `env`: untimed
+/// episodes until the warm start (train.warm_start_steps) is over and the replay holds a batch,
+/// then `timed_episodes` episodes timed as training runs them (a gradient step every
+/// train.update_every_steps env steps). Nothing is written to disk. ConfigError as train().
+OffPolicyBenchResult bench_off_policy(const Config& cfg, env::MultiAgentEnv& env,
+                                      int timed_episodes);
 
 }  // namespace cavg::rl

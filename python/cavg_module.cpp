@@ -67,6 +67,7 @@ py::dict info_dict(const cavg::env::EnvOutput& o) {
   d["cav_accel_abs_mps2"] = o.info.cav_accel_abs_mps2;
   d["collisions"] = o.info.collisions;
   d["arrived"] = o.info.arrived;
+  d["waiting"] = o.info.waiting;
   d["mean_time_headway_s"] = o.info.mean_time_headway_s;
   d["min_time_headway_s"] = o.info.min_time_headway_s;
   d["vehicles"] = o.info.vehicles;

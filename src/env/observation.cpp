@@ -123,6 +123,7 @@ void SumoMultiAgentEnv::Impl::write_output() {
   write_records(info);
   info.collisions = collisions_step_;
   info.arrived = arrived_step_;
+  if (!net_->spec.closed) info.waiting = sim_->pending_number();
   info.time_s = sim_->time_s();
 
   // Agents.

@@ -17,6 +17,7 @@ void EpisodeAccumulator::begin(std::uint64_t seed) {
   m_.seed = seed;
   speed_sum_ = accel_sum_ = 0;
   arrived_ = 0;
+  waiting_sum_ = 0;
   have_headway_ = false;
 }
 
@@ -27,6 +28,7 @@ void EpisodeAccumulator::add(const env::EnvOutput& out) {
   m_.return_sum += out.reward;
   m_.collisions += out.info.collisions;
   arrived_ += out.info.arrived;
+  waiting_sum_ += out.info.waiting;
   if (out.info.min_time_headway_s > 0) {
     m_.min_time_headway_s = have_headway_ ? std::min(m_.min_time_headway_s,
                                                      out.info.min_time_headway_s)
@@ -41,6 +43,7 @@ EpisodeMetrics EpisodeAccumulator::finish(double step_s) const {
     m.velocity_mean_mps = speed_sum_ / m.steps;
     m.accel_abs_mean_mps2 = accel_sum_ / m.steps;
     m.outflow_vph = static_cast<double>(arrived_) / (m.steps * step_s) * 3600.0;
+    m.waiting_mean = waiting_sum_ / m.steps;
   }
   return m;
 }
@@ -69,6 +72,7 @@ Summary summarize(const std::vector<EpisodeMetrics>& eps) {
   mean_std(eps, &EpisodeMetrics::return_sum, s.return_mean, s.return_std);
   double unused = 0;
   mean_std(eps, &EpisodeMetrics::outflow_vph, s.outflow_vph, unused);
+  mean_std(eps, &EpisodeMetrics::waiting_mean, s.waiting_mean, unused);
   bool have = false;
   for (const auto& e : eps) {
     s.collisions += e.collisions;
@@ -188,6 +192,7 @@ std::string summary_json(const Summary& s, const Config& cfg, const std::string&
       .set("return_std", s.return_std)
       .set("collisions", s.collisions)
       .set("outflow_vph", s.outflow_vph)
+      .set("waiting_to_enter_mean", s.waiting_mean)
       .set("min_time_headway_s", s.min_time_headway_s)
       .set("target_speed_mps", cfg.env.target_speed_mps)
       .set("penetration", cfg.traffic.penetration)

@@ -232,6 +232,12 @@ int CAVG_SESSION::arrived_number() {
   CAVG_SUMO_CALL(kNone, return sumo_api::Simulation::getArrivedNumber());
 }
 
+int CAVG_SESSION::pending_number() {
+  static const std::string kNone;
+  CAVG_SUMO_CALL(kNone,
+                 return static_cast<int>(sumo_api::Simulation::getPendingVehicles().size()));
+}
+
 #ifdef CAVG_SUMO_BACKEND_TRACI
 // --- sumo-gui extras ----------------------------------------------------------------------------
 

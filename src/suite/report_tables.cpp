@@ -45,7 +45,8 @@ const MetricDef kMetrics[] = {{"velocity_mps", "velocity (m/s)"},
                               {"acc_mps2", "acc (m/s^2)"},
                               {"return", "return"},
                               {"collisions_per_episode", "collisions / episode"},
-                              {"outflow_vph", "outflow (veh/h)"}};
+                              {"outflow_vph", "outflow (veh/h)"},
+                              {"waiting_to_enter", "waiting to enter (veh)"}};
 
 double metric(const std::map<std::string, double>& n, const std::string& id) {
   if (id == "velocity_mps") return num(n, "velocity_mean_mps");
@@ -56,6 +57,7 @@ double metric(const std::map<std::string, double>& n, const std::string& id) {
     return e > 0 ? num(n, "collisions") / e : kNaN;
   }
   if (id == "outflow_vph") return num(n, "outflow_vph");
+  if (id == "waiting_to_enter") return num(n, "waiting_to_enter_mean");  // absent before
   return kNaN;
 }
 
@@ -117,7 +119,10 @@ void main_tables(const Runs& runs, std::string& md, CsvOut& csv) {
     std::vector<std::string> head = {"method",        "n",         "velocity (m/s)",
                                      "paper velocity", "acc (m/s^2)", "paper acc (m/s^2)",
                                      "return",        "paper return", "collisions / episode"};
-    if (merge) head.push_back("outflow (veh/h)");
+    if (merge) {
+      head.push_back("outflow (veh/h)");
+      head.push_back("waiting to enter (veh)");
+    }
     md += md_row(head) + md_rule(head.size());
     for (const std::string& method :
          unique_in_order(rs, [](const RunEntry* r) { return r->method; })) {
@@ -137,7 +142,10 @@ void main_tables(const Runs& runs, std::string& md, CsvOut& csv) {
           cell(st["return"]),
           p ? cell(p->ret, p->ret_std) : "-",
           cell(st["collisions_per_episode"])};
-      if (merge) row.push_back(cell(st["outflow_vph"]));
+      if (merge) {
+        row.push_back(cell(st["outflow_vph"]));
+        row.push_back(cell(st["waiting_to_enter"]));
+      }
       md += md_row(row);
       for (const auto& m : kMetrics) {
         double pm = kNaN, ps = kNaN;

@@ -87,6 +87,7 @@ TEST_F(FakeSimEnv, ResetWritesTheObservationsOfTheInsertedVehicles) {
 
 TEST_F(FakeSimEnv, StepCommandsTheActionsAndTheIdmAndScoresTheResult) {
   cavg_test::FakeTrafficSim sim(spec_, layout_);
+  sim.pending = 3;  // what SUMO would report as waiting: ignored on the ring
   SumoMultiAgentEnv env(cfg_, dir_ + "/env", sim);
   env.reset(7);
   sim.commands.clear();
@@ -126,6 +127,7 @@ TEST_F(FakeSimEnv, StepCommandsTheActionsAndTheIdmAndScoresTheResult) {
   EXPECT_NEAR(o.info.cav_accel_abs_mps2, 0.75, 1e-12);
   EXPECT_EQ(o.info.min_time_headway_s, 0.0);
   EXPECT_NEAR(o.info.time_s, 0.2, 1e-12);  // the insertion step and this one
+  EXPECT_EQ(o.info.waiting, 0);  // a closed network has no entrance to queue at
   // Closed-network reward: -w_v (v_target - v_bar) + w_a (a_threshold - a_bar).
   const double r = -cfg_.env.w_v * (cfg_.env.target_speed_mps - v_bar) +
                    cfg_.env.w_a * (cfg_.env.accel_threshold_mps2 - 0.75);

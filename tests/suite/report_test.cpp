@@ -34,6 +34,7 @@ struct FakeRun {
   std::string scenario_label, scenario, method, sweep_key, sweep_value, status = "complete";
   int seed = 1;
   double velocity = 0, acc = 0, ret = 0, outflow = 0, automation_on_s = 0;
+  double waiting = -1;  // waiting_to_enter_mean; < 0: absent (summaries written before it)
   int collisions = 0, episodes = 2;
   std::map<std::string, double> eval_returns;  // eval value -> return_mean
   std::string name() const {
@@ -52,7 +53,9 @@ std::string summary(const FakeRun& r, double ret) {
     << ",\n  \"velocity_mean_mps\": " << r.velocity << ",\n  \"velocity_std_mps\": 0.1"
     << ",\n  \"accel_abs_mean_mps2\": " << r.acc << ",\n  \"return_mean\": " << ret
     << ",\n  \"return_std\": 1.0,\n  \"collisions\": " << r.collisions
-    << ",\n  \"outflow_vph\": " << r.outflow << ",\n  \"automation_on_s\": " << r.automation_on_s
+    << ",\n  \"outflow_vph\": " << r.outflow << ",\n  \"automation_on_s\": " << r.automation_on_s;
+  if (r.waiting >= 0) s << ",\n  \"waiting_to_enter_mean\": " << r.waiting;
+  s
     << ",\n  \"sumo_version\": \"1.15.0\",\n  \"config_hash\": \"00\",\n"
     << "  \"episode_returns\": [1, 2],\n  \"episode_velocity_mps\": [3, 4]\n}\n";
   return s.str();
@@ -150,6 +153,7 @@ std::vector<FakeRun> main_table_runs() {
     r.seed = i + 1;
     r.velocity = 5;
     r.outflow = 1500 + 200 * i;
+    r.waiting = 2.0 + 2.0 * i;
     runs.push_back(r);
   }
   return runs;
@@ -200,6 +204,12 @@ TEST(Report, MainTableHandComputedMeansAndStdsBesideThePaper) {
   EXPECT_NEAR(d(o[8]), 1600.0, 1e-9);
   EXPECT_NEAR(d(o[9]), std::sqrt(20000.0), 1e-9);
   EXPECT_NEAR(d(rows.at("main|merge1|mappo|||return")[11]), 365.732, 1e-9);
+  // waiting to enter {2, 4}: mean 3, std sqrt(2); the ring's summaries have no such field
+  auto w = rows.at("main|merge1|mappo|||waiting_to_enter");
+  EXPECT_NEAR(d(w[8]), 3.0, 1e-9);
+  EXPECT_NEAR(d(w[9]), std::sqrt(2.0), 1e-9);
+  EXPECT_EQ(w[10], "2");
+  EXPECT_EQ(rows.at("main|ring|marl_cavg|||waiting_to_enter")[10], "0");
 
   // Markdown: the same cells, the counts, and the stated readings.
   const std::string& md = t.markdown;
@@ -208,7 +218,7 @@ TEST(Report, MainTableHandComputedMeansAndStdsBesideThePaper) {
             std::string::npos)
       << md;
   EXPECT_NE(md.find("| idm | 1 | 2.500 | 2.754 | 0.2000 | 0.3318 | 100.000 | 424.120 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("1600.000 ± 141.421 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("1600.000 ± 141.421 | 3.000 ± 1.414 |"), std::string::npos) << md;
   EXPECT_NE(md.find("1 failed"), std::string::npos);
   EXPECT_NE(md.find("sample standard deviation"), std::string::npos);
   EXPECT_NE(md.find("read here as 0.1 m/s^2"), std::string::npos);

@@ -69,6 +69,7 @@ class UncountedSim final : public sim::TrafficSim {
   FWD(void, departed_ids, (std::vector<std::string>& out), (out))
   FWD(void, arrived_ids, (std::vector<std::string>& out), (out))
   FWD(int, arrived_number, (), ())
+  FWD(int, pending_number, (), ())
 #undef FWD
  private:
   sim::LibsumoSession s_;

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "cavg/env/sumo_env.hpp"
 #include "sumo_test_util.hpp"
@@ -49,6 +50,41 @@ TEST(MergeWaves, HumanOnlyWavesTravelUpstream) {
               waves, upstream_m, outflow_vph);
   EXPECT_GT(upstream_m, 50.0);
   EXPECT_LT(outflow_vph, 2000.0);
+}
+
+// The insertion backlog (StepInfo::waiting, SUMO's pending vehicles): a highway inflow of 5000
+// veh/h (one vehicle due every 0.72 s) cannot all enter one lane at departSpeed 10 m/s, so
+// vehicles queue outside. Every vehicle due so far is either waiting, in the network or gone:
+// due = floor(t / 0.72) + 1 highway and floor(t / 36) + 1 ramp vehicles (flows start at t = 0),
+// up to the one vehicle a flow may emit within the step. At 500 veh/h nothing waits.
+TEST(MergeBacklog, VehiclesDueButNotInsertedWaitOutside) {
+  for (const double inflow : {5000.0, 500.0}) {
+    Config cfg = testing::merge_config(inflow, 0.0);
+    cfg.env.warmup_steps = 0;
+    cfg.env.horizon = 600;
+    env::SumoMultiAgentEnv e(cfg, testing::scratch_dir());
+    e.reset(5);
+    Eigen::VectorXf act = Eigen::VectorXf::Zero(e.dims().max_agents);
+    int max_waiting = 0;
+    for (int k = 1; k <= cfg.env.horizon; ++k) {
+      const env::EnvOutput& o = e.step(act);
+      max_waiting = std::max(max_waiting, o.info.waiting);
+      if (k % 100) continue;
+      const double t = o.info.time_s;
+      const int due = static_cast<int>(std::floor(t / (3600.0 / inflow) + 1e-9)) + 1 +
+                      static_cast<int>(std::floor(t / 36.0 + 1e-9)) + 1;
+      const long seen = o.info.waiting + e.vehicle_count() + e.arrived_total();
+      EXPECT_LE(std::abs(seen - due), 2) << "inflow " << inflow << " t " << t << ": waiting "
+                                         << o.info.waiting << ", in the network "
+                                         << e.vehicle_count() << ", arrived " << e.arrived_total();
+    }
+    std::printf("merge %.0f veh/h, 60 s: at most %d vehicles waiting to enter, %d in the network\n",
+                inflow, max_waiting, e.vehicle_count());
+    if (inflow > 2500)
+      EXPECT_GT(max_waiting, 30) << "60 s at 5000 veh/h: more than 2500 veh/h stay out";
+    else
+      EXPECT_LE(max_waiting, 1);
+  }
 }
 
 }  // namespace

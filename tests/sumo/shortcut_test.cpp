@@ -111,6 +111,7 @@ class TruthSim final : public sim::TrafficSim {
   void departed_ids(std::vector<std::string>& out) override { s_.departed_ids(out); }
   void arrived_ids(std::vector<std::string>& out) override { s_.arrived_ids(out); }
   int arrived_number() override { return s_.arrived_number(); }
+  int pending_number() override { return s_.pending_number(); }
 
  private:
   sim::LibsumoSession s_;

@@ -136,6 +136,7 @@ class FakeTrafficSim : public cavg::sim::TrafficSim {
   void departed_ids(std::vector<std::string>& out) override { out = departed_; }
   void arrived_ids(std::vector<std::string>& out) override { out.clear(); }
   int arrived_number() override { return 0; }
+  int pending_number() override { return pending; }
 
   Vehicle& get(const std::string& id) {
     for (Vehicle& v : vehicles_)
@@ -146,6 +147,8 @@ class FakeTrafficSim : public cavg::sim::TrafficSim {
 
   /// (vehicle id, speed) of every set_speed call, in order.
   std::vector<std::pair<std::string, double>> commands;
+  /// What pending_number() returns (the insertion backlog a test sets).
+  int pending = 0;
 
  private:
   struct Lane {

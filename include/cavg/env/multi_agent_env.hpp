@@ -33,6 +33,8 @@ struct StepInfo {
   double cav_accel_abs_mps2 = 0.0;   ///< mean |commanded acceleration| of the controlled CAVs
   int collisions = 0;                ///< collisions detected in this step
   int arrived = 0;                   ///< vehicles that left the network in this step (merge outflow)
+  int waiting = 0;                   ///< vehicles waiting to enter (SUMO's insertion backlog after
+                                     ///< the step; open networks only, 0 on closed ones)
   double mean_time_headway_s = 0.0;  ///< mean gap/speed of CAVs with a leader that move
   double min_time_headway_s = 0.0;   ///< minimum of the same (0 if none)
   int vehicles = 0;                  ///< vehicles in the network

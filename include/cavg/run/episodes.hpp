@@ -22,6 +22,7 @@ struct EpisodeMetrics {
   double return_sum = 0.0;           ///< undiscounted sum of the shared reward
   int collisions = 0;
   double outflow_vph = 0.0;          ///< vehicles leaving the network per hour
+  double waiting_mean = 0.0;         ///< time mean of the vehicles waiting to enter (StepInfo)
   double min_time_headway_s = 0.0;   ///< minimum CAV time headway seen (0 = none measured)
 };
 
@@ -38,6 +39,7 @@ class EpisodeAccumulator {
   EpisodeMetrics m_;
   double speed_sum_ = 0, accel_sum_ = 0;
   long arrived_ = 0;
+  double waiting_sum_ = 0;
   bool have_headway_ = false;
 };
 
@@ -49,6 +51,7 @@ struct Summary {
   double return_mean = 0, return_std = 0;
   int collisions = 0;
   double outflow_vph = 0;
+  double waiting_mean = 0;  ///< mean over episodes of EpisodeMetrics::waiting_mean
   double min_time_headway_s = 0;
   std::vector<EpisodeMetrics> per_episode;
 };

@@ -51,6 +51,7 @@ class LibsumoSession final : public TrafficSim {
   void departed_ids(std::vector<std::string>& out) override;
   void arrived_ids(std::vector<std::string>& out) override;
   int arrived_number() override;
+  int pending_number() override;
 
   /// Whether a LibsumoSession object is alive in this process.
   static bool session_alive();

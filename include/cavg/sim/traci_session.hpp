@@ -66,6 +66,7 @@ class TraciSession final : public TrafficSim {
   void departed_ids(std::vector<std::string>& out) override;
   void arrived_ids(std::vector<std::string>& out) override;
   int arrived_number() override;
+  int pending_number() override;
 
   // --- sumo-gui ---------------------------------------------------------------------------
   /// Asks sumo-gui to save the view as `file` (PNG by extension); SUMO writes it during the next

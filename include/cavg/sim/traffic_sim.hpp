@@ -76,6 +76,9 @@ class TrafficSim {
   virtual void departed_ids(std::vector<std::string>& out) = 0;
   virtual void arrived_ids(std::vector<std::string>& out) = 0;
   virtual int arrived_number() = 0;
+  /// Vehicles whose departure time has come but that SUMO could not insert yet (its insertion
+  /// backlog: on an open network, the queue outside the network's entrance).
+  virtual int pending_number() = 0;
 };
 
 }  // namespace cavg::sim

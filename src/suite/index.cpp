@@ -107,7 +107,7 @@ RunOutcome outcome_from_disk(const Suite& suite, const RunSpec& run, const std::
   if (complete) {
     o.status = RunStatus::kComplete;
     if (status == "complete") o.wall_s = std::strtod(wall.c_str(), nullptr);
-    else o.skipped = true;
+    else o.skipped = true;  // complete without a recorded finish (wall time unknown)
   } else if (status == "failed") {
     o.status = RunStatus::kFailed;
     o.wall_s = std::strtod(wall.c_str(), nullptr);
@@ -153,7 +153,8 @@ std::string index_csv(const Suite& suite, const std::vector<RunSpec>& runs,
     std::snprintf(wall, sizeof wall, "%.3f", o.wall_s);
     s += csv_row({r.name, r.scenario, r.method, suite.sweep_key,
                   r.sweep_value.empty() ? std::string() : sanitize_name(r.sweep_value),
-                  std::to_string(r.seed), to_string(o.status), o.skipped ? "" : wall,
+                  std::to_string(r.seed), to_string(o.status),
+                  o.skipped && !(o.wall_s > 0) ? "" : wall,  // a skipped run keeps its time
                   r.name + "/" + summary_relpath(r), suite.eval_key, evals,
                   o.skipped ? "already complete" : o.note});
   }

@@ -112,6 +112,7 @@ class SweepRunner {
     for (std::size_t i = 0; i < runs_.size(); ++i) {
       if (!only_.empty() && !only_.count(runs_[i].name)) continue;
       if (all_outputs_exist(run_steps(suite_, runs_[i], out_dir_))) {
+        res_.outcomes[i] = outcome_from_disk(suite_, runs_[i], out_dir_);  // its wall time
         res_.outcomes[i].status = RunStatus::kComplete;
         res_.outcomes[i].skipped = true;
         mine_[i] = !opt_.shared_index;  // a shared index shows who finished it
@@ -172,6 +173,7 @@ class SweepRunner {
       j.start_s = now_s();
       j.log_path = path_join(path_join(out_dir_, runs_[i].name), "log.txt");
       if (all_outputs_exist(j.steps)) {  // finished by another process meanwhile
+        res_.outcomes[i] = outcome_from_disk(suite_, runs_[i], out_dir_);
         res_.outcomes[i].status = RunStatus::kComplete;
         res_.outcomes[i].skipped = true;
         close(fd);

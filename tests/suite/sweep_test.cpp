@@ -144,11 +144,21 @@ TEST(Sweep, RunsEverythingOnceThenSkipsCompleteRuns) {
   ASSERT_GE(log.size(), 4u);
   EXPECT_EQ(log[0].rfind("$ " + f.script + " train", 0), 0u);
 
-  // Second invocation: nothing runs again.
+  // Second invocation: nothing runs again; index.csv keeps each run's wall time from the
+  // invocation that ran it and says it was already complete.
+  const auto first = read_index(f.out);
   const auto r2 = suite::run_sweep(s, runs, f.out, options(f, 2));
   EXPECT_EQ(r2.complete, 6);
   EXPECT_EQ(r2.skipped, 6);
   for (const auto& [k, n] : counts(f)) EXPECT_EQ(n, 1) << k;
+  const auto second = read_index(f.out);
+  ASSERT_EQ(second.size(), first.size());
+  for (std::size_t i = 0; i < second.size(); ++i) {
+    EXPECT_GT(std::stod(first[i].at("wall_s")), 0.0) << first[i].at("run");
+    EXPECT_EQ(second[i].at("wall_s"), first[i].at("wall_s")) << second[i].at("run");
+    EXPECT_EQ(second[i].at("note"), "already complete");
+    EXPECT_EQ(first[i].at("note"), "");
+  }
 
   // A missing extra evaluation is redone alone, without retraining.
   fs::remove_all(f.out + "/ring__marl_cavg__s1/eval_5");

@@ -97,7 +97,8 @@ const char* to_string(RunStatus s);
 struct RunOutcome {
   RunStatus status = RunStatus::kPending;
   bool skipped = false;  ///< complete before this invocation (or finished by another process)
-  double wall_s = 0.0;   ///< time spent running it in this invocation
+  double wall_s = 0.0;   ///< time spent running it: in this invocation, or for a skipped run
+                         ///< the time its finishing invocation recorded (0: not recorded)
   std::string note;      ///< failure cause ("exit 1", "signal 9", "no output ...")
 };
 

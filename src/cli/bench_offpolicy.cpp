@@ -1,5 +1,3 @@
-#include "cli/bench_figures.hpp"
-
 #include <cstdio>
 #include <vector>
 
@@ -7,33 +5,30 @@
 #include "cavg/common/spread.hpp"
 #include "cavg/env/sumo_env.hpp"
 #include "cavg/rl/bench.hpp"
+#include "cli/bench_figures.hpp"
 
 namespace cavg::cli {
 
-namespace {
-
-// ring-v2 (22 vehicles, 17 CAVs), 1000-step episodes after a 100-step warm-up, as the on-policy
-// training figure; off-policy methods warm up for one episode and then take a gradient step at
-// every env step.
-Config ring_v2_config(const char* method) {
-  return parse_config(std::string("scenario: {name: ring}\ntraffic: {penetration: 0.77}\n"
-                                  "method: {name: ") +
-                          method +
-                          "}\nenv: {horizon: 1000, warmup_steps: 100}\n"
-                          "train: {episodes_per_update: 1, warm_start_steps: 1000, "
-                          "update_every_steps: 1}\n",
-                      std::string("bench:ring-v2:") + method);
+Config ring_v2_bench_config(const std::string& method, bool off_policy_steps) {
+  std::string yaml =
+      "scenario: {name: ring}\ntraffic: {penetration: 0.77}\nmethod: {name: " + method +
+      "}\nenv: {horizon: 1000, warmup_steps: 100}\n";
+  yaml += off_policy_steps ? "train: {episodes_per_update: 1, warm_start_steps: 1000, "
+                             "update_every_steps: 1}\n"
+                           : "train: {episodes_per_update: 1}\n";
+  return parse_config(yaml, off_policy_steps ? "bench:ring-v2:" + method : "bench:ring-v2");
 }
 
-}  // namespace
-
 JsonObject spread_json(const Spread& s) {
-  return JsonObject().set("median", s.median).set("min", s.min).set("max", s.max).set(
-      "n", static_cast<long long>(s.n));
+  return JsonObject()
+      .set("median", s.median)
+      .set("min", s.min)
+      .set("max", s.max)
+      .set("n", static_cast<long long>(s.n));
 }
 
 JsonObject bench_offpolicy_figure(const std::string& work, bool json, int reps) {
-  const Config on_cfg = ring_v2_config("marl_cavg");
+  const Config on_cfg = ring_v2_bench_config("marl_cavg", true);
   const char* methods[] = {"maddpg", "ddpg"};
   const scenario::CompiledScenario scenario(on_cfg, work);  // one network for every run
   std::vector<double> on_rate;
@@ -47,7 +42,7 @@ JsonObject bench_offpolicy_figure(const std::string& work, bool json, int reps) 
       on_rate.push_back(rl::bench_training(on_cfg, e, ts).env_steps_per_s);
     }
     for (int m = 0; m < 2; ++m) {
-      const Config cfg = ring_v2_config(methods[m]);
+      const Config cfg = ring_v2_bench_config(methods[m], true);
       env::SumoMultiAgentEnv e(cfg, scenario);
       const rl::OffPolicyBenchResult r = rl::bench_off_policy(cfg, e, 1);
       rate[m].push_back(r.env_steps_per_s);

@@ -11,13 +11,13 @@
 #include "cavg/common/json.hpp"
 #include "cavg/common/process.hpp"
 #include "cavg/common/spread.hpp"
-#include "cavg/suite/suite_bench.hpp"
-#include "cavg/suite/sweep.hpp"
 #include "cavg/env/bench.hpp"
 #include "cavg/env/sumo_env.hpp"
 #include "cavg/nn/bench.hpp"
 #include "cavg/rl/bench.hpp"
 #include "cavg/rl/parallel.hpp"
+#include "cavg/suite/suite_bench.hpp"
+#include "cavg/suite/sweep.hpp"
 #include "cli/args.hpp"
 #include "cli/bench_figures.hpp"
 
@@ -50,14 +50,6 @@ const char* kBenchUsage =
     "         own episodes, and the runs are scheduled on N workers in suite order\n"
     "Generated networks and probe runs go to --out DIR (default: a temporary directory).\n";
 
-// The training benchmark's config: MARL-CAVG on ring-v2, one 1000-step episode per update.
-Config train_bench_config() {
-  return parse_config(
-      "scenario: {name: ring}\ntraffic: {penetration: 0.77}\nmethod: {name: marl_cavg}\n"
-      "env: {horizon: 1000, warmup_steps: 100}\ntrain: {episodes_per_update: 1}\n",
-      "bench:ring-v2");
-}
-
 // The merge training benchmark's config: MARL-CAVG on merge-v2 (experiments/merge-v2.yaml:
 // highway 2000 veh/h, 25 % CAVs, 24 agent slots), its 1200-step warm-up and 600-step horizon, one
 // episode per update.
@@ -73,9 +65,8 @@ Config merge_train_bench_config() {
 // Runs the training benchmark of one scenario `reps` times, prints its line (unless json) and
 // returns its JSON object (medians of the per-env-step breakdown in microseconds, and the spread
 // of the throughput). `r` gets the repetition of median throughput.
-JsonObject bench_train_scenario(const Config& cfg, const std::string& name,
-                                const std::string& work, bool json, int reps,
-                                rl::TrainBenchResult& r) {
+JsonObject bench_train_scenario(const Config& cfg, const std::string& name, const std::string& work,
+                                bool json, int reps, rl::TrainBenchResult& r) {
   std::vector<rl::TrainBenchResult> all;
   std::vector<double> per_s, update_us, ratio, plain;
   const scenario::CompiledScenario scenario(cfg, work);  // netconvert once for every repetition
@@ -99,8 +90,7 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name,
             [&](std::size_t a, std::size_t b) { return per_s[a] < per_s[b]; });
   r = all[order[order.size() / 2]];
   const double per = r.env_steps > 0 ? 1e6 / r.env_steps : 0;
-  const double other_s =
-      std::max(0.0, r.total_s - r.sim_s - r.inference_s - r.update_s);
+  const double other_s = std::max(0.0, r.total_s - r.sim_s - r.inference_s - r.update_s);
   const char* largest = rl::largest_cost(r);
   if (!json)
     std::printf(
@@ -108,10 +98,10 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name,
         "%s us per env step; update GEMM rate %s of a plain GEMM's (%s GFLOP/s, both per CPU "
         "second); in the median run, per env step: simulation %.1f us, env %.1f us, inference "
         "%.1f us, update %.1f us, reset %.1f us, other %.1f us; largest: %s\n",
-        name.c_str(), format_spread(thr, "%.0f").c_str(), reps,
-        format_spread(upd, "%.1f").c_str(), format_spread(gemm_ratio, "%.3f").c_str(),
-        format_spread(gemm_rate, "%.1f").c_str(), r.sumo_s * per, r.env_s * per,
-        r.inference_s * per, r.update_s * per, r.reset_s * per, other_s * per, largest);
+        name.c_str(), format_spread(thr, "%.0f").c_str(), reps, format_spread(upd, "%.1f").c_str(),
+        format_spread(gemm_ratio, "%.3f").c_str(), format_spread(gemm_rate, "%.1f").c_str(),
+        r.sumo_s * per, r.env_s * per, r.inference_s * per, r.update_s * per, r.reset_s * per,
+        other_s * per, largest);
   return JsonObject()
       .set("scenario", name)
       .set("updates", r.updates)
@@ -136,13 +126,14 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name,
 // --only train-mpi: the training benchmark on every rank of this process group.
 int bench_train_group(const Args& a) {
   rl::ParallelSession group;
-  const std::string base = a.out.empty() ? (std::filesystem::temp_directory_path() /
-                                            ("cavg_bench_" + std::to_string(getpid())))
-                                               .string()
-                                         : a.out;
+  const std::string base =
+      a.out.empty()
+          ? (std::filesystem::temp_directory_path() / ("cavg_bench_" + std::to_string(getpid())))
+                .string()
+          : a.out;
   const std::string work = path_join(base, "train_rank" + std::to_string(group.rank()));
   make_dirs(work);
-  const Config cfg = train_bench_config();
+  const Config cfg = ring_v2_bench_config("marl_cavg", false);
   rl::TrainBenchResult r;
   {
     env::SumoMultiAgentEnv e(cfg, work);
@@ -217,22 +208,23 @@ int bench_suite_command(const Args& a, const std::string& work) {
   suite::SuiteBenchOptions opt;
   opt.jobs = a.jobs > 0 ? a.jobs : 1;
   opt.work_dir = path_join(work, "suite");
-  if (!a.json) opt.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+  if (!a.json)
+    opt.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
   const suite::SuiteBenchResult r = suite::bench_suite(suite, runs, opt);
   JsonObject probes;  // keyed "scenario/method"
   if (!a.json)
-    std::printf("%-14s %-10s %5s %10s %12s %10s %12s\n", "scenario", "method", "runs",
-                "setup s", "s/episode", "eval s", "s/run");
+    std::printf("%-14s %-10s %5s %10s %12s %10s %12s\n", "scenario", "method", "runs", "setup s",
+                "s/episode", "eval s", "s/run");
   for (const auto& p : r.probes) {
     probes.set(p.scenario + "/" + p.method, JsonObject()
-                    .set("scenario", p.scenario)
-                    .set("method", p.method)
-                    .set("runs", static_cast<long long>(p.runs))
-                    .set("train_first_s", p.train_first_s)
-                    .set("train_episode_s", p.train_episode_s)
-                    .set("probe_total_s", p.probe_total_s)
-                    .set("eval_episode_s", p.eval_episode_s)
-                    .set("projected_run_s", p.projected_run_s));
+                                                .set("scenario", p.scenario)
+                                                .set("method", p.method)
+                                                .set("runs", static_cast<long long>(p.runs))
+                                                .set("train_first_s", p.train_first_s)
+                                                .set("train_episode_s", p.train_episode_s)
+                                                .set("probe_total_s", p.probe_total_s)
+                                                .set("eval_episode_s", p.eval_episode_s)
+                                                .set("projected_run_s", p.projected_run_s));
     if (!a.json)
       std::printf("%-14s %-10s %5d %10.2f %12.3f %10.2f %12.1f\n", p.scenario.c_str(),
                   p.method.c_str(), p.runs, p.train_first_s, p.train_episode_s, p.eval_episode_s,
@@ -319,8 +311,7 @@ JsonObject bench_nn_figure(bool json, int reps) {
         "CAVG actor-critic fwd+bwd (batch %d, %d heads; median, min-max of %d): %s samples/s, "
         "%s GFLOP/s   plain GEMM %dx%dx%d: %s GFLOP/s   ratio %s (target >= 0.30)\n",
         r.batch, r.heads, reps, format_spread(sp, "%.0f").c_str(), format_spread(mp).c_str(),
-        r.gemm_m, r.gemm_n, r.gemm_k, format_spread(gp).c_str(),
-        format_spread(rp, "%.3f").c_str());
+        r.gemm_m, r.gemm_n, r.gemm_k, format_spread(gp).c_str(), format_spread(rp, "%.3f").c_str());
   return JsonObject()
       .set("batch", r.batch)
       .set("heads", r.heads)
@@ -339,8 +330,8 @@ JsonObject bench_nn_figure(bool json, int reps) {
 // (not under mpirun) the same with 2 ranks ("train_mpi"), and merge-v2 ("train_merge").
 void bench_train_figures(const Args& a, const std::string& work, int reps, JsonObject& j) {
   rl::TrainBenchResult r, merge;
-  j.set("train", bench_train_scenario(train_bench_config(), "ring-v2", path_join(work, "train"),
-                                      a.json, reps, r));
+  j.set("train", bench_train_scenario(ring_v2_bench_config("marl_cavg", false), "ring-v2",
+                                      path_join(work, "train"), a.json, reps, r));
   if (rl::mpi_built() && !rl::launched_by_mpi()) {
     // The 2-rank figure, measured right after the 1-rank one (same config and updates; each
     // rank collects its own episode per update, so 2 ranks take twice the env steps).
@@ -374,10 +365,10 @@ int cmd_bench(int argc, char** argv) {
   check_bench_args(a);
   if (a.only == "train-mpi") return bench_train_group(a);
   const std::string work =
-      a.out.empty() ? (std::filesystem::temp_directory_path() /
-                       ("cavg_bench_" + std::to_string(getpid())))
-                          .string()
-                    : a.out;
+      a.out.empty()
+          ? (std::filesystem::temp_directory_path() / ("cavg_bench_" + std::to_string(getpid())))
+                .string()
+          : a.out;
   make_dirs(work);
   if (!a.suite.empty()) {
     const int rc = bench_suite_command(a, work);

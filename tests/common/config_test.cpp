@@ -89,6 +89,23 @@ TEST(Config, CalibratedHumansAndActionModePerScenario) {
   EXPECT_NE(error_of("human: {speed_mode: 64}").find("human.speed_mode"), std::string::npos);
 }
 
+// MADDPG's shared actor sees every agent slot of each sampled frame, so its gradient step
+// defaults to 64 frames (1024 actor rows with 16 CAVs); DDPG's joint actor keeps 256 frames, and
+// a batch the config gives is kept.
+TEST(Config, MaddpgBatchDefaultsTo64FramesOthersTo256) {
+  for (const char* scen : {"ring", "figure_eight", "merge"}) {
+    const std::string s = std::string("scenario: {name: ") + scen + "}\n";
+    EXPECT_EQ(parse_config(s + "method: {name: maddpg}", "t").train.off_policy.batch_size, 64)
+        << scen;
+    EXPECT_EQ(parse_config(s + "method: {name: ddpg}", "t").train.off_policy.batch_size, 256)
+        << scen;
+    EXPECT_EQ(parse_config(s + "method: {name: maddpg}\ntrain: {batch_size: 256}", "t")
+                  .train.off_policy.batch_size,
+              256)
+        << scen;
+  }
+}
+
 TEST(Config, GivenValuesBeatScenarioDefaults) {
   const Config c = parse_config("scenario: {name: merge}\nenv: {horizon: 50}\n", "t");
   EXPECT_EQ(c.env.horizon, 50);

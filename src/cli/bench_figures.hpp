@@ -10,9 +10,9 @@
 namespace cavg::cli {
 
 /// ring-v2 (22 vehicles, 17 CAVs) trained by `method` in 1000-step episodes after a 100-step
-/// warm-up, one episode per update; with `off_policy_steps`, off-policy methods warm up for one
+/// warm-up, one episode per update; the off-policy methods (maddpg, ddpg) warm up for one
 /// episode and then take a gradient step at every env step.
-Config ring_v2_bench_config(const std::string& method, bool off_policy_steps);
+Config ring_v2_bench_config(const std::string& method);
 
 /// {median, min, max, n} of a spread.
 JsonObject spread_json(const Spread& s);

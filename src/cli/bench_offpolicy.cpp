@@ -9,14 +9,15 @@
 
 namespace cavg::cli {
 
-Config ring_v2_bench_config(const std::string& method, bool off_policy_steps) {
+Config ring_v2_bench_config(const std::string& method) {
+  const bool off_policy = method == "maddpg" || method == "ddpg";
   std::string yaml =
       "scenario: {name: ring}\ntraffic: {penetration: 0.77}\nmethod: {name: " + method +
       "}\nenv: {horizon: 1000, warmup_steps: 100}\n";
-  yaml += off_policy_steps ? "train: {episodes_per_update: 1, warm_start_steps: 1000, "
-                             "update_every_steps: 1}\n"
-                           : "train: {episodes_per_update: 1}\n";
-  return parse_config(yaml, off_policy_steps ? "bench:ring-v2:" + method : "bench:ring-v2");
+  yaml += off_policy ? "train: {episodes_per_update: 1, warm_start_steps: 1000, "
+                       "update_every_steps: 1}\n"
+                     : "train: {episodes_per_update: 1}\n";
+  return parse_config(yaml, "bench:ring-v2:" + method);
 }
 
 JsonObject spread_json(const Spread& s) {
@@ -28,7 +29,7 @@ JsonObject spread_json(const Spread& s) {
 }
 
 JsonObject bench_offpolicy_figure(const std::string& work, bool json, int reps) {
-  const Config on_cfg = ring_v2_bench_config("marl_cavg", true);
+  const Config on_cfg = ring_v2_bench_config("marl_cavg");
   const char* methods[] = {"maddpg", "ddpg"};
   const scenario::CompiledScenario scenario(on_cfg, work);  // one network for every run
   std::vector<double> on_rate;
@@ -42,7 +43,7 @@ JsonObject bench_offpolicy_figure(const std::string& work, bool json, int reps) 
       on_rate.push_back(rl::bench_training(on_cfg, e, ts).env_steps_per_s);
     }
     for (int m = 0; m < 2; ++m) {
-      const Config cfg = ring_v2_bench_config(methods[m], true);
+      const Config cfg = ring_v2_bench_config(methods[m]);
       env::SumoMultiAgentEnv e(cfg, scenario);
       const rl::OffPolicyBenchResult r = rl::bench_off_policy(cfg, e, 1);
       rate[m].push_back(r.env_steps_per_s);

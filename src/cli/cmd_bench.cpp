@@ -133,7 +133,7 @@ int bench_train_group(const Args& a) {
           : a.out;
   const std::string work = path_join(base, "train_rank" + std::to_string(group.rank()));
   make_dirs(work);
-  const Config cfg = ring_v2_bench_config("marl_cavg", false);
+  const Config cfg = ring_v2_bench_config("marl_cavg");
   rl::TrainBenchResult r;
   {
     env::SumoMultiAgentEnv e(cfg, work);
@@ -330,7 +330,7 @@ JsonObject bench_nn_figure(bool json, int reps) {
 // (not under mpirun) the same with 2 ranks ("train_mpi"), and merge-v2 ("train_merge").
 void bench_train_figures(const Args& a, const std::string& work, int reps, JsonObject& j) {
   rl::TrainBenchResult r, merge;
-  j.set("train", bench_train_scenario(ring_v2_bench_config("marl_cavg", false), "ring-v2",
+  j.set("train", bench_train_scenario(ring_v2_bench_config("marl_cavg"), "ring-v2",
                                       path_join(work, "train"), a.json, reps, r));
   if (rl::mpi_built() && !rl::launched_by_mpi()) {
     // The 2-rank figure, measured right after the 1-rank one (same config and updates; each

@@ -259,6 +259,7 @@ Config parse_root(const YAML::Node& root, const std::string& source,
   if (errors.size() == 1) throw errors.front();
   if (!errors.empty()) throw ConfigError(errors);
   apply_scenario_defaults(cfg, given);
+  apply_method_defaults(cfg, given);
   validate(cfg, source);
   return cfg;
 }

@@ -1,5 +1,5 @@
-// The scenario-dependent defaults: the values a scenario gives the keys a config leaves out
-// (config.cpp applies them after parsing, before the cross-key checks).
+// The scenario- and method-dependent defaults: the values a scenario or a method gives the keys a
+// config leaves out (config.cpp applies them after parsing, before the cross-key checks).
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -80,16 +80,20 @@ void apply_scenario_defaults(Config& c, const std::set<std::string>& given) {
       def("env.residual_a_max_mps2", c.env.residual_a_max_mps2, 1.5);
       break;
   }
+  if (c.scenario.name != ScenarioName::kMerge && !given.count("traffic.max_agents")) {
+    // One slot per CAV on closed networks (at least one so shapes are never empty).
+    c.traffic.max_agents =
+        std::max(1, static_cast<int>(std::lround(c.traffic.penetration * c.traffic.vehicles)));
+  }
+}
+
+// Method-dependent defaults for keys the user did not give.
+void apply_method_defaults(Config& c, const std::set<std::string>& given) {
   // MADDPG's shared actor runs on every agent slot of each sampled frame: 64 frames are 1024
   // actor rows with 16 CAVs (a PPO-family minibatch on that ring is about 1500), a quarter of
   // what 256 frames cost (README, "Optimisation budget"). DDPG's joint actor keeps 256 frames.
-  if (c.method.name == MethodName::kMaddpg) {
-    def("train.batch_size", c.train.off_policy.batch_size, 64);
-  }
-  if (c.scenario.name != ScenarioName::kMerge && !given.count("traffic.max_agents")) {
-    // One slot per CAV on closed networks (at least one so shapes are never empty).
-    c.traffic.max_agents = std::max(
-        1, static_cast<int>(std::lround(c.traffic.penetration * c.traffic.vehicles)));
+  if (c.method.name == MethodName::kMaddpg && !given.count("train.batch_size")) {
+    c.train.off_policy.batch_size = 64;
   }
 }
 

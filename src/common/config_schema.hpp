@@ -173,8 +173,9 @@ class Schema {
 /// The schema of every key (built once).
 const Schema& schema();
 
-/// Scenario-dependent defaults for keys the user did not give (`given`: the keys set by the
-/// config or by --set); config_defaults.cpp.
+/// Scenario- and method-dependent defaults for keys the user did not give (`given`: the keys set
+/// by the config or by --set); config_defaults.cpp.
 void apply_scenario_defaults(Config& c, const std::set<std::string>& given);
+void apply_method_defaults(Config& c, const std::set<std::string>& given);
 
 }  // namespace cavg::config_detail

@@ -48,6 +48,15 @@ const MetricDef kMetrics[] = {{"velocity_mps", "velocity (m/s)"},
                               {"outflow_vph", "outflow (veh/h)"},
                               {"waiting_to_enter", "waiting to enter (veh)"}};
 
+// The metrics shown only in the merge's tables (open networks), in column order.
+const char* const kMergeOnly[] = {"outflow_vph", "waiting_to_enter"};
+
+const char* metric_title(const std::string& id) {
+  for (const auto& m : kMetrics)
+    if (id == m.id) return m.title;
+  return "";
+}
+
 double metric(const std::map<std::string, double>& n, const std::string& id) {
   if (id == "velocity_mps") return num(n, "velocity_mean_mps");
   if (id == "acc_mps2") return num(n, "accel_abs_mean_mps2");
@@ -119,10 +128,8 @@ void main_tables(const Runs& runs, std::string& md, CsvOut& csv) {
     std::vector<std::string> head = {"method",        "n",         "velocity (m/s)",
                                      "paper velocity", "acc (m/s^2)", "paper acc (m/s^2)",
                                      "return",        "paper return", "collisions / episode"};
-    if (merge) {
-      head.push_back("outflow (veh/h)");
-      head.push_back("waiting to enter (veh)");
-    }
+    if (merge)
+      for (const char* id : kMergeOnly) head.push_back(metric_title(id));
     md += md_row(head) + md_rule(head.size());
     for (const std::string& method :
          unique_in_order(rs, [](const RunEntry* r) { return r->method; })) {
@@ -142,10 +149,8 @@ void main_tables(const Runs& runs, std::string& md, CsvOut& csv) {
           cell(st["return"]),
           p ? cell(p->ret, p->ret_std) : "-",
           cell(st["collisions_per_episode"])};
-      if (merge) {
-        row.push_back(cell(st["outflow_vph"]));
-        row.push_back(cell(st["waiting_to_enter"]));
-      }
+      if (merge)
+        for (const char* id : kMergeOnly) row.push_back(cell(st[id]));
       md += md_row(row);
       for (const auto& m : kMetrics) {
         double pm = kNaN, ps = kNaN;

@@ -305,6 +305,12 @@ void bind_env(py::module_& m) {
         return py::make_tuple(e.env().dims().action_min, e.env().dims().action_max);
       })
       .def_property_readonly("horizon", [](const PyEnv& e) { return e.env().dims().horizon; })
+      .def_property_readonly("network_length_m", [](const PyEnv& e) { return e.env().network_length_m(); },
+                             "L of the observations: the current episode's network length (m).")
+      .def_property_readonly("speed_limit_mps", [](const PyEnv& e) { return e.env().speed_limit_mps(); },
+                             "v_max of the observations (m/s).")
+      .def_property_readonly("arrived_total", [](const PyEnv& e) { return e.env().arrived_total(); },
+                             "Vehicles that left the network since reset (the merge's outflow).")
       .def_property_readonly("sumo_version", [](const PyEnv& e) { return e.env().sumo_version(); })
       .def_property_readonly("sumo_args", [](const PyEnv& e) { return e.env().sumo_args(); })
       .def("set_cav_control", [](PyEnv& e, bool on) { e.env().set_cav_control(on); }, py::arg("enabled"),

@@ -1,0 +1,75 @@
+"""tools/rule_bounds.py: the hand-written reference rules, on the real env (one env per process)."""
+
+import contextlib
+import io
+import os
+import sys
+import unittest
+
+from support import SOURCE_DIR
+
+sys.path.insert(0, os.path.join(SOURCE_DIR, "tools"))
+import cavg  # noqa: E402
+import rule_bounds  # noqa: E402
+
+MERGE = os.path.join(SOURCE_DIR, "experiments", "merge-v2.yaml")
+# Flow's merge protocol (scenarios.md section 4), 300 s of it, after 200 s of humans only.
+FLOW_SHORT = ["env.warmup_steps=400", "env.sim_step_s=0.5", "env.sims_per_step=2", "env.horizon=300"]
+
+
+class Args:
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+
+class RuleBoundsTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.env = cavg.Env(MERGE, ["env.action_mode=accel"] + FLOW_SHORT)
+
+    def test_env_exposes_the_observation_scales(self):
+        self.env.reset(5)
+        # L of the merge: the highway route's 100 + 500 + 100 m of edges plus the junction's
+        # internal lanes, as read back from the generated network.
+        self.assertGreater(self.env.network_length_m, 700.0)
+        self.assertLess(self.env.network_length_m, 750.0)
+        self.assertEqual(self.env.speed_limit_mps, 30.0)
+        # Counted from reset: the 200 s of warm-up already let vehicles leave.
+        self.assertGreater(self.env.arrived_total, 0)
+
+    def test_metering_raises_the_velocity_metric_and_lowers_the_outflow(self):
+        # Capping the CAVs near the entrance holds vehicles outside the network: the mean speed of
+        # the vehicles inside rises while fewer leave, the reason the metric alone is not a gain.
+        free = rule_bounds.run_episode(
+            self.env, rule_bounds.merge_meter(Args(cap=1.0, before=0.0, headway=1.0)), 901)
+        held = rule_bounds.run_episode(
+            self.env, rule_bounds.merge_meter(Args(cap=1.0, before=50.0, headway=1.0)), 901)
+        self.assertEqual(free["collisions"], 0)
+        self.assertEqual(held["collisions"], 0)
+        self.assertGreater(held["velocity_mean_mps"], 1.2 * free["velocity_mean_mps"])
+        self.assertLess(held["outflow_vph"], 0.7 * free["outflow_vph"])
+        self.assertGreater(held["waiting_to_enter_mean"], free["waiting_to_enter_mean"] + 10.0)
+
+    def test_outflow_counts_the_controlled_seconds_only(self):
+        # Vehicles that left during the 200 s of warm-up are not the rule's: an outflow that
+        # counted them over the 300 s of control would exceed the 2100 veh/h that enter (2000 on
+        # the highway, 100 on the ramp).
+        r = rule_bounds.run_episode(
+            self.env, rule_bounds.merge_meter(Args(cap=1.0, before=0.0, headway=1.0)), 902)
+        self.assertGreater(r["outflow_vph"], 1000.0)
+        self.assertLess(r["outflow_vph"], 2100.0)
+
+    def test_bad_arguments_name_the_option(self):
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err), self.assertRaises(SystemExit) as cm:
+            rule_bounds.main(["merge-meter", MERGE, "--cap", "-1"])
+        self.assertEqual(cm.exception.code, 2)
+        self.assertIn("--cap must be >= 0", err.getvalue())
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err), self.assertRaises(SystemExit) as cm:
+            rule_bounds.main(["merge-meter", MERGE, "--seeds", "1,x"])
+        self.assertIn("--seeds", err.getvalue())
+
+
+if __name__ == "__main__":
+    unittest.main()

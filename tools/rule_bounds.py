@@ -152,8 +152,8 @@ def main(argv=None):
         print(f"{args.rule} seed {r['seed']}: velocity {r['velocity_mean_mps']:.3f} m/s "
               f"(last 30 s {r['velocity_last30s_mps']:.3f}), |a| {r['accel_abs_mean_mps2']:.3f}, "
               f"return {r['return']:.0f}, collisions {r['collisions']}, "
-              f"outflow {r['outflow_vph']:.0f} veh/h, waiting {r['waiting_to_enter_mean']:.1f}"
-              + (f", formed at step {r['formed_step']}" if args.rule == "eight-platoon" else ""))
+              + (f"formed at step {r['formed_step']}" if args.rule == "eight-platoon" else
+                 f"outflow {r['outflow_vph']:.0f} veh/h, waiting {r['waiting_to_enter_mean']:.1f}"))
     v = [r["velocity_mean_mps"] for r in results]
     print(f"{args.rule}: velocity {np.mean(v):.3f} +- {np.std(v, ddof=1) if len(v) > 1 else 0.0:.3f} "
           f"m/s over {len(v)} seeds")

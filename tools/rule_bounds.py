@@ -90,13 +90,18 @@ def run_episode(env, rule, seed):
     env.reset(seed)
     lo, hi = env.action_bounds
     t0, arrived0 = env.info()["time_s"], env.arrived_total  # the warm-up's excluded
-    speeds, accels, ret, waiting, state = [], [], 0.0, [], {}
+    speeds, accels, ret, waiting, counted, state = [], [], 0.0, [], [], {}
     while not env.done:
         env.step(rule(env, Decoded(env), lo, hi, state))
         info = env.info()
         speeds.append(info["mean_speed_mps"])
         accels.append(info["cav_accel_abs_mps2"])
         waiting.append(info["waiting"])
+        # The mean speed with the vehicles waiting to enter at 0 m/s (summary.json's
+        # velocity_with_waiting_mps).
+        n = info["vehicles"] + info["waiting"]
+        counted.append(info["mean_speed_mps"] * info["vehicles"] / n
+                       if info["waiting"] > 0 and n > 0 else info["mean_speed_mps"])
         ret += env.reward
     seconds = info["time_s"] - t0
     last_30s = max(1, int(round(len(speeds) * 30.0 / seconds))) if seconds > 0 else 1
@@ -109,6 +114,7 @@ def run_episode(env, rule, seed):
         "collisions": info["collisions"],
         "outflow_vph": (env.arrived_total - arrived0) * 3600.0 / seconds if seconds > 0 else 0.0,
         "waiting_to_enter_mean": float(np.mean(waiting)),
+        "velocity_with_waiting_mps": float(np.mean(counted)),
         "formed_step": state.get("formed_step"),
     }
 
@@ -153,7 +159,8 @@ def main(argv=None):
               f"(last 30 s {r['velocity_last30s_mps']:.3f}), |a| {r['accel_abs_mean_mps2']:.3f}, "
               f"return {r['return']:.0f}, collisions {r['collisions']}, "
               + (f"formed at step {r['formed_step']}" if args.rule == "eight-platoon" else
-                 f"outflow {r['outflow_vph']:.0f} veh/h, waiting {r['waiting_to_enter_mean']:.1f}"))
+                 f"outflow {r['outflow_vph']:.0f} veh/h, waiting {r['waiting_to_enter_mean']:.1f}, "
+                 f"velocity with the waiting at 0 {r['velocity_with_waiting_mps']:.3f} m/s"))
     v = [r["velocity_mean_mps"] for r in results]
     print(f"{args.rule}: velocity {np.mean(v):.3f} +- {np.std(v, ddof=1) if len(v) > 1 else 0.0:.3f} "
           f"m/s over {len(v)} seeds")

@@ -49,6 +49,10 @@ class RuleBoundsTest(unittest.TestCase):
         self.assertGreater(held["velocity_mean_mps"], 1.2 * free["velocity_mean_mps"])
         self.assertLess(held["outflow_vph"], 0.7 * free["outflow_vph"])
         self.assertGreater(held["waiting_to_enter_mean"], free["waiting_to_enter_mean"] + 10.0)
+        # Counted at 0 m/s, the vehicles held outside undo the gain (summary.json's
+        # velocity_with_waiting_mps).
+        self.assertLess(held["velocity_with_waiting_mps"], free["velocity_with_waiting_mps"])
+        self.assertLess(free["velocity_with_waiting_mps"], free["velocity_mean_mps"])
 
     def test_outflow_counts_the_controlled_seconds_only(self):
         # Vehicles that left during the 200 s of warm-up are not the rule's: an outflow that

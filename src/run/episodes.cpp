@@ -17,7 +17,7 @@ void EpisodeAccumulator::begin(std::uint64_t seed) {
   m_.seed = seed;
   speed_sum_ = accel_sum_ = 0;
   arrived_ = 0;
-  waiting_sum_ = 0;
+  waiting_sum_ = speed_waiting_sum_ = 0;
   have_headway_ = false;
 }
 
@@ -29,6 +29,10 @@ void EpisodeAccumulator::add(const env::EnvOutput& out) {
   m_.collisions += out.info.collisions;
   arrived_ += out.info.arrived;
   waiting_sum_ += out.info.waiting;
+  const int counted = out.info.vehicles + out.info.waiting;
+  speed_waiting_sum_ += out.info.waiting > 0 && counted > 0
+                            ? out.info.mean_speed_mps * out.info.vehicles / counted
+                            : out.info.mean_speed_mps;
   if (out.info.min_time_headway_s > 0) {
     m_.min_time_headway_s = have_headway_ ? std::min(m_.min_time_headway_s,
                                                      out.info.min_time_headway_s)
@@ -44,6 +48,7 @@ EpisodeMetrics EpisodeAccumulator::finish(double step_s) const {
     m.accel_abs_mean_mps2 = accel_sum_ / m.steps;
     m.outflow_vph = static_cast<double>(arrived_) / (m.steps * step_s) * 3600.0;
     m.waiting_mean = waiting_sum_ / m.steps;
+    m.velocity_with_waiting_mps = speed_waiting_sum_ / m.steps;
   }
   return m;
 }
@@ -73,6 +78,7 @@ Summary summarize(const std::vector<EpisodeMetrics>& eps) {
   double unused = 0;
   mean_std(eps, &EpisodeMetrics::outflow_vph, s.outflow_vph, unused);
   mean_std(eps, &EpisodeMetrics::waiting_mean, s.waiting_mean, unused);
+  mean_std(eps, &EpisodeMetrics::velocity_with_waiting_mps, s.velocity_with_waiting_mps, unused);
   bool have = false;
   for (const auto& e : eps) {
     s.collisions += e.collisions;
@@ -193,6 +199,7 @@ std::string summary_json(const Summary& s, const Config& cfg, const std::string&
       .set("collisions", s.collisions)
       .set("outflow_vph", s.outflow_vph)
       .set("waiting_to_enter_mean", s.waiting_mean)
+      .set("velocity_with_waiting_mps", s.velocity_with_waiting_mps)
       .set("min_time_headway_s", s.min_time_headway_s)
       .set("target_speed_mps", cfg.env.target_speed_mps)
       .set("penetration", cfg.traffic.penetration)

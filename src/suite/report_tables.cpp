@@ -46,10 +46,11 @@ const MetricDef kMetrics[] = {{"velocity_mps", "velocity (m/s)"},
                               {"return", "return"},
                               {"collisions_per_episode", "collisions / episode"},
                               {"outflow_vph", "outflow (veh/h)"},
-                              {"waiting_to_enter", "waiting to enter (veh)"}};
+                              {"waiting_to_enter", "waiting to enter (veh)"},
+                              {"velocity_with_waiting", "velocity, waiting at 0 (m/s)"}};
 
 // The metrics shown only in the merge's tables (open networks), in column order.
-const char* const kMergeOnly[] = {"outflow_vph", "waiting_to_enter"};
+const char* const kMergeOnly[] = {"outflow_vph", "waiting_to_enter", "velocity_with_waiting"};
 
 const char* metric_title(const std::string& id) {
   for (const auto& m : kMetrics)
@@ -67,6 +68,7 @@ double metric(const std::map<std::string, double>& n, const std::string& id) {
   }
   if (id == "outflow_vph") return num(n, "outflow_vph");
   if (id == "waiting_to_enter") return num(n, "waiting_to_enter_mean");  // absent before
+  if (id == "velocity_with_waiting") return num(n, "velocity_with_waiting_mps");  // absent before
   return kNaN;
 }
 

@@ -47,6 +47,7 @@ class LineEnv : public cavg::env::MultiAgentEnv {
     out_.info.cav_accel_abs_mps2 = control_ ? std::abs(a[0]) : 0.5;
     out_.info.arrived = 1;
     out_.info.waiting = 2 * out_.step;  // 2, 4, ..., 2 horizon vehicles waiting to enter
+    out_.info.vehicles = 2;
     out_.info.min_time_headway_s = 2.0 + out_.step;
     out_.done = out_.step >= dims_.horizon;
     for (auto& v : vehicles_) {
@@ -99,8 +100,11 @@ TEST(Episodes, MetricsAreTimeMeansOverTheHorizon) {
   EXPECT_DOUBLE_EQ(eps[0].outflow_vph, 4 / 0.4 * 3600);  // one vehicle per step
   EXPECT_DOUBLE_EQ(eps[0].min_time_headway_s, 3.0);
   EXPECT_DOUBLE_EQ(eps[0].waiting_mean, 5.0);            // (2+4+6+8)/4
+  // Speed k of 2 vehicles with 2k waiting at 0 m/s: k * 2 / (2 + 2k), averaged over k = 1..4.
+  EXPECT_DOUBLE_EQ(eps[0].velocity_with_waiting_mps, (1.0 / 2 + 2.0 / 3 + 3.0 / 4 + 4.0 / 5) / 4);
   const auto s = cavg::run::summarize(eps);
   EXPECT_DOUBLE_EQ(s.waiting_mean, 5.0);
+  EXPECT_DOUBLE_EQ(s.velocity_with_waiting_mps, eps[0].velocity_with_waiting_mps);
   EXPECT_DOUBLE_EQ(s.return_mean, -10.0);
   EXPECT_DOUBLE_EQ(s.return_std, 0.0);
 }
@@ -185,7 +189,7 @@ TEST(SummaryJson, HoldsTheInterfaceKeysAndEquilibrium) {
   cavg::read_json_scalars(text, "summary.json", num, str);
   for (const char* k : {"seed", "episodes", "velocity_mean_mps", "velocity_std_mps",
                         "accel_abs_mean_mps2", "return_mean", "return_std", "collisions",
-                        "outflow_vph", "waiting_to_enter_mean"})
+                        "outflow_vph", "waiting_to_enter_mean", "velocity_with_waiting_mps"})
     EXPECT_TRUE(num.count(k)) << k;
   for (const char* k : {"scenario", "method", "sumo_version", "config_hash"})
     EXPECT_TRUE(str.count(k)) << k;

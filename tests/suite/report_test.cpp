@@ -35,6 +35,7 @@ struct FakeRun {
   int seed = 1;
   double velocity = 0, acc = 0, ret = 0, outflow = 0, automation_on_s = 0;
   double waiting = -1;  // waiting_to_enter_mean; < 0: absent (summaries written before it)
+  double velocity_waiting = -1;  // velocity_with_waiting_mps; < 0: absent (likewise)
   int collisions = 0, episodes = 2;
   std::map<std::string, double> eval_returns;  // eval value -> return_mean
   std::string name() const {
@@ -55,6 +56,7 @@ std::string summary(const FakeRun& r, double ret) {
     << ",\n  \"return_std\": 1.0,\n  \"collisions\": " << r.collisions
     << ",\n  \"outflow_vph\": " << r.outflow << ",\n  \"automation_on_s\": " << r.automation_on_s;
   if (r.waiting >= 0) s << ",\n  \"waiting_to_enter_mean\": " << r.waiting;
+  if (r.velocity_waiting >= 0) s << ",\n  \"velocity_with_waiting_mps\": " << r.velocity_waiting;
   s
     << ",\n  \"sumo_version\": \"1.15.0\",\n  \"config_hash\": \"00\",\n"
     << "  \"episode_returns\": [1, 2],\n  \"episode_velocity_mps\": [3, 4]\n}\n";
@@ -154,6 +156,7 @@ std::vector<FakeRun> main_table_runs() {
     r.velocity = 5;
     r.outflow = 1500 + 200 * i;
     r.waiting = 2.0 + 2.0 * i;
+    if (i == 0) r.velocity_waiting = 4.0;  // the second seed's summary predates the field
     runs.push_back(r);
   }
   return runs;
@@ -210,6 +213,10 @@ TEST(Report, MainTableHandComputedMeansAndStdsBesideThePaper) {
   EXPECT_NEAR(d(w[9]), std::sqrt(2.0), 1e-9);
   EXPECT_EQ(w[10], "2");
   EXPECT_EQ(rows.at("main|ring|marl_cavg|||waiting_to_enter")[10], "0");
+  // velocity with the waiting counted: only the seed whose summary has it
+  auto vw = rows.at("main|merge1|mappo|||velocity_with_waiting");
+  EXPECT_NEAR(d(vw[8]), 4.0, 1e-9);
+  EXPECT_EQ(vw[10], "1");
 
   // Markdown: the same cells, the counts, and the stated readings.
   const std::string& md = t.markdown;
@@ -218,7 +225,8 @@ TEST(Report, MainTableHandComputedMeansAndStdsBesideThePaper) {
             std::string::npos)
       << md;
   EXPECT_NE(md.find("| idm | 1 | 2.500 | 2.754 | 0.2000 | 0.3318 | 100.000 | 424.120 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("1600.000 ± 141.421 | 3.000 ± 1.414 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("1600.000 ± 141.421 | 3.000 ± 1.414 | 4.000 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| velocity, waiting at 0 (m/s) |"), std::string::npos) << md;
   EXPECT_NE(md.find("1 failed"), std::string::npos);
   EXPECT_NE(md.find("sample standard deviation"), std::string::npos);
   EXPECT_NE(md.find("read here as 0.1 m/s^2"), std::string::npos);

@@ -23,6 +23,9 @@ struct EpisodeMetrics {
   int collisions = 0;
   double outflow_vph = 0.0;          ///< vehicles leaving the network per hour
   double waiting_mean = 0.0;         ///< time mean of the vehicles waiting to enter (StepInfo)
+  /// Time mean of the mean speed with the vehicles waiting to enter counted at 0 m/s: on open
+  /// networks holding traffic outside cannot raise it (equal to velocity_mean_mps when none wait).
+  double velocity_with_waiting_mps = 0.0;
   double min_time_headway_s = 0.0;   ///< minimum CAV time headway seen (0 = none measured)
 };
 
@@ -39,7 +42,7 @@ class EpisodeAccumulator {
   EpisodeMetrics m_;
   double speed_sum_ = 0, accel_sum_ = 0;
   long arrived_ = 0;
-  double waiting_sum_ = 0;
+  double waiting_sum_ = 0, speed_waiting_sum_ = 0;
   bool have_headway_ = false;
 };
 
@@ -52,6 +55,7 @@ struct Summary {
   int collisions = 0;
   double outflow_vph = 0;
   double waiting_mean = 0;  ///< mean over episodes of EpisodeMetrics::waiting_mean
+  double velocity_with_waiting_mps = 0;  ///< mean over episodes of the same field
   double min_time_headway_s = 0;
   std::vector<EpisodeMetrics> per_episode;
 };

@@ -119,6 +119,10 @@ void validate(const Config& c, const std::string& source) {
   }
   if (c.eval.automation_on_s > c.env.horizon * c.env.sim_step_s * c.env.sims_per_step)
     throw ConfigError(source, "eval.automation_on_s", "is beyond the episode's end");
+  if (c.env.reward_waiting_at_zero && c.scenario.name != ScenarioName::kMerge)
+    throw ConfigError(source, "env.reward_waiting_at_zero",
+                      "applies to the merge's reward only (no vehicle waits to enter a closed "
+                      "network)");
 }
 
 // What yaml-cpp's node API accepts silently but a config must not: a key given twice in one

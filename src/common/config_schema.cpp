@@ -164,6 +164,8 @@ void add_env_keys(Schema& s) {
                "terminal penalty (< 0); -1 = derived default");
   s.add_bool("env.cav_relative_features", CAVG_REF(bool, env.cav_relative_features),
              "add leading/following CAV features");
+  s.add_bool("env.reward_waiting_at_zero", CAVG_REF(bool, env.reward_waiting_at_zero),
+             "merge reward: vehicles waiting to enter count at 0 m/s in v_bar");
 }
 
 /// The keys of graph.*.

@@ -144,7 +144,9 @@ void SumoMultiAgentEnv::Impl::write_output() {
   graph_.build(graph_params_, out_.alive, slot_x_, slot_y_, slot_v_, out_.nbr_idx, out_.nbr_w);
 
   const double r = reward_params_.merge
-                       ? merge_reward(reward_params_, info.mean_speed_mps,
+                       ? merge_reward(reward_params_,
+                                      reward_params_.waiting_at_zero ? speed_with_waiting_mps(info)
+                                                                     : info.mean_speed_mps,
                                       info.mean_time_headway_s, st.h_n > 0)
                        : closed_reward(reward_params_, info.mean_speed_mps,
                                        info.cav_accel_abs_mps2);

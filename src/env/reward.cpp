@@ -14,6 +14,7 @@ RewardParams RewardParams::from(const Config& cfg) {
   p.target_speed_mps = cfg.env.target_speed_mps;
   p.accel_threshold_mps2 = cfg.env.accel_threshold_mps2;
   p.t_min_s = cfg.env.t_min_s;
+  p.waiting_at_zero = cfg.env.reward_waiting_at_zero;
   return p;
 }
 

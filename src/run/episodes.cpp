@@ -29,10 +29,7 @@ void EpisodeAccumulator::add(const env::EnvOutput& out) {
   m_.collisions += out.info.collisions;
   arrived_ += out.info.arrived;
   waiting_sum_ += out.info.waiting;
-  const int counted = out.info.vehicles + out.info.waiting;
-  speed_waiting_sum_ += out.info.waiting > 0 && counted > 0
-                            ? out.info.mean_speed_mps * out.info.vehicles / counted
-                            : out.info.mean_speed_mps;
+  speed_waiting_sum_ += env::speed_with_waiting_mps(out.info);
   if (out.info.min_time_headway_s > 0) {
     m_.min_time_headway_s = have_headway_ ? std::min(m_.min_time_headway_s,
                                                      out.info.min_time_headway_s)

@@ -151,6 +151,16 @@ TEST(Config, OutOfRangeIsNamed) {
             std::string::npos);
 }
 
+TEST(Config, RewardWaitingAtZeroIsTheMergesOnly) {
+  // The default scenario is the ring: nothing waits to enter a closed network.
+  const std::string e = error_of("env: {reward_waiting_at_zero: true}");
+  EXPECT_NE(e.find("env.reward_waiting_at_zero"), std::string::npos) << e;
+  EXPECT_NE(e.find("merge's reward only"), std::string::npos) << e;
+  const Config c = parse_config("scenario: {name: merge}\nenv: {reward_waiting_at_zero: true}", "t");
+  EXPECT_TRUE(c.env.reward_waiting_at_zero);
+  EXPECT_FALSE(parse_config("scenario: {name: merge}", "t").env.reward_waiting_at_zero);
+}
+
 TEST(Config, OverridesAreValidatedLikeTheFile) {
   const Config c = parse_config("seed: 1", "t", {"scenario.ring.length_m=[220, 270]", "seed=7",
                                                  "graph.adjacency=position"});

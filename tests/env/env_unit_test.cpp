@@ -174,6 +174,20 @@ TEST(Reward, HandComputedClosedAndMerge) {
   EXPECT_NEAR(merge_reward(m, 5.0, 0.0, false), -(30.0 / 3.6 - 5), 1e-12);
 }
 
+TEST(Reward, SpeedWithWaitingCountsTheWaitingAtZero) {
+  StepInfo i;
+  i.mean_speed_mps = 6.0;
+  i.vehicles = 30;
+  i.waiting = 10;
+  EXPECT_DOUBLE_EQ(speed_with_waiting_mps(i), 6.0 * 30 / 40);  // 4.5
+  i.waiting = 0;
+  EXPECT_DOUBLE_EQ(speed_with_waiting_mps(i), 6.0);
+  i.vehicles = 0;
+  i.mean_speed_mps = 0;
+  i.waiting = 5;
+  EXPECT_DOUBLE_EQ(speed_with_waiting_mps(i), 0.0);
+}
+
 TEST(Reward, CollisionPenaltyWorseThanAnyFullEpisode) {
   for (bool merge : {false, true}) {
     RewardParams p;

@@ -7,6 +7,7 @@
 #include <new>
 
 #include "cavg/common/error.hpp"
+#include "cavg/env/reward.hpp"
 #include "cavg/env/sumo_env.hpp"
 #include "cavg/sim/libsumo_session.hpp"
 #include "sumo_test_util.hpp"
@@ -174,6 +175,36 @@ TEST(Conformance, RingSlotsAndObservationsMatchLayout) {
   // H (|lo| + hi) + 1 with lo = -2 v_T - 4, hi = 2 (30 - v_T), H = 100.
   const double vt = 30.0 / 3.6;
   EXPECT_NEAR(e.collision_penalty(), -(100 * ((2 * vt + 4) + 2 * (30 - vt)) + 1), 1e-6);
+}
+
+// env.reward_waiting_at_zero: the merge reward's v_bar is speed_with_waiting_mps, which differs
+// from the paper's v_bar exactly while vehicles wait to enter (after 300 s of 2000 veh/h they do).
+TEST(Conformance, MergeRewardCountsTheWaitingVehiclesWhenAsked) {
+  Config cfg = testing::merge_config(2000, 0.25);
+  cfg.env.warmup_steps = 3000;
+  cfg.env.horizon = 30;
+  cfg.env.reward_waiting_at_zero = true;
+  env::SumoMultiAgentEnv e(cfg, testing::scratch_dir());
+  const env::RewardParams p = env::RewardParams::from(cfg);
+  ASSERT_TRUE(p.waiting_at_zero);
+  e.reset(3);
+  const Eigen::VectorXf act = Eigen::VectorXf::Zero(e.dims().max_agents);
+  int waited = 0;
+  while (true) {
+    const env::EnvOutput& o = e.step(act);
+    const env::StepInfo& i = o.info;
+    const bool headway = i.mean_time_headway_s > 0;
+    const double with_waiting = env::speed_with_waiting_mps(i);
+    EXPECT_NEAR(o.reward, env::merge_reward(p, with_waiting, i.mean_time_headway_s, headway),
+                1e-4);
+    if (i.waiting > 0) {
+      ++waited;
+      EXPECT_NEAR(with_waiting, i.mean_speed_mps * i.vehicles / (i.vehicles + i.waiting), 1e-12);
+      EXPECT_LT(o.reward, env::merge_reward(p, i.mean_speed_mps, i.mean_time_headway_s, headway));
+    }
+    if (o.done) break;
+  }
+  EXPECT_GT(waited, 0) << "no vehicle waited to enter: the check above did not run";
 }
 
 }  // namespace

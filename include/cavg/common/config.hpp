@@ -129,6 +129,9 @@ struct EnvConfig {
   double t_min_s = 1.0;
   double collision_penalty = -1.0;  ///< < 0: derived so a crash is worse than any full episode
   bool cav_relative_features = false;  ///< add leading/following CAV relative features
+  /// Merge reward: v_bar counts the vehicles waiting to enter at 0 m/s (speed_with_waiting_mps),
+  /// so that holding traffic outside is not rewarded. Off: the paper's v_bar.
+  bool reward_waiting_at_zero = false;
 };
 
 struct GraphConfig {

@@ -42,6 +42,15 @@ struct StepInfo {
   double time_s = 0.0;               ///< simulation time after the step
 };
 
+/// The mean speed with the vehicles waiting to enter counted at 0 m/s: mean_speed_mps * vehicles
+/// / (vehicles + waiting), and mean_speed_mps itself when none wait. Holding traffic outside an
+/// open network raises mean_speed_mps but not this.
+inline double speed_with_waiting_mps(const StepInfo& info) {
+  const int counted = info.vehicles + info.waiting;
+  return info.waiting > 0 && counted > 0 ? info.mean_speed_mps * info.vehicles / counted
+                                         : info.mean_speed_mps;
+}
+
 /// Everything the env publishes after reset() or step(). Shapes are fixed by EnvDims.
 struct EnvOutput {
   RowMatXf obs;           ///< (max_agents x obs_dim) local observations; zeros for dead slots

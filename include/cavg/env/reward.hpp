@@ -11,6 +11,7 @@ struct RewardParams {
   double target_speed_mps = 30.0 / 3.6;  ///< v_T
   double accel_threshold_mps2 = 0.0;     ///< a_hat
   double t_min_s = 1.0;
+  bool waiting_at_zero = false;  ///< merge: v_bar with the waiting vehicles at 0 m/s
   static RewardParams from(const Config& cfg);
 };
 

@@ -83,6 +83,7 @@ def eight_platoon(args):
 
 
 RULES = {"merge-meter": merge_meter, "eight-platoon": eight_platoon}
+SCENARIO = {"merge-meter": "merge", "eight-platoon": "figure_eight"}  # the one each rule is for
 
 
 def run_episode(env, rule, seed):
@@ -151,6 +152,10 @@ def main(argv=None):
         env = cavg.Env(args.config, ["env.action_mode=accel"] + args.set)
     except cavg.Error as e:
         print(f"rule_bounds: {e}", file=sys.stderr)
+        return 2
+    if env.scenario != SCENARIO[args.rule]:
+        print(f"rule_bounds: {args.rule} is a rule for the {SCENARIO[args.rule]} scenario, but "
+              f"{args.config} is a {env.scenario} config", file=sys.stderr)
         return 2
     rule = RULES[args.rule](args)
     results = [run_episode(env, rule, s) for s in seeds]

@@ -3,6 +3,7 @@
 import contextlib
 import io
 import os
+import subprocess
 import sys
 import unittest
 
@@ -34,6 +35,7 @@ class RuleBoundsTest(unittest.TestCase):
         self.assertGreater(self.env.network_length_m, 700.0)
         self.assertLess(self.env.network_length_m, 750.0)
         self.assertEqual(self.env.speed_limit_mps, 30.0)
+        self.assertEqual(self.env.scenario, "merge")
         # Counted from reset: the 200 s of warm-up already let vehicles leave.
         self.assertGreater(self.env.arrived_total, 0)
 
@@ -62,6 +64,16 @@ class RuleBoundsTest(unittest.TestCase):
             self.env, rule_bounds.merge_meter(Args(cap=1.0, before=0.0, headway=1.0)), 902)
         self.assertGreater(r["outflow_vph"], 1000.0)
         self.assertLess(r["outflow_vph"], 2100.0)
+
+    def test_a_rule_on_another_scenario_is_refused(self):
+        # In a process of its own: this one already holds its env (one per process, libsumo).
+        tool = os.path.join(SOURCE_DIR, "tools", "rule_bounds.py")
+        r = subprocess.run([sys.executable, tool, "eight-platoon", MERGE], capture_output=True,
+                           text=True, timeout=300)
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertIn("eight-platoon is a rule for the figure_eight scenario", r.stderr)
+        self.assertIn("merge-v2.yaml is a merge config", r.stderr)
+        self.assertEqual(r.stdout, "")
 
     def test_bad_arguments_name_the_option(self):
         err = io.StringIO()

@@ -64,6 +64,7 @@ py::array view1d(const Eigen::VectorXf& v, py::handle owner) {
 py::dict info_dict(const cavg::env::EnvOutput& o) {
   py::dict d;
   d["mean_speed_mps"] = o.info.mean_speed_mps;
+  d["speed_with_waiting_mps"] = cavg::env::speed_with_waiting_mps(o.info);
   d["cav_accel_abs_mps2"] = o.info.cav_accel_abs_mps2;
   d["collisions"] = o.info.collisions;
   d["arrived"] = o.info.arrived;

@@ -98,11 +98,7 @@ def run_episode(env, rule, seed):
         speeds.append(info["mean_speed_mps"])
         accels.append(info["cav_accel_abs_mps2"])
         waiting.append(info["waiting"])
-        # The mean speed with the vehicles waiting to enter at 0 m/s (summary.json's
-        # velocity_with_waiting_mps).
-        n = info["vehicles"] + info["waiting"]
-        counted.append(info["mean_speed_mps"] * info["vehicles"] / n
-                       if info["waiting"] > 0 and n > 0 else info["mean_speed_mps"])
+        counted.append(info["speed_with_waiting_mps"])  # summary.json's velocity_with_waiting_mps
         ret += env.reward
     seconds = info["time_s"] - t0
     last_30s = max(1, int(round(len(speeds) * 30.0 / seconds))) if seconds > 0 else 1

@@ -1,0 +1,16 @@
+# Part of scan_scale.yaml: seeds 1-5 of its 10, the same labels, overrides and run names, so that a later
+# scan_scale.yaml sweep into the same directory runs only seeds 6-10 (issue: the ablations at the protocol).
+#   cavg sweep --config experiments/paper/scan_scale_s5.yaml --out sweeps/scan_scale --jobs 1
+name: scan-scale-s5
+scenarios:
+  ring:
+    config: ../ring-v0.yaml
+    set: {traffic.penetration: 0.4, traffic.max_agents: 9}
+methods: [marl_cavg]
+seeds: 5
+set:
+  train.episodes: 100
+  eval.episodes: 3
+sweep:
+  key: graph.scan_scale_m
+  values: [10, 20, 40, 60, 80, 120]

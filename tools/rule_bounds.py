@@ -9,6 +9,10 @@ the outflow and the vehicles waiting to enter on open networks.
                  CAV within the first X metres of the highway also caps its speed at vc. With vc
                  low it holds the entrance: vehicles wait outside the network, where the velocity
                  metric does not count them.
+  merge-flow     rules aimed at the merge's outflow: every CAV drives its own IDM, caps its speed
+                 in a harmonisation zone of the highway (--harmonise vc, --zone-from/--zone-to)
+                 and opens gaps for the ramp over the last metres before the merge point (--open
+                 X, --open-headway T2). With neither it is the plain IDM of the CAVs.
   eight-platoon  a centralised rule on the figure eight: CAV slot 0 leads, driving at vf until the
                  vehicles behind it span less than S metres, then cruising at vc; every other CAV
                  drives an IDM (T, a = b = the action bound) towards 30 m/s. The platoon is the
@@ -82,8 +86,32 @@ def eight_platoon(args):
     return act
 
 
-RULES = {"merge-meter": merge_meter, "eight-platoon": eight_platoon}
-SCENARIO = {"merge-meter": "merge", "eight-platoon": "figure_eight"}  # the one each rule is for
+def merge_flow(args):
+    """Rules that aim at the merge's outflow rather than at the paper's velocity.
+
+    Every CAV drives an IDM of its own (headway T, a = b = the action bound). Within --zone-from
+    .. --zone-to metres of the highway a CAV caps its speed at --harmonise m/s (0: no cap; a
+    speed harmonisation zone that absorbs the waves coming back from the junction, like the
+    ring's capped IDM), and within the last --open metres before the merge point (--merge-at) it
+    keeps the headway --open-headway instead of T, opening gaps for the ramp's vehicles."""
+    vc, z0, z1 = args.harmonise, args.zone_from, args.zone_to
+    open_m, open_t, merge_at, headway = args.open, args.open_headway, args.merge_at, args.headway
+
+    def act(env, d, lo, hi, state):
+        out = np.zeros(env.max_agents, dtype=np.float32)
+        for i in np.flatnonzero(d.alive):
+            t = open_t if merge_at - open_m <= d.x[i] < merge_at else headway
+            a = idm(d.v[i], d.v_lead[i], d.gap[i], t, hi, hi)
+            if vc > 0 and z0 <= d.x[i] < z1:
+                a = min(a, 0.5 * (vc - d.v[i]))
+            out[i] = np.clip(a, lo, hi)
+        return out
+    return act
+
+
+RULES = {"merge-meter": merge_meter, "merge-flow": merge_flow, "eight-platoon": eight_platoon}
+SCENARIO = {"merge-meter": "merge", "merge-flow": "merge",
+            "eight-platoon": "figure_eight"}  # the one each rule is for
 
 
 def run_episode(env, rule, seed):
@@ -128,18 +156,30 @@ def main(argv=None):
     p.add_argument("--cap", type=float, default=1.0, help="merge-meter: speed cap vc (m/s)")
     p.add_argument("--before", type=float, default=50.0,
                    help="merge-meter: the cap holds for x below this (m)")
+    p.add_argument("--harmonise", type=float, default=0.0,
+                   help="merge-flow: speed cap in the zone (m/s; 0 = none)")
+    p.add_argument("--zone-from", type=float, default=200.0, help="merge-flow: zone start (m)")
+    p.add_argument("--zone-to", type=float, default=500.0, help="merge-flow: zone end (m)")
+    p.add_argument("--open", type=float, default=0.0,
+                   help="merge-flow: gap opening over the last X m before the merge point")
+    p.add_argument("--open-headway", type=float, default=2.0,
+                   help="merge-flow: the CAVs' headway while opening a gap (s)")
+    p.add_argument("--merge-at", type=float, default=600.0,
+                   help="merge-flow: the merge point along the highway (m; merge-v2: 100 + 500)")
     p.add_argument("--form", type=float, default=4.0, help="eight-platoon: leader speed while forming")
     p.add_argument("--cruise", type=float, default=8.0, help="eight-platoon: leader speed once formed")
     p.add_argument("--span", type=float, default=200.0,
                    help="eight-platoon: formed once the platoon spans less than this (m)")
     args = p.parse_args(argv)
     if args.headway is None:
-        args.headway = 1.0 if args.rule == "merge-meter" else 0.5
-    for name in ("cap", "before", "form", "cruise", "span"):
+        args.headway = 0.5 if args.rule == "eight-platoon" else 1.0
+    for name in ("cap", "before", "form", "cruise", "span", "harmonise", "zone_from", "zone_to",
+                 "open", "merge_at"):
         if getattr(args, name) < 0:
-            p.error(f"--{name} must be >= 0, got {getattr(args, name)}")
-    if args.headway <= 0:
-        p.error(f"--headway must be > 0, got {args.headway}")
+            p.error(f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
+    if args.headway <= 0 or args.open_headway <= 0:
+        p.error(f"--headway and --open-headway must be > 0, got {args.headway}, "
+                f"{args.open_headway}")
     try:
         seeds = [int(s) for s in args.seeds.split(",") if s]
     except ValueError:

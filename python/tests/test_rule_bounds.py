@@ -65,6 +65,27 @@ class RuleBoundsTest(unittest.TestCase):
         self.assertGreater(r["outflow_vph"], 1000.0)
         self.assertLess(r["outflow_vph"], 2100.0)
 
+    def test_merge_flow_without_options_is_the_cavs_plain_idm(self):
+        # merge-flow with no zone and no gap opening drives exactly merge-meter's uncapped IDM.
+        plain = rule_bounds.run_episode(self.env, rule_bounds.merge_flow(Args(
+            harmonise=0.0, zone_from=0.0, zone_to=0.0, open=0.0, open_headway=2.0,
+            merge_at=600.0, headway=1.0)), 903)
+        free = rule_bounds.run_episode(
+            self.env, rule_bounds.merge_meter(Args(cap=1.0, before=0.0, headway=1.0)), 903)
+        self.assertEqual(plain, free)
+
+    def test_gap_opening_costs_outflow_on_the_congested_merge(self):
+        # Opening 3 s gaps over the last 200 m before the junction lowers the discharge of the
+        # queue that stands there (the results README's measurement, on a seed no table uses).
+        args = dict(harmonise=0.0, zone_from=0.0, zone_to=0.0, merge_at=600.0, headway=1.0)
+        plain = rule_bounds.run_episode(
+            self.env, rule_bounds.merge_flow(Args(open=0.0, open_headway=3.0, **args)), 904)
+        opened = rule_bounds.run_episode(
+            self.env, rule_bounds.merge_flow(Args(open=200.0, open_headway=3.0, **args)), 904)
+        self.assertEqual(opened["collisions"], 0)
+        self.assertLess(opened["outflow_vph"], plain["outflow_vph"])
+        self.assertLess(opened["velocity_with_waiting_mps"], plain["velocity_with_waiting_mps"])
+
     def test_a_rule_on_another_scenario_is_refused(self):
         # In a process of its own: this one already holds its env (one per process, libsumo).
         tool = os.path.join(SOURCE_DIR, "tools", "rule_bounds.py")
@@ -85,6 +106,14 @@ class RuleBoundsTest(unittest.TestCase):
         with contextlib.redirect_stderr(err), self.assertRaises(SystemExit) as cm:
             rule_bounds.main(["merge-meter", MERGE, "--seeds", "1,x"])
         self.assertIn("--seeds", err.getvalue())
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err), self.assertRaises(SystemExit) as cm:
+            rule_bounds.main(["merge-flow", MERGE, "--zone-from", "-5"])
+        self.assertIn("--zone-from must be >= 0", err.getvalue())
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err), self.assertRaises(SystemExit) as cm:
+            rule_bounds.main(["merge-flow", MERGE, "--open-headway", "0"])
+        self.assertIn("--open-headway must be > 0", err.getvalue())
 
 
 if __name__ == "__main__":

@@ -50,6 +50,13 @@ const std::vector<FlagSpec>& flags() {
       text("slurm-args", &Args::slurm_args),
       text("suite", &Args::suite),
       count("reps", &Args::reps),
+      text("osm", &Args::osm),
+      text("net", &Args::net),
+      text("routes", &Args::routes),
+      text("period", &Args::period),
+      text("end", &Args::end),
+      text("seed", &Args::seed),
+      text("penetration", &Args::penetration),
   };
   return kFlags;
 }

@@ -24,6 +24,8 @@ struct Args {
   std::string slurm_args;      ///< sweep --slurm-args "ARGS": extra sbatch arguments
   std::string suite;           ///< bench --suite FILE
   int reps = -1;               ///< bench --reps N (-1 = default)
+  std::string osm, net;        ///< import --osm FILE.osm | --net FILE.net.xml
+  std::string routes, period, end, seed, penetration;  ///< import's demand (parsed by import)
 };
 
 /// Parses argv[2..] for `command`; `allowed` lists the long flags it takes (without "--").
@@ -47,5 +49,6 @@ int cmd_sweep(int argc, char** argv);
 int cmd_report(int argc, char** argv);
 int cmd_bench(int argc, char** argv);
 int cmd_replay(int argc, char** argv);
+int cmd_import(int argc, char** argv);
 
 }  // namespace cavg::cli

@@ -25,6 +25,7 @@ const char* kUsage =
     "  report    --sweep DIR --out DIR2   tables and plots of a sweep\n"
     "  bench                              print the performance figures (--json)\n"
     "  replay    --run DIR | --config F   show a trained policy or the IDM baseline in sumo-gui\n"
+    "  import    --osm F | --net F --out DIR  a user scenario with random demand, ready to train\n"
     "\n"
     "Every command takes --help; commands with --config also take --set key=value.\n";
 
@@ -68,6 +69,7 @@ int run_main(int argc, char** argv) {
     if (cmd == "report") return cavg::cli::cmd_report(argc, argv);
     if (cmd == "bench") return cavg::cli::cmd_bench(argc, argv);
     if (cmd == "replay") return cavg::cli::cmd_replay(argc, argv);
+    if (cmd == "import") return cavg::cli::cmd_import(argc, argv);
     std::fprintf(stderr, "cavg: unknown command '%s' (see cavg --help)\n", cmd.c_str());
     return 2;
   } catch (const cavg::Stopped& e) {

@@ -49,6 +49,16 @@ void require_readable(const std::string& path, const std::string& flag) {
   if (!in) throw InputError(flag + " " + path + ": cannot be read (" + std::strerror(errno) + ")");
 }
 
+// --out may be new, empty, or what a failed import left: only its import.log.
+bool out_dir_free(const std::string& dir) {
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) return true;
+  if (!fs::is_directory(dir, ec)) return false;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.path().filename() != "import.log") return false;
+  return true;
+}
+
 void check_options(const ImportOptions& o) {
   if (o.osm_file.empty() == o.net_file.empty())
     throw UsageError("cavg import: give exactly one of --osm FILE.osm and --net FILE.net.xml");
@@ -63,8 +73,7 @@ void check_options(const ImportOptions& o) {
     throw UsageError("cavg import: --penetration must be in [0, 1]");
   require_readable(o.osm_file, "--osm");
   require_readable(o.net_file, "--net");
-  std::error_code ec;
-  if (fs::exists(o.out_dir, ec) && (!fs::is_directory(o.out_dir, ec) || !fs::is_empty(o.out_dir, ec)))
+  if (!out_dir_free(o.out_dir))
     throw InputError("--out " + o.out_dir + ": exists and is not an empty directory (import "
                      "writes a new scenario)");
 }

@@ -136,6 +136,9 @@ TEST(Import, BadInputIsOneLineNamingTheFileAndWritesNothingElse) {
     EXPECT_NE(r.err.find(c.needle), std::string::npos) << c.args << "\n" << r.err;
   }
   EXPECT_EQ(slurp(root + "/full/keep.txt"), "mine");
+  // A failed import leaves only its log, which names what ran; the same --out is then reusable.
+  EXPECT_NE(slurp(root + "/o2/import.log").find("netconvert"), std::string::npos);
+  EXPECT_EQ(run_cavg("import --osm " + osm + " --out " + root + "/o2 --end 60").code, 0);
   EXPECT_EQ(std::distance(fs::directory_iterator(root + "/full"), fs::directory_iterator()), 1);
   fs::remove_all(root);
 }

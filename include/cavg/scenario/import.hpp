@@ -19,7 +19,7 @@ namespace cavg::scenario {
 struct ImportOptions {
   std::string osm_file;       ///< an .osm extract (exactly one of osm_file, net_file)
   std::string net_file;       ///< a SUMO .net.xml (e.g. from netgenerate)
-  std::string out_dir;        ///< created; must be new or empty
+  std::string out_dir;        ///< created; new, empty, or holding only a failed import's log
   std::string routes = "random";  ///< the demand: "random" (randomTrips.py + duarouter)
   double period_s = 2.0;      ///< mean time between two departures, s (randomTrips --period)
   double end_s = 3600.0;      ///< last departure time, s

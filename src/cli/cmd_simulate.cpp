@@ -6,6 +6,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/common/identity.hpp"
 #include "cavg/run/run_dir.hpp"
 #include "cli/args.hpp"
 #include "cli/common.hpp"
@@ -29,12 +30,14 @@ int cmd_simulate(int argc, char** argv) {
   if (print_help_if_asked(a, kSimulateUsage)) return 0;
   if (a.config.empty()) throw UsageError("cavg simulate: --config F is required");
   if (a.out.empty()) throw UsageError("cavg simulate: --out DIR is required");
+  if (a.episodes == 0) throw UsageError("--episodes: must be at least 1 (got 0)");
   Config cfg = load_config(a.config, a.sets);
   if (a.episodes > 0) cfg.eval.episodes = a.episodes;
   if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
   check_sumo_inputs(cfg);
+  run::RunDir::check_results_place(a.out, "--out");
   if (a.dry_run) {
-    run::RunDir::check(a.out, run::DirUse::kResults, "--out");
+    run::RunDir::check_writable(a.out, run::DirUse::kResults, "--out");
     std::printf("ok: %s is valid; %s can take the results\n", cfg.source.c_str(), a.out.c_str());
     return 0;
   }
@@ -60,8 +63,10 @@ int cmd_simulate(int argc, char** argv) {
   } catch (const Stopped& s) {
     throw Stopped(std::string(s.what()) + "; no results written", stop_exit_code());
   }
-  const run::Summary s = write_eval_outputs(a.out, cfg, "idm", eps, *env, st.get());
+  const RunIdentity id = make_identity(config_hash(cfg));
+  const run::Summary s = write_eval_outputs(a.out, cfg, "idm", eps, *env, st.get(), {id.run_id, ""});
   dir.write_config(cfg);
+  write_identity(a.out, id);
   print_summary("idm", s, a.out);
   return 0;
 }

@@ -9,12 +9,14 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/common/identity.hpp"
 #include "cavg/rl/methods.hpp"
 #include "cavg/rl/parallel.hpp"
 #include "cavg/rl/trainer.hpp"
 #include "cavg/run/run_dir.hpp"
 #include "cli/args.hpp"
 #include "cli/common.hpp"
+#include "cli/run_identity.hpp"
 
 namespace cavg::cli {
 
@@ -100,7 +102,7 @@ run::EpisodePlan eval_plan(const Config& cfg) {
 
 // Evaluates run `run_dir` (or the IDM baseline) under `cfg` into `out_dir`.
 run::Summary evaluate(const std::string& run_dir, const Config& cfg, env::MultiAgentEnv& env,
-                      const std::string& out_dir) {
+                      const std::string& out_dir, const run::SummaryIds& ids) {
   const run::EpisodePlan plan = eval_plan(cfg);
   run::PolicyFn policy;
   if (plan.cav_control) policy = rl::training_method(cfg).load(run_dir, cfg, env.dims());
@@ -110,7 +112,7 @@ run::Summary evaluate(const std::string& run_dir, const Config& cfg, env::MultiA
     st = std::make_unique<run::SpacetimeWriter>(path_join(out_dir, "spacetime.csv"),
                                                 cfg.eval.spacetime_every);
   const auto eps = run::run_episodes(env, plan, policy, st.get());
-  return write_eval_outputs(out_dir, cfg, to_string(cfg.method.name), eps, env, st.get());
+  return write_eval_outputs(out_dir, cfg, to_string(cfg.method.name), eps, env, st.get(), ids);
 }
 
 }  // namespace
@@ -120,7 +122,7 @@ namespace {
 // Rank 0 after training: sumo.txt, then the final evaluation into <out>/eval (unless stopped).
 // Returns the exit code.
 int finish_training(const std::string& out, const Config& cfg, env::MultiAgentEnv& env,
-                    const rl::TrainResult& r, Progress& progress) {
+                    const rl::TrainResult& r, Progress& progress, const std::string& run_id) {
   write_file_atomic(path_join(out, "sumo.txt"),
                     run::sumo_record(env.sim_version(), env.sim_args()));
   if (r.stopped) {
@@ -135,7 +137,7 @@ int finish_training(const std::string& out, const Config& cfg, env::MultiAgentEn
     // The final evaluation's directory is claimed like any other results directory, so that a
     // `cavg eval --out RUN/eval` at the same time is refused rather than mixed in.
     const run::RunDir eval_claim = run::RunDir::claim(eval_dir, run::DirUse::kResults, "--out");
-    s = evaluate(out, cfg, env, eval_dir);
+    s = evaluate(out, cfg, env, eval_dir, {run_id, run_id});
   } catch (const Stopped&) {
     // The training is complete and checkpointed; only the final evaluation is missing, and a
     // resume of the finished run runs it.
@@ -166,7 +168,11 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   const std::string out = resume ? a.resume : a.out;
   const std::string flag = resume ? "--resume" : "--out";
   const run::DirUse use = resume ? run::DirUse::kResume : run::DirUse::kTrain;
-  if (resume) run::RunDir::check(out, use, flag);  // the run's config.yaml is read next
+  std::optional<RunIdentity> id;
+  if (resume) {
+    run::RunDir::check(out, use, flag);  // the run's config.yaml is read next
+    id = verify_run(out, true);  // config.yaml unedited, the checkpoint the run's own
+  }
   const std::string cfg_path = resume ? path_join(out, "config.yaml") : a.config;
   Config cfg = load_config(cfg_path, a.sets);
   if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
@@ -177,7 +183,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   if (resume) run::RunDir::check_resume_changes(stored, cfg);
   check_sumo_inputs(cfg);
   if (a.dry_run) {
-    const run::TrainStart start = run::RunDir::check(out, use, flag);
+    const run::TrainStart start = run::RunDir::check_writable(out, use, flag);
     std::printf("ok: %s is valid; %s\n", cfg.source.c_str(),
                 start == run::TrainStart::kFromCheckpoint
                     ? ("training would resume from " + rl::checkpoint_path(out)).c_str()
@@ -200,9 +206,21 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   opt.out_dir = out;
   opt.resume = start == run::TrainStart::kFromCheckpoint;
   opt.stop_requested = [] { return stop_requested(); };
+  // The identity every checkpoint of this session carries; a fresh run's is new, a resume's the
+  // run's own (a legacy run is adopted, a --set change adds the new config's hash).
+  bool id_changed = false;
+  const RunIdentity ident = resume ? resume_identity(out, id, cfg, id_changed)
+                                   : make_identity(config_hash(cfg));
+  opt.run_id = ident.run_id;
+  opt.config_hash = ident.config_hash;
+  // A resume's record, once its inputs are validated: run.json, then resume.log and config.yaml.
+  auto record = [&](const std::string& from) {
+    if (id_changed) write_identity(out, ident);
+    dir->record_resume(stored, cfg, from + (id ? "" : " (run id " + ident.run_id +
+                                                       " given to a run that predates run ids)"));
+  };
   if (rank0 && opt.resume) opt.on_resume = [&](int update) {
-    dir->record_resume(stored, cfg,
-                       "update " + std::to_string(update) + " of checkpoints/latest.ckpt");
+    record("update " + std::to_string(update) + " of checkpoints/latest.ckpt");
   };
   if (group.size() > 1) opt.reducer = &group.reducer();
   bool first = true;
@@ -222,14 +240,15 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
         spdlog::info("train: {} holds a run that never reached a checkpoint; starting it afresh",
                      out);
       dir->write_config(cfg);
+      write_identity(out, ident);
     } else if (start == run::TrainStart::kFromUpdateZero) {
       spdlog::info("train: {} has no checkpoint yet; resuming from update 0", out);
-      dir->record_resume(stored, cfg, "update 0 (no checkpoint yet)");
+      record("update 0 (no checkpoint yet)");
     }
   }
   const rl::TrainResult r = method.train(cfg, *env, opt);
   if (!rank0) return r.stopped ? stop_exit_code() : 0;  // rank 0 writes the results, evaluates
-  return finish_training(out, cfg, *env, r, progress);
+  return finish_training(out, cfg, *env, r, progress, ident.run_id);
 }
 
 }  // namespace
@@ -259,9 +278,15 @@ int cmd_eval(int argc, char** argv) {
   if (print_help_if_asked(a, kEvalUsage)) return 0;
   if (a.run.empty()) throw UsageError("cavg eval: --run DIR is required");
   if (a.out.empty()) throw UsageError("cavg eval: --out DIR2 is required");
+  if (a.episodes == 0) throw UsageError("--episodes: must be at least 1 (got 0)");
   const std::string run_cfg_path = path_join(a.run, "config.yaml");
   if (!path_exists(run_cfg_path))
     throw InputError(a.run + ": not a run directory (no config.yaml)");
+  // config.yaml unedited and the checkpoint the run's own, before either is read.
+  const std::optional<RunIdentity> run_id = verify_run(a.run, true);
+  if (!run_id)
+    spdlog::warn("eval: {} has no {} (a run written before run ids): its config.yaml and "
+                 "checkpoint are not checked against an identity", a.run, kIdentityFile);
   Config cfg;
   if (a.config.empty()) {
     cfg = load_config(run_cfg_path, a.sets);
@@ -276,17 +301,20 @@ int cmd_eval(int argc, char** argv) {
   if (cfg.method.name != MethodName::kIdm && !path_exists(rl::checkpoint_path(a.run)))
     throw InputError(rl::checkpoint_path(a.run) + ": missing; is " + a.run + " a trained run?");
   check_sumo_inputs(cfg);
+  run::RunDir::check_results_place(a.out, "--out", a.run);
   // --out R itself (a training run) is refused: its config.yaml and sumo.txt are the run's.
   const run::RunDir dir = run::RunDir::claim(a.out, run::DirUse::kResults, "--out");
+  const RunIdentity out_id = make_identity(config_hash(cfg));
   install_stop_handlers();
   auto env = make_env(cfg, a.out);
   run::Summary s;
   try {
-    s = evaluate(a.run, cfg, *env, a.out);
+    s = evaluate(a.run, cfg, *env, a.out, {out_id.run_id, run_id ? run_id->run_id : ""});
   } catch (const Stopped& st) {
     throw Stopped(std::string(st.what()) + "; no results written", stop_exit_code());
   }
   dir.write_config(cfg);
+  write_identity(a.out, out_id);
   print_summary("eval", s, a.out);
   return 0;
 }

@@ -60,14 +60,15 @@ std::unique_ptr<env::MultiAgentEnv> make_env(const Config& cfg, const std::strin
 
 run::Summary write_eval_outputs(const std::string& dir, const Config& cfg, const std::string& method,
                                 const std::vector<run::EpisodeMetrics>& eps,
-                                const env::MultiAgentEnv& env, run::SpacetimeWriter* st) {
+                                const env::MultiAgentEnv& env, run::SpacetimeWriter* st,
+                                const run::SummaryIds& ids) {
   make_dirs(dir);
   if (st) st->commit();
   const run::Summary s = run::summarize(eps);
   write_file_atomic(path_join(dir, "sumo.txt"),
                     run::sumo_record(env.sim_version(), env.sim_args()));
   write_file_atomic(path_join(dir, "summary.json"),
-                    run::summary_json(s, cfg, method, env.sim_version()));
+                    run::summary_json(s, cfg, method, env.sim_version(), ids));
   return s;
 }
 

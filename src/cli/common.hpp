@@ -33,7 +33,8 @@ std::unique_ptr<env::MultiAgentEnv> make_env(const Config& cfg, const std::strin
 /// committed here), summary.json and sumo.txt. Returns the summary.
 run::Summary write_eval_outputs(const std::string& dir, const Config& cfg, const std::string& method,
                                 const std::vector<run::EpisodeMetrics>& eps,
-                                const env::MultiAgentEnv& env, run::SpacetimeWriter* st);
+                                const env::MultiAgentEnv& env, run::SpacetimeWriter* st,
+                                const run::SummaryIds& ids);
 
 /// Prints a one-line summary of an evaluation.
 void print_summary(const std::string& what, const run::Summary& s, const std::string& dir);

@@ -9,6 +9,9 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <cstdlib>
 #include <cerrno>
 #include <cstring>
 #include <charconv>
@@ -140,19 +143,23 @@ class StructureCheck : public YAML::EventHandler {
   void OnDocumentEnd() override {}
   void OnNull(const YAML::Mark& mark, YAML::anchor_t) override { node(mark, nullptr, false); }
   void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override { node(mark, nullptr, true); }
-  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+  void OnScalar(const YAML::Mark& mark, const std::string& tag, YAML::anchor_t,
                 const std::string& value) override {
-    node(mark, &value, false);
+    const bool is_key = !frames_.empty() && frames_.back().map && frames_.back().expect_key;
+    const std::string path = node(mark, &value, false);
+    check_scalar(mark, path, tag, value, is_key);
   }
-  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+  void OnSequenceStart(const YAML::Mark& mark, const std::string& tag, YAML::anchor_t,
                        YAML::EmitterStyle::value) override {
     const std::string path = node(mark, nullptr, true);
+    check_collection_tag(mark, path, tag, "tag:yaml.org,2002:seq");
     frames_.push_back({false, true, path, {}, "", 0});
   }
   void OnSequenceEnd() override { frames_.pop_back(); }
-  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t,
+  void OnMapStart(const YAML::Mark& mark, const std::string& tag, YAML::anchor_t,
                   YAML::EmitterStyle::value) override {
     const std::string path = node(mark, nullptr, true);
+    check_collection_tag(mark, path, tag, "tag:yaml.org,2002:map");
     frames_.push_back({true, true, path, {}, "", 0});
   }
   void OnMapEnd() override { frames_.pop_back(); }
@@ -172,6 +179,64 @@ class StructureCheck : public YAML::EventHandler {
   }
   std::string child(const std::string& parent, const std::string& name) const {
     return parent.empty() ? name : parent + "." + name;
+  }
+
+  void check_collection_tag(const YAML::Mark& mark, const std::string& path,
+                            const std::string& tag, const char* core) const {
+    if (tag.empty() || tag == "?" || tag == "!" || tag == core) return;
+    throw ConfigError(at(mark), path, "explicit YAML tag '" + tag + "': write the plain value");
+  }
+
+  // One spelling per value: no control character (a NUL from "\0" included), no quoted number or
+  // boolean, and no explicit tag but the plain scalar type the text already is.
+  void check_scalar(const YAML::Mark& mark, const std::string& path, const std::string& tag,
+                    const std::string& value, bool is_key) const {
+    for (const char ch : value) {
+      const auto c = static_cast<unsigned char>(ch);
+      if (c < 0x20 || c == 0x7f) {
+        char code[8];
+        std::snprintf(code, sizeof code, "0x%02x", c);
+        throw ConfigError(at(mark), path,
+                          std::string("a control character (") + code + ") in a " +
+                              (is_key ? "key" : "value") + "; a config holds plain text");
+      }
+    }
+    const std::string plain = plain_type(value);
+    if (tag.empty() || tag == "?") return;
+    const std::string core = "tag:yaml.org,2002:";
+    if (tag == "!" || tag == core + "str") {
+      if (is_key || plain == "str") return;
+      throw ConfigError(at(mark), path,
+                        (tag == "!" ? "a quoted " : "a " + std::string("!!str-tagged ")) + plain +
+                            " ('" + value + "'): write it without quotes or tag");
+    }
+    if (tag == core + plain) return;  // e.g. !!int 100: the type the plain text already has
+    throw ConfigError(at(mark), path, "explicit YAML tag '" + tag + "' on '" + value +
+                                          "': write the plain value");
+  }
+
+  // The YAML 1.2 core-schema type of a plain scalar: int, float, bool or str.
+  static std::string plain_type(const std::string& v) {
+    auto all = [&](std::size_t from, const char* set) {
+      return from < v.size() && v.find_first_not_of(set, from) == std::string::npos;
+    };
+    if (v == "true" || v == "True" || v == "TRUE" || v == "false" || v == "False" ||
+        v == "FALSE")
+      return "bool";
+    const std::size_t sign = !v.empty() && (v[0] == '+' || v[0] == '-') ? 1 : 0;
+    if (all(sign, "0123456789")) return "int";
+    if (v.rfind("0x", 0) == 0 && all(2, "0123456789abcdefABCDEF")) return "int";
+    if (v.rfind("0o", 0) == 0 && all(2, "01234567")) return "int";
+    const std::string rest = v.substr(sign);
+    if (rest == ".inf" || rest == ".Inf" || rest == ".INF" || v == ".nan" || v == ".NaN" ||
+        v == ".NAN")
+      return "float";
+    char* end = nullptr;
+    if (!rest.empty() && (std::isdigit(static_cast<unsigned char>(rest[0])) || rest[0] == '.')) {
+      std::strtod(rest.c_str(), &end);
+      if (end && *end == '\0' && rest.find_first_of("xXpP") == std::string::npos) return "float";
+    }
+    return "str";
   }
 
   // A node starts: checks it as a key when it is one; returns the path of a value node.
@@ -226,7 +291,19 @@ Config parse_root(const YAML::Node& root, const std::string& source,
     if (!root.IsMap()) throw ConfigError(source, "", "top level must be a mapping");
     flatten(root, "", source, flat, errors);
   }
+  // One spelling per key: `env.horizon: 1` beside `env: {horizon: 2}` is a duplicate.
+  for (std::size_t i = 0; i < flat.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (flat[i].first == flat[j].first)
+        errors.emplace_back(where_of(source, flat[i].second), flat[i].first,
+                            "duplicate key (also given at " +
+                                where_of(source, flat[j].second) +
+                                ", spelt another way: dotted or nested)");
+  if (flat.empty() && errors.empty() && overrides.empty())
+    throw ConfigError(source, "", "empty config (no key): a run states at least its scenario, "
+                                  "e.g. scenario: {name: ring}");
   std::vector<std::pair<std::string, YAML::Node>> over;
+  std::set<std::string> over_keys;
   for (const auto& o : overrides) {
     const auto eq = o.find('=');
     if (eq == std::string::npos || eq == 0) {
@@ -236,6 +313,10 @@ Config parse_root(const YAML::Node& root, const std::string& source,
     const std::string key = o.substr(0, eq);
     if (!schema().find(key)) {
       errors.emplace_back("--set", key, "unknown key");
+      continue;
+    }
+    if (!over_keys.insert(key).second) {
+      errors.emplace_back("--set", key, "given twice; give each key once");
       continue;
     }
     try {
@@ -380,6 +461,31 @@ std::vector<ConfigChange> config_diff(const Config& before, const Config& after)
   }
   return out;
 }
+
+std::string canonical_value(const std::string& key, const std::string& value) {
+  const KeySpec* spec = schema().find(key);
+  if (!spec) throw ConfigError("--set", key, "unknown key");
+  Config c;
+  spec->set(c, load_yaml(value, "--set"), "--set");
+  return spec->get(c);
+}
+
+std::vector<std::string> merge_overrides(const std::vector<std::string>& overrides) {
+  std::vector<std::string> out;
+  for (const std::string& o : overrides) {
+    const std::string key = o.substr(0, o.find('='));
+    bool replaced = false;
+    for (std::string& prev : out)
+      if (prev.substr(0, prev.find('=')) == key) {
+        prev = o;
+        replaced = true;
+      }
+    if (!replaced) out.push_back(o);
+  }
+  return out;
+}
+
+bool is_config_key(const std::string& key) { return schema().find(key) != nullptr; }
 
 std::vector<std::string> config_keys() {
   std::vector<std::string> keys;

@@ -142,10 +142,18 @@ namespace {
 // checksummed part.
 std::vector<char> read_verified_file(const std::filesystem::path& file, const std::string& name,
                                      std::size_t& body) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec))
+    throw InputError("checkpoint '" + name + "': is a directory, not a checkpoint file");
+  errno = 0;
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError("checkpoint '" + name + "': cannot open file");
+  if (!in)
+    throw InputError("checkpoint '" + name + "': cannot open file: " +
+                     (errno ? std::strerror(errno) : "unknown error"));
   std::vector<char> buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw InputError("checkpoint '" + name + "': read error");
+  if (in.bad())
+    throw InputError("checkpoint '" + name + "': read error: " +
+                     (errno ? std::strerror(errno) : "unknown error"));
 
   constexpr std::size_t kHeader = sizeof(kMagic) + sizeof(std::uint32_t) + sizeof(std::uint64_t);
   if (buf.size() < sizeof(kMagic) || std::memcmp(buf.data(), kMagic, sizeof(kMagic)) != 0) {
@@ -252,6 +260,42 @@ std::string load_checkpoint(const std::filesystem::path& file, ParamStore& store
   // Everything validated: commit.
   for (std::size_t i = 0; i < values.size(); ++i) store.at(i).value = std::move(values[i]);
   if (adam != nullptr) adam->set_state(state.step, std::move(state.m), std::move(state.v));
+  return blob;
+}
+
+std::string read_checkpoint_blob(const std::filesystem::path& file) {
+  const std::string name = file.string();
+  std::size_t body = 0;
+  const std::vector<char> buf = read_verified_file(file, name, body);
+  Reader r(buf, body, name);
+  char magic[sizeof(kMagic)];
+  r.raw(magic, sizeof(magic));
+  r.pod<std::uint32_t>();
+  r.pod<std::uint64_t>();
+  const auto count = r.pod<std::uint32_t>();
+  std::size_t floats = 0;
+  for (std::uint32_t i = 0; i < count; ++i) {
+    const auto len = r.pod<std::uint32_t>();
+    if (len > 4096) r.fail("truncated or corrupt (bad name length)");
+    std::string pname(len, '\0');
+    r.raw(pname.data(), len);
+    const auto rows = r.pod<std::int32_t>();
+    const auto cols = r.pod<std::int32_t>();
+    if (rows < 0 || cols < 0) r.fail("truncated or corrupt (bad shape)");
+    const std::size_t n = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
+    std::vector<float> skip(n);
+    r.raw(skip.data(), n * sizeof(float));
+    floats += n;
+  }
+  const auto has_adam = r.pod<std::uint8_t>();
+  if (has_adam > 1) r.fail("truncated or corrupt (bad optimiser flag)");
+  if (has_adam == 1) {
+    r.pod<std::int64_t>();
+    std::vector<float> skip(2 * floats);
+    r.raw(skip.data(), skip.size() * sizeof(float));
+  }
+  std::string blob = r.str(body);
+  if (r.pos() != body) r.fail("truncated or corrupt (trailing bytes)");
   return blob;
 }
 

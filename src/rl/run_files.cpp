@@ -10,6 +10,8 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/seeds.hpp"
+#include "cavg/nn/checkpoint.hpp"
+#include "cavg/rl/trainer.hpp"
 
 namespace cavg::rl {
 
@@ -127,6 +129,24 @@ std::string regenerated_seeds_csv(std::uint64_t run_seed, int updates, int per_u
     }
   }
   return text;
+}
+
+CheckpointIdentity read_checkpoint_identity(const std::string& file) {
+  const std::string blob = nn::read_checkpoint_blob(file);
+  // The identity lines follow the state header (after the off-policy learner's step line), before
+  // the counters: only the first lines are looked at, never the sized blocks after them.
+  CheckpointIdentity id;
+  std::size_t pos = 0;
+  for (int i = 0; i < 4 && pos < blob.size(); ++i) {
+    const std::size_t nl = blob.find('\n', pos);
+    if (nl == std::string::npos) break;
+    const std::string line = blob.substr(pos, nl - pos);
+    pos = nl + 1;
+    if (line.rfind("run_id ", 0) == 0) id.run_id = line.substr(7);
+    else if (line.rfind("config_hash ", 0) == 0) id.config_hash = line.substr(12);
+    else if (line.rfind("update ", 0) == 0) break;
+  }
+  return id;
 }
 
 }  // namespace cavg::rl

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 #include <utility>
 
 #include "cavg/common/csv.hpp"
@@ -31,6 +32,7 @@ void append_fields(std::string& out, const std::vector<StateField>& fields, int 
 
 /// The checkpoint blob read back: counters, then one field list per worker and the group fields.
 struct LoopState {
+  std::string run_id, config_hash;  ///< the run identity lines ("" = none)
   LoopCounters counters;
   int ranks = 1;
   std::vector<StateField> group;
@@ -47,6 +49,15 @@ class BlobReader {
     return InputError(file_ + ": not " + kind_ + " training checkpoint (" + why + ")");
   }
   bool at_end() const { return pos_ == blob_.size(); }
+  /// The next line when it starts with `prefix` (consumed), else nullopt (nothing consumed).
+  std::optional<std::string> optional_field(const std::string& prefix) {
+    const std::size_t nl = blob_.find('\n', pos_);
+    if (nl == std::string::npos || blob_.compare(pos_, prefix.size(), prefix) != 0)
+      return std::nullopt;
+    std::string v = blob_.substr(pos_ + prefix.size(), nl - pos_ - prefix.size());
+    pos_ = nl + 1;
+    return v;
+  }
   std::string line() {
     const std::size_t nl = blob_.find('\n', pos_);
     if (nl == std::string::npos) throw fail("truncated state");
@@ -117,6 +128,7 @@ LoopCounters parse_counters(const std::vector<StateField>& f, const BlobReader& 
 
 std::string encode(const std::string& magic, const LoopState& s) {
   std::string out = magic + "\n";
+  if (!s.run_id.empty()) out += "run_id " + s.run_id + "\nconfig_hash " + s.config_hash + "\n";
   append_fields(out, counter_fields(s.counters), 0);
   append_fields(out, s.workers[0], 0);
   if (s.ranks > 1) {
@@ -131,6 +143,8 @@ LoopState decode(const TrainingAlgorithm& algo, const std::string& blob, const s
   BlobReader in(blob, file, algo.checkpoint_kind());
   if (in.line() != algo.state_magic()) throw in.fail("bad state header");
   LoopState s;
+  s.run_id = in.optional_field("run_id ").value_or("");
+  s.config_hash = in.optional_field("config_hash ").value_or("");
   s.counters = parse_counters(in.fields(counter_schema(), 0), in);
   s.workers.push_back(in.fields(algo.worker_schema(), 0));
   if (!in.at_end()) {  // a data-parallel run's group fields and workers 1..K-1
@@ -191,8 +205,10 @@ LoopCounters restore(TrainingAlgorithm& algo, GradientReducer& group, LoopState&
 
 /// Collective: every worker's state into the checkpoint, which worker 0 writes.
 void save_checkpoint(TrainingAlgorithm& algo, GradientReducer& group, const LoopCounters& c,
-                     const std::string& file) {
+                     const std::string& file, const TrainOptions& opt) {
   LoopState s;
+  s.run_id = opt.run_id;
+  s.config_hash = opt.config_hash;
   s.counters = c;
   s.ranks = group.size();
   std::vector<StateField> mine = algo.worker_state();
@@ -303,7 +319,7 @@ class TrainingRun {
 
   void save() {
     const LoopCounters c{result_.updates, result_.episodes, result_.env_steps, wall_now()};
-    save_checkpoint(algo_, group_, c, ckpt_file_);
+    save_checkpoint(algo_, group_, c, ckpt_file_, options_);
     result_.checkpoint = ckpt_file_;
   }
 

@@ -181,7 +181,7 @@ std::vector<std::uint64_t> eval_seeds(std::uint64_t run_seed, int episodes) {
 }
 
 std::string summary_json(const Summary& s, const Config& cfg, const std::string& method,
-                         const std::string& sumo_version) {
+                         const std::string& sumo_version, const SummaryIds& ids) {
   JsonObject j;
   j.set("scenario", to_string(cfg.scenario.name))
       .set("method", method)
@@ -222,6 +222,8 @@ std::string summary_json(const Summary& s, const Config& cfg, const std::string&
     speeds.push_back(e.velocity_mean_mps);
   }
   j.set("episode_returns", returns).set("episode_velocity_mps", speeds);
+  if (!ids.run_id.empty()) j.set("run_id", ids.run_id);
+  if (!ids.policy_run_id.empty()) j.set("policy_run_id", ids.policy_run_id);
   return j.dump();
 }
 

@@ -5,6 +5,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <stdlib.h>
+
 #include <cerrno>
 #include <cstring>
 #include <ctime>
@@ -190,6 +192,65 @@ TrainStart apply_rule(const std::string& dir, DirState state, DirUse use,
 TrainStart RunDir::check(const std::string& dir, DirUse use, const std::string& flag) {
   check_path(dir, flag);
   return apply_rule(dir, inspect_run_dir(dir), use, flag);
+}
+
+TrainStart RunDir::check_writable(const std::string& dir, DirUse use, const std::string& flag) {
+  const TrainStart start = check(dir, use, flag);
+  const fs::path anc = existing_ancestor(dir);
+  if (anc.empty()) throw InputError(flag + " " + dir + ": no existing parent directory");
+  // What claim() does first: create the missing directories, then a file inside.
+  std::string probe = (anc / ".cavg-dry-run-XXXXXX").string();
+  if (!mkdtemp(probe.data()))
+    throw InputError(flag + " " + dir + ": cannot create a directory in " + anc.string() + ": " +
+                     std::strerror(errno));
+  const std::string file = path_join(probe, kLockFile);
+  const int fd = open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  const int err = errno;
+  if (fd >= 0) close(fd);
+  std::error_code ec;
+  fs::remove_all(probe, ec);
+  if (fd < 0)
+    throw InputError(flag + " " + dir + ": cannot write a file in " + anc.string() + ": " +
+                     std::strerror(err));
+  return start;
+}
+
+namespace {
+
+// The first free <run>/eval-N.
+std::string free_results_place(const fs::path& run) {
+  for (int i = 1;; ++i) {
+    const fs::path p = run / ("eval-" + std::to_string(i));
+    std::error_code ec;
+    if (!fs::exists(fs::symlink_status(p, ec))) return p.string();
+  }
+}
+
+}  // namespace
+
+void RunDir::check_results_place(const std::string& dir, const std::string& flag,
+                                 const std::string& evaluated_run) {
+  if (dir.empty()) throw UsageError(flag + ": empty path");
+  std::error_code ec;
+  const fs::path out = fs::weakly_canonical(fs::absolute(dir, ec), ec);
+  if (!evaluated_run.empty()) {
+    const fs::path run = fs::weakly_canonical(fs::absolute(evaluated_run, ec), ec);
+    if (out == run)
+      throw InputError(flag + " " + dir + ": is the evaluated run itself; write the results "
+                       "elsewhere, e.g. " + flag + " " + free_results_place(run));
+  }
+  for (fs::path p = out; !p.empty() && p != p.parent_path(); p = p.parent_path()) {
+    const fs::path parent = p.parent_path();
+    const std::string entry = p.filename().string();
+    if (entry == "eval" || entry == "checkpoints" || entry == "network") {
+      const DirState st = inspect_run_dir(parent.string());
+      if (st != DirState::kMissing && st != DirState::kEmpty)
+        throw InputError(flag + " " + dir + ": is inside " + (parent / entry).string() +
+                         "/, an entry of the run " + parent.string() + " (" + to_string(st) +
+                         "); results written there would replace the run's own: write them "
+                         "elsewhere, e.g. " + flag + " " + free_results_place(parent));
+    }
+  }
 }
 
 RunDir RunDir::claim(const std::string& dir, DirUse use, const std::string& flag) {

@@ -88,7 +88,14 @@ void write_outcome(const std::string& out_dir, const std::string& run, const Run
 // outputs are missing, pending otherwise.
 RunOutcome outcome_from_disk(const Suite& suite, const RunSpec& run, const std::string& out_dir) {
   RunOutcome o;
-  const bool complete = all_outputs_exist(run_steps(suite, run, out_dir));
+  const bool outputs = all_outputs_exist(run_steps(suite, run, out_dir));
+  const std::string why = outputs ? invalid_results(suite, run, out_dir) : std::string();
+  if (!why.empty()) {
+    o.status = RunStatus::kFailed;
+    o.note = corrupt_note(why, path_join(out_dir, run.name));
+    return o;
+  }
+  const bool complete = outputs;
   std::string status, wall, note;
   if (std::FILE* f = std::fopen(outcome_path(out_dir, run.name).c_str(), "r")) {
     char buf[4096];

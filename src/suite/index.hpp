@@ -11,6 +11,14 @@ namespace cavg::suite::detail {
 /// Every expected output of a run's steps exists.
 bool all_outputs_exist(const std::vector<RunStep>& steps);
 
+/// Why the results of a run whose outputs all exist are not the run's ("" when they are): each
+/// summary's method and seed, and, for a run with a run.json, config.yaml unedited, the main
+/// summary's run_id and config hash and the extra evaluations' policy_run_id (validate.cpp).
+std::string invalid_results(const Suite& suite, const RunSpec& run, const std::string& out_dir);
+
+/// The note of a run whose results are invalid.
+std::string corrupt_note(const std::string& why, const std::string& run_dir);
+
 /// Writes `path` through a temp file private to this process ("<path>.<pid>.partial"), then
 /// renames it into place.
 void write_index_atomic(const std::string& path, const std::string& text);

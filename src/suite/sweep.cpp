@@ -46,6 +46,7 @@
 #include "cavg/common/files.hpp"
 #include "cavg/common/process.hpp"
 #include "suite/index.hpp"
+#include "suite/suite_checks.hpp"
 
 namespace fs = std::filesystem;
 
@@ -178,11 +179,24 @@ std::vector<std::uint64_t> parse_seeds(const YAML::Node& sd, const std::string& 
   std::vector<std::uint64_t> out;
   if (!sd) throw ConfigError(source, "seeds", "missing (a count or a list)");
   if (sd.IsScalar()) {
-    const long long n = sd.as<long long>();
+    long long n = 0;
+    try {
+      n = sd.as<long long>();
+    } catch (const YAML::Exception&) {
+      throw ConfigError(source, "seeds", "expected a count or a list of seeds, got '" +
+                                             sd.Scalar() + "'");
+    }
     if (n < 1 || n > 100000) throw ConfigError(source, "seeds", "count must be in [1, 100000]");
     for (long long i = 1; i <= n; ++i) out.push_back(static_cast<std::uint64_t>(i));
   } else if (sd.IsSequence() && sd.size() > 0) {
-    for (std::size_t i = 0; i < sd.size(); ++i) out.push_back(sd[i].as<std::uint64_t>());
+    for (std::size_t i = 0; i < sd.size(); ++i) {
+      try {
+        out.push_back(sd[i].as<std::uint64_t>());
+      } catch (const YAML::Exception&) {
+        throw ConfigError(source, "seeds", "expected non-negative integer seeds, got '" +
+                                               (sd[i].IsScalar() ? sd[i].Scalar() : "?") + "'");
+      }
+    }
   } else {
     throw ConfigError(source, "seeds", "expected a count or a non-empty list");
   }
@@ -236,6 +250,7 @@ Suite parse_suite(const std::string& yaml_text, const std::string& source,
     s.seeds = parse_seeds(root["seeds"], source);
     s.sets = sets_of(root["set"], source, "set");
     parse_sweep_and_eval(root, source, s);
+    check_suite_keys(s);
   } catch (const YAML::Exception& e) {
     throw ConfigError(source, "", std::string("bad value: ") + e.what());
   }
@@ -275,6 +290,7 @@ std::vector<RunSpec> expand_suite(const Suite& suite, bool validate) {
           r.sets.push_back("method.name=" + method);
           if (!suite.sweep_key.empty()) r.sets.push_back(suite.sweep_key + "=" + value);
           r.sets.push_back("seed=" + std::to_string(seed));
+          r.sets = merge_overrides(r.sets);  // a scenario's `set` wins over the suite's
           r.eval_values = suite.eval_values;
           if (!names.insert(r.name).second)
             throw ConfigError(suite.source, suite.sweep_key.empty() ? "scenarios" : "sweep.values",
@@ -293,7 +309,7 @@ std::vector<RunSpec> expand_suite(const Suite& suite, bool validate) {
           std::vector<std::string> ev = r.sets;
           ev.insert(ev.end(), suite.eval_sets.begin(), suite.eval_sets.end());
           ev.push_back(suite.eval_key + "=" + v);
-          load_config(r.config_path, ev);
+          load_config(r.config_path, merge_overrides(ev));
         }
       } catch (const ConfigError& e) {  // name the suite and the run, keep the config's message
         throw ConfigError(suite.source, e.key(), "run " + r.name + ": " + e.what());
@@ -326,14 +342,14 @@ std::vector<RunStep> run_steps(const Suite& suite, const RunSpec& run,
   for (const auto& v : run.eval_values) {
     const std::string edir = path_join(dir, "eval_" + sanitize_name(v));
     RunStep e;
-    if (idm) {
+    std::vector<std::string> sets = idm ? run.sets : std::vector<std::string>{};
+    sets.insert(sets.end(), suite.eval_sets.begin(), suite.eval_sets.end());
+    sets.push_back(suite.eval_key + "=" + v);
+    if (idm)
       e.argv = {"simulate", "--config", run.config_path, "--out", edir};
-      add_sets(e.argv, run.sets);
-    } else {
+    else
       e.argv = {"eval", "--run", dir, "--out", edir};
-    }
-    add_sets(e.argv, suite.eval_sets);
-    add_sets(e.argv, {suite.eval_key + "=" + v});
+    add_sets(e.argv, merge_overrides(sets));
     e.output = path_join(edir, "summary.json");
     e.remove_before = edir;
     steps.push_back(e);

@@ -113,9 +113,14 @@ class SweepRunner {
       if (!only_.empty() && !only_.count(runs_[i].name)) continue;
       if (all_outputs_exist(run_steps(suite_, runs_[i], out_dir_))) {
         res_.outcomes[i] = outcome_from_disk(suite_, runs_[i], out_dir_);  // its wall time
+        mine_[i] = !opt_.shared_index;  // a shared index shows who finished it
+        if (res_.outcomes[i].status == RunStatus::kFailed) {  // results that are not the run's
+          mine_[i] = true;
+          log("CORRUPT " + runs_[i].name + " (" + res_.outcomes[i].note + ")");
+          continue;
+        }
         res_.outcomes[i].status = RunStatus::kComplete;
         res_.outcomes[i].skipped = true;
-        mine_[i] = !opt_.shared_index;  // a shared index shows who finished it
       } else {
         pending_.push_back(i);
       }
@@ -174,8 +179,11 @@ class SweepRunner {
       j.log_path = path_join(path_join(out_dir_, runs_[i].name), "log.txt");
       if (all_outputs_exist(j.steps)) {  // finished by another process meanwhile
         res_.outcomes[i] = outcome_from_disk(suite_, runs_[i], out_dir_);
-        res_.outcomes[i].status = RunStatus::kComplete;
-        res_.outcomes[i].skipped = true;
+        if (res_.outcomes[i].status != RunStatus::kFailed) {
+          res_.outcomes[i].status = RunStatus::kComplete;
+          res_.outcomes[i].skipped = true;
+        }
+        mine_[i] = true;
         close(fd);
         write_index();
         continue;
@@ -215,7 +223,9 @@ class SweepRunner {
       if (launch_next(*it)) {
         ++it;
       } else {
-        finish(*it, RunStatus::kComplete, "");
+        const std::string why = invalid_results(suite_, runs_[it->run], out_dir_);
+        if (why.empty()) finish(*it, RunStatus::kComplete, "");
+        else finish(*it, RunStatus::kFailed, corrupt_note(why, path_join(out_dir_, runs_[it->run].name)));
         it = running_.erase(it);
       }
     }

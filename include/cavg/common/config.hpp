@@ -268,6 +268,18 @@ struct ConfigChange {
 std::vector<ConfigChange> config_diff(const Config& before, const Config& after);
 
 /// Every dotted key of the schema (for --help and tests).
+/// The resolved text of `value` for `key` ("8.00" -> "8.0"), parsed and range-checked as a
+/// --set override would be: two values with the same text configure the same run. ConfigError
+/// (source "--set") for an unknown key or a bad value.
+std::string canonical_value(const std::string& key, const std::string& value);
+
+/// Splits "key=value" overrides by key, keeping each key once with its last value, at the place
+/// of its first appearance: the same config as the list itself (a later override wins).
+std::vector<std::string> merge_overrides(const std::vector<std::string>& overrides);
+
+/// `key` is a key of the schema.
+bool is_config_key(const std::string& key);
+
 std::vector<std::string> config_keys();
 
 }  // namespace cavg

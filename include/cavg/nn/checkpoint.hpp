@@ -38,4 +38,8 @@ void save_checkpoint(const std::filesystem::path& file, const ParamStore& store,
 std::string load_checkpoint(const std::filesystem::path& file, ParamStore& store, Adam* adam,
                             const std::string& architecture);
 
+/// The blob of a checkpoint, its checksum verified, without loading its parameters (the run
+/// identity it carries). InputError naming the file, as load_checkpoint().
+std::string read_checkpoint_blob(const std::filesystem::path& file);
+
 }  // namespace cavg::nn

@@ -49,7 +49,17 @@ struct TrainOptions {
   /// Observer called on every worker after each update's optimiser steps with the policy's
   /// parameters (e.g. to check that the workers agree); may be empty.
   std::function<void(int, const nn::ParamStore&)> after_update;
+  /// The run's identity (cavg/common/identity.hpp), written into every checkpoint's blob as the
+  /// lines "run_id ID" and "config_hash H" after its header; empty = none (tests, Python).
+  std::string run_id, config_hash;
 };
+
+/// The identity a checkpoint carries ("" when it carries none: written before run ids, or without
+/// one). InputError naming the file when it is not a readable checkpoint.
+struct CheckpointIdentity {
+  std::string run_id, config_hash;
+};
+CheckpointIdentity read_checkpoint_identity(const std::string& file);
 
 struct TrainResult {
   int updates = 0;        ///< updates completed in the run (including those before a resume)

@@ -102,9 +102,16 @@ std::vector<EpisodeMetrics> run_episodes(env::MultiAgentEnv& env, const EpisodeP
 /// Episode seeds of a plan for evaluation: fresh seeds, distinct from training's.
 std::vector<std::uint64_t> eval_seeds(std::uint64_t run_seed, int episodes);
 
-/// summary.json text (interface.md keys).
+/// Whose results a summary holds (cavg/common/identity.hpp): `run_id` of the directory the results
+/// belong to (a training run for its eval/, else the results directory), `policy_run_id` of the
+/// trained run whose policy was evaluated. Empty members are left out of summary.json.
+struct SummaryIds {
+  std::string run_id, policy_run_id;
+};
+
+/// summary.json text (interface.md keys), ending with the members of `ids`.
 std::string summary_json(const Summary& s, const Config& cfg, const std::string& method,
-                         const std::string& sumo_version);
+                         const std::string& sumo_version, const SummaryIds& ids = {});
 
 /// sumo.txt text: version and the exact argument list, one per line.
 std::string sumo_record(const std::string& version, const std::vector<std::string>& args);

@@ -79,6 +79,17 @@ class RunDir {
   /// (--dry-run): the same errors, and where training would start.
   static TrainStart check(const std::string& dir, DirUse use, const std::string& flag);
 
+  /// --dry-run: check(), then that the directory can be created and written exactly as claim()
+  /// would (a probe directory and file are created at the nearest existing ancestor and removed
+  /// again). InputError naming the path and the system's reason otherwise.
+  static TrainStart check_writable(const std::string& dir, DirUse use, const std::string& flag);
+
+  /// simulate / eval: InputError when `dir` is (or is inside) the eval/, checkpoints/ or network/
+  /// entry of a run directory (a training run or results), or is `evaluated_run` itself; the
+  /// message names a free place instead. Changes nothing.
+  static void check_results_place(const std::string& dir, const std::string& flag,
+                                  const std::string& evaluated_run = "");
+
   RunDir(RunDir&& other) noexcept;
   RunDir& operator=(RunDir&&) = delete;
   RunDir(const RunDir&) = delete;

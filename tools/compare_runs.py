@@ -16,6 +16,9 @@ Compared, byte for byte unless said otherwise:
   - seeds.csv and config.yaml;
   - summary.json and spacetime.csv of the final evaluation (train) or the simulation (idm), and of
     the separate `cavg eval`.
+The run identity is not behaviour and differs between any two runs: the `run_id` and
+`policy_run_id` members of summary.json and the `run_id`/`config_hash` lines of a checkpoint's
+blob are left out of the comparison (a build before run ids writes none of them).
 With --resume-check, every learning method is also run as 3 updates by CAVG_A in one go and as 2
 updates by CAVG_A resumed to 3 by CAVG_B (`cavg train --resume DIR --set train.episodes=3`):
 CAVG_B must continue CAVG_A's checkpoint exactly (the same files as above, of the training run).
@@ -123,7 +126,13 @@ def checkpoint_content(path):
     if pos + 8 + blob_len != len(body):
         raise ValueError(path + ": unexpected layout")
     masked = re.sub(rb"\nwall_s [^\n]*\n", b"\nwall_s -\n", blob, count=1)
+    masked = re.sub(rb"\nrun_id [0-9a-f]*\nconfig_hash [0-9a-f]*\n", b"\n", masked, count=1)
     return body[:pos] + masked
+
+
+def summary_without_identity(path):
+    """summary.json's bytes without its run identity members (the last ones)."""
+    return re.sub(rb',\n  "(run_id|policy_run_id)": "[0-9a-f]*"', b"", read(path))
 
 
 def resume_check(binaries, method, scenario, work, extra_sets):
@@ -164,6 +173,8 @@ def differing_files(a, b, files):
             same = metrics_without_timing(pa) == metrics_without_timing(pb)
         elif f.endswith(".ckpt"):
             same = checkpoint_content(pa) == checkpoint_content(pb)
+        elif f.endswith("summary.json"):
+            same = summary_without_identity(pa) == summary_without_identity(pb)
         else:
             same = read(pa) == read(pb)
         if not same:

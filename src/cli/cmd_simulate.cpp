@@ -63,9 +63,10 @@ int cmd_simulate(int argc, char** argv) {
   } catch (const Stopped& s) {
     throw Stopped(std::string(s.what()) + "; no results written", stop_exit_code());
   }
-  const RunIdentity id = make_identity(config_hash(cfg));
+  RunIdentity id = make_identity(config_hash(cfg));
   const run::Summary s = write_eval_outputs(a.out, cfg, "idm", eps, *env, st.get(), {id.run_id, ""});
   dir.write_config(cfg);
+  id.summary_hash = file_hash(dir.file("summary.json"));
   write_identity(a.out, id);
   print_summary("idm", s, a.out);
   return 0;

@@ -122,7 +122,7 @@ namespace {
 // Rank 0 after training: sumo.txt, then the final evaluation into <out>/eval (unless stopped).
 // Returns the exit code.
 int finish_training(const std::string& out, const Config& cfg, env::MultiAgentEnv& env,
-                    const rl::TrainResult& r, Progress& progress, const std::string& run_id) {
+                    const rl::TrainResult& r, Progress& progress, RunIdentity& ident) {
   write_file_atomic(path_join(out, "sumo.txt"),
                     run::sumo_record(env.sim_version(), env.sim_args()));
   if (r.stopped) {
@@ -137,7 +137,10 @@ int finish_training(const std::string& out, const Config& cfg, env::MultiAgentEn
     // The final evaluation's directory is claimed like any other results directory, so that a
     // `cavg eval --out RUN/eval` at the same time is refused rather than mixed in.
     const run::RunDir eval_claim = run::RunDir::claim(eval_dir, run::DirUse::kResults, "--out");
-    s = evaluate(out, cfg, env, eval_dir, {run_id, run_id});
+    s = evaluate(out, cfg, env, eval_dir, {ident.run_id, ident.run_id});
+    // The run records the summary it wrote, so that one replaced by hand is seen.
+    ident.summary_hash = file_hash(path_join(eval_dir, "summary.json"));
+    write_identity(out, ident);
   } catch (const Stopped&) {
     // The training is complete and checkpointed; only the final evaluation is missing, and a
     // resume of the finished run runs it.
@@ -209,8 +212,8 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   // The identity every checkpoint of this session carries; a fresh run's is new, a resume's the
   // run's own (a legacy run is adopted, a --set change adds the new config's hash).
   bool id_changed = false;
-  const RunIdentity ident = resume ? resume_identity(out, id, cfg, id_changed)
-                                   : make_identity(config_hash(cfg));
+  RunIdentity ident = resume ? resume_identity(out, id, cfg, id_changed)
+                             : make_identity(config_hash(cfg));
   opt.run_id = ident.run_id;
   opt.config_hash = ident.config_hash;
   // A resume's record, once its inputs are validated: run.json, then resume.log and config.yaml.
@@ -248,7 +251,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   }
   const rl::TrainResult r = method.train(cfg, *env, opt);
   if (!rank0) return r.stopped ? stop_exit_code() : 0;  // rank 0 writes the results, evaluates
-  return finish_training(out, cfg, *env, r, progress, ident.run_id);
+  return finish_training(out, cfg, *env, r, progress, ident);
 }
 
 }  // namespace
@@ -304,7 +307,7 @@ int cmd_eval(int argc, char** argv) {
   run::RunDir::check_results_place(a.out, "--out", a.run);
   // --out R itself (a training run) is refused: its config.yaml and sumo.txt are the run's.
   const run::RunDir dir = run::RunDir::claim(a.out, run::DirUse::kResults, "--out");
-  const RunIdentity out_id = make_identity(config_hash(cfg));
+  RunIdentity out_id = make_identity(config_hash(cfg));
   install_stop_handlers();
   auto env = make_env(cfg, a.out);
   run::Summary s;
@@ -314,6 +317,7 @@ int cmd_eval(int argc, char** argv) {
     throw Stopped(std::string(st.what()) + "; no results written", stop_exit_code());
   }
   dir.write_config(cfg);
+  out_id.summary_hash = file_hash(dir.file("summary.json"));
   write_identity(a.out, out_id);
   print_summary("eval", s, a.out);
   return 0;

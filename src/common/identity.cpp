@@ -82,6 +82,7 @@ std::optional<RunIdentity> read_identity(const std::string& dir) {
   id.run_id = strings["run_id"];
   id.config_hash = strings["config_hash"];
   id.legacy_checkpoint = strings["legacy_checkpoint"];
+  id.summary_hash = strings["summary_hash"];
   std::istringstream hs(strings["config_hashes"]);
   for (std::string h; hs >> h;) id.config_hashes.push_back(h);
   if (!is_hex(id.run_id, 32)) throw InputError(path + ": malformed run identity (run_id)");
@@ -90,6 +91,8 @@ std::optional<RunIdentity> read_identity(const std::string& dir) {
     if (!is_hex(h, 16)) throw InputError(path + ": malformed run identity (config_hashes)");
   if (!id.legacy_checkpoint.empty() && !is_hex(id.legacy_checkpoint, 16))
     throw InputError(path + ": malformed run identity (legacy_checkpoint)");
+  if (!id.summary_hash.empty() && !is_hex(id.summary_hash, 16))
+    throw InputError(path + ": malformed run identity (summary_hash)");
   return id;
 }
 
@@ -99,7 +102,8 @@ void write_identity(const std::string& dir, const RunIdentity& id) {
   JsonObject j;
   j.set("run_id", id.run_id).set("config_hash", id.config_hash).set("config_hashes", hashes);
   if (!id.legacy_checkpoint.empty()) j.set("legacy_checkpoint", id.legacy_checkpoint);
-  write_file_atomic(path_join(dir, kIdentityFile), j.dump(2));
+  if (!id.summary_hash.empty()) j.set("summary_hash", id.summary_hash);
+  write_file_atomic(path_join(dir, kIdentityFile), j.dump());
 }
 
 RunIdentity make_identity(const std::string& config_hash) {

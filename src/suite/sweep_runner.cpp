@@ -74,7 +74,7 @@ class SweepRunner {
     write_index();
     if (only_.empty())
       log("sweep " + suite_.name + ": " + std::to_string(runs_.size()) + " runs, " +
-          std::to_string(runs_.size() - pending_.size()) + " already complete, " +
+          std::to_string(already_complete()) + " already complete, " +
           std::to_string(jobs_) + " jobs");
     const auto poll = std::chrono::duration<double>(opt_.poll_s);
     while (!pending_.empty() || !running_.empty()) {
@@ -91,6 +91,12 @@ class SweepRunner {
   void log(const std::string& line) const {
     if (opt_.log) opt_.log(line);
     else std::fprintf(stderr, "%s\n", line.c_str());
+  }
+
+  int already_complete() const {
+    int n = 0;
+    for (const RunOutcome& o : res_.outcomes) n += o.status == RunStatus::kComplete;
+    return n;
   }
 
   // In a shared index the rows of runs this invocation has not decided come from the disk.

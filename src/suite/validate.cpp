@@ -17,7 +17,8 @@ namespace {
 // Why the summary at `path` is not run `run`'s ("" when it is). `main`: the run's own summary
 // (eval/summary.json, or summary.json of idm), else an extra evaluation's.
 std::string check_summary(const std::string& path, const RunSpec& run,
-                          const std::optional<RunIdentity>& id, bool main) {
+                          const std::optional<RunIdentity>& id, bool main,
+                          const std::string& run_dir) {
   std::map<std::string, double> nums;
   std::map<std::string, std::string> strs;
   try {
@@ -37,6 +38,19 @@ std::string check_summary(const std::string& path, const RunSpec& run,
     return "";
   }
   const std::string mine = "run " + id->run_id + " of its " + kIdentityFile;
+  // The summary the run (or the evaluation's own directory) recorded, byte for byte.
+  std::optional<RunIdentity> own;
+  try {
+    own = main ? id : read_identity(dir);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  if (!own || own->summary_hash.empty())
+    return path + ": not recorded in " + path_join(main ? run_dir : dir, kIdentityFile) +
+           " (written by another command)";
+  if (file_hash(path) != own->summary_hash)
+    return path + ": edited or replaced since it was written (its hash " + file_hash(path) +
+           " is not the " + own->summary_hash + " recorded in " + kIdentityFile + ")";
   if (main && strs["run_id"] != id->run_id)
     return path + ": holds results of run '" + strs["run_id"] + "', not of " + mine;
   if (main && !id->has_hash(strs["config_hash"]))
@@ -58,11 +72,11 @@ std::string invalid_results(const Suite& suite, const RunSpec& run, const std::s
   } catch (const Error& e) {
     return e.what();
   }
-  std::string why = check_summary(path_join(dir, summary_relpath(run)), run, id, true);
+  std::string why = check_summary(path_join(dir, summary_relpath(run)), run, id, true, dir);
   for (const RunStep& step : run_steps(suite, run, out_dir)) {
     if (!why.empty()) break;
     if (step.output != path_join(dir, summary_relpath(run)))
-      why = check_summary(step.output, run, id, false);
+      why = check_summary(step.output, run, id, false, dir);
   }
   return why;
 }

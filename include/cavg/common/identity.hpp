@@ -2,14 +2,17 @@
 // simulate, eval), and the identity a checkpoint carries.
 //
 //   {"run_id": "<32 hex digits, random>", "config_hash": "<16 hex>", "config_hashes": "h1 h2 ...",
-//    "legacy_checkpoint": "<16 hex>"}
+//    "legacy_checkpoint": "<16 hex>", "summary_hash": "<16 hex>"}
 //
 // - config_hash is config_hash() of the resolved config, i.e. FNV-1a 64 of config.yaml's bytes as
 //   the run wrote them (so an edit of config.yaml, even one that parses, is seen);
 // - config_hashes lists every hash the run's config has had, oldest first: a resume that changes a
 //   key with --set appends the new one (a checkpoint written before that change stays the run's);
 // - legacy_checkpoint: set when a run written before run ids was adopted by a resume; the FNV-1a 64
-//   of that checkpoint's bytes, the one checkpoint without an identity the run accepts.
+//   of that checkpoint's bytes, the one checkpoint without an identity the run accepts;
+// - summary_hash: FNV-1a 64 of the summary.json the run wrote last (a training run's
+//   eval/summary.json, a results directory's summary.json), so that a summary edited or replaced
+//   by hand is seen (the sweep checks it before counting a run complete).
 // A directory without run.json is a legacy run (docs/run-identity.md): resume adopts it, eval
 // evaluates it without the checks.
 #pragma once
@@ -25,6 +28,7 @@ struct RunIdentity {
   std::string config_hash;                 ///< the current config's hash (config.yaml)
   std::vector<std::string> config_hashes;  ///< every hash the config has had, current last
   std::string legacy_checkpoint;           ///< "" unless adopted from a legacy run
+  std::string summary_hash;                ///< "" until the run's summary.json is written
 
   bool has_hash(const std::string& h) const;
 };

@@ -12,12 +12,15 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <set>
 #include <sstream>
 
 #include "cavg/common/csv.hpp"
 #include "cavg/common/error.hpp"
+#include "cavg/common/config.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/common/identity.hpp"
 #include "cavg/common/json.hpp"
 #include "cavg/common/process.hpp"
 #include "suite/report_util.hpp"
@@ -62,7 +65,6 @@ std::string spacetime_path(const RunEntry& r) {
   return path_join(r.dir, r.method == "idm" ? "spacetime.csv" : "eval/spacetime.csv");
 }
 
-
 }  // namespace
 
 Stat mean_std(const std::vector<double>& values) {
@@ -102,6 +104,7 @@ SweepData load_sweep(const std::string& sweep_dir) {
                     c_skey = col("sweep_key"), c_sval = col("sweep_value"), c_seed = col("seed"),
                     c_status = col("status"), c_summary = col("summary"),
                     c_ekey = col("eval_key"), c_evals = col("eval_values");
+  std::map<std::string, std::size_t> seen;  // run -> its line
   for (std::size_t li = 1; li < lines.size(); ++li) {
     const std::vector<std::string>& f = lines[li];
     if (f.size() == 1 && f[0].empty()) continue;  // a blank line
@@ -109,6 +112,10 @@ SweepData load_sweep(const std::string& sweep_dir) {
       throw InputError(index_path + ":" + std::to_string(li + 1) + ": expected " +
                        std::to_string(header.size()) + " fields, got " +
                        std::to_string(f.size()));
+    if (!seen.emplace(f[c_run], li + 1).second)
+      throw InputError(index_path + ":" + std::to_string(li + 1) + ": run " + f[c_run] +
+                       " appears twice (also on line " + std::to_string(seen[f[c_run]]) +
+                       "): a seed would count twice");
     RunEntry r;
     r.run = f[c_run];
     r.scenario = f[c_scen];
@@ -123,12 +130,14 @@ SweepData load_sweep(const std::string& sweep_dir) {
     r.summary_path = path_join(sweep_dir, f[c_summary]);
     if (r.status == "complete" && path_exists(r.summary_path)) {
       read_json_scalars(read_text_file(r.summary_path), r.summary_path, r.numbers, r.strings);
+      check_summary(r, r.summary_path, r.numbers, r.strings, true);
       r.complete = true;
       for (const auto& v : r.eval_values) {
         const std::string p = path_join(path_join(r.dir, "eval_" + v), "summary.json");
         if (!path_exists(p)) continue;
         std::map<std::string, std::string> strings;
         read_json_scalars(read_text_file(p), p, r.evals[v], strings);
+        check_summary(r, p, r.evals[v], strings, false);
       }
     }
     d.runs.push_back(std::move(r));
@@ -145,7 +154,15 @@ std::string learning_curves_csv(const SweepData& sweep) {
     if (!r.complete) continue;
     const std::string mpath = path_join(r.dir, "metrics.csv");
     if (!path_exists(mpath)) continue;
-    const auto lines = lines_of(read_text_file(mpath));
+    const std::string text = read_text_file(mpath);
+    if (!text.empty() && text.back() != '\n')
+      throw InputError(mpath + ": its last line is cut (truncated)");
+    const auto lines = lines_of(text);
+    const long want = recorded_updates(r);
+    if (want > 0 && static_cast<long>(lines.size()) - 1 != want)
+      throw InputError(mpath + ": " + std::to_string(lines.size() ? lines.size() - 1 : 0) +
+                       " rows, but run " + r.run + " recorded " + std::to_string(want) +
+                       " updates (truncated?)");
     if (lines.size() < 2) continue;
     const auto head = split(lines[0], ',');
     const auto ie = std::find(head.begin(), head.end(), "episodes") - head.begin();
@@ -157,7 +174,10 @@ std::string learning_curves_csv(const SweepData& sweep) {
     auto& g = groups[key];
     for (std::size_t i = 1; i < lines.size(); ++i) {
       const auto f = split(lines[i], ',');
-      if (f.size() != head.size()) continue;  // a torn last line cannot occur (atomic), but skip
+      if (f.size() != head.size())
+        throw InputError(mpath + ":" + std::to_string(i + 1) + ": expected " +
+                         std::to_string(head.size()) + " fields, got " + std::to_string(f.size()) +
+                         " (truncated?)");
       g[to_double(f[ie])].push_back(to_double(f[ir]));
     }
   }
@@ -169,6 +189,45 @@ std::string learning_curves_csv(const SweepData& sweep) {
     }
   return out;
 }
+
+namespace {
+
+// A space-time file as the run wrote it: complete lines, and every one of the summary's episodes,
+// each as long as the first (InputError naming the file otherwise: a truncated file is not
+// plotted).
+void check_spacetime(const RunEntry& r) {
+  const std::string path = spacetime_path(r);
+  const std::string text = read_text_file(path);
+  if (!text.empty() && text.back() != '\n')
+    throw InputError(path + ": its last line is cut (truncated)");
+  const std::vector<std::string> lines = lines_of(text);
+  if (lines.empty()) throw InputError(path + ": empty (truncated)");
+  const auto head = split(lines[0], ',');
+  const auto ie = std::find(head.begin(), head.end(), "episode") - head.begin();
+  const auto it = std::find(head.begin(), head.end(), "time_s") - head.begin();
+  if (ie >= static_cast<long>(head.size()) || it >= static_cast<long>(head.size()))
+    throw InputError(path + ": no 'episode' or 'time_s' column");
+  std::vector<std::string> episodes, last_time;  // in order of appearance
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const auto f = split(lines[i], ',');
+    if (f.size() != head.size())
+      throw InputError(path + ":" + std::to_string(i + 1) + ": expected " +
+                       std::to_string(head.size()) + " fields, got " + std::to_string(f.size()) +
+                       " (truncated?)");
+    if (episodes.empty() || episodes.back() != f[ie]) {
+      episodes.push_back(f[ie]);
+      last_time.push_back("");
+    }
+    last_time.back() = f[it];
+  }
+  const double want = num(r.numbers, "episodes");
+  if (static_cast<double>(episodes.size()) != want || last_time.back() != last_time.front())
+    throw InputError(path + ": holds " + std::to_string(episodes.size()) + " episode(s), the last "
+                     "ending at " + (last_time.empty() ? "?" : last_time.back()) + " s, but run " +
+                     r.run + " recorded " + fmt(want, "%.0f") + " of equal length (truncated?)");
+}
+
+}  // namespace
 
 AutomationData automation_csvs(const SweepData& sweep) {
   AutomationData a;
@@ -187,6 +246,7 @@ AutomationData automation_csvs(const SweepData& sweep) {
   }
   for (const auto& key : order) {
     const RunEntry& r = *pick[key];
+    check_spacetime(r);
     const std::string on = fmt(num(r.numbers, "automation_on_s"), "%.9g");
     std::ifstream in(spacetime_path(r));
     std::string line;
@@ -222,21 +282,43 @@ AutomationData automation_csvs(const SweepData& sweep) {
   return a;
 }
 
-void write_report(const std::string& sweep_dir, const std::string& out_dir,
-                  const ReportOptions& opt) {
-  const SweepData sweep = load_sweep(sweep_dir);
-  make_dirs(out_dir);
-  const Tables t = build_tables(sweep);
-  write_file_atomic(path_join(out_dir, "tables.md"), t.markdown);
-  write_file_atomic(path_join(out_dir, "tables.csv"), t.csv);
-  const std::string data = path_join(out_dir, "data");
-  make_dirs(data);
-  write_file_atomic(path_join(data, "curves.csv"), learning_curves_csv(sweep));
-  const AutomationData a = automation_csvs(sweep);
-  write_file_atomic(path_join(data, "velocity.csv"), a.velocity_csv);
-  write_file_atomic(path_join(data, "spacetime.csv"), a.spacetime_csv);
-  if (!opt.plots) return;
+namespace {
 
+// The report's files are written into a staging directory inside `out_dir` and moved into place
+// only once every one of them, plots included, is written: a report that fails leaves no tables.
+class Staging {
+ public:
+  explicit Staging(const std::string& out_dir)
+      : out_(out_dir), dir_(path_join(out_dir, ".report." + std::to_string(getpid()) + ".partial")) {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+    make_dirs(path_join(dir_, "data"));
+  }
+  ~Staging() {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  const std::string& dir() const { return dir_; }
+  // Moves every staged file to its place under out_dir.
+  void publish() const {
+    make_dirs(path_join(out_, "data"));
+    for (const auto& e : fs::recursive_directory_iterator(dir_)) {
+      if (!e.is_regular_file()) continue;
+      const fs::path rel = fs::relative(e.path(), dir_);
+      std::error_code ec;
+      fs::rename(e.path(), fs::path(out_) / rel, ec);
+      if (ec)
+        throw RuntimeError("cavg report: cannot move " + e.path().string() + " to " +
+                           (fs::path(out_) / rel).string() + ": " + ec.message());
+    }
+  }
+
+ private:
+  std::string out_, dir_;
+};
+
+// The interpreter and the plot script of the report (InputError when either is missing).
+std::pair<std::string, std::string> plotter(const ReportOptions& opt) {
   std::string python = opt.python;
   if (python.empty() && std::getenv("CAVG_PYTHON")) python = std::getenv("CAVG_PYTHON");
   // Debian's interpreter first: python3-matplotlib is installed for it, not for other pythons.
@@ -251,11 +333,37 @@ void write_report(const std::string& sweep_dir, const std::string& out_dir,
   }
   if (!path_exists(script))
     throw InputError("cavg report: plot script not found: " + script + " (set CAVG_PLOT_SCRIPT)");
-  const int rc = run_inheriting({python, script, "--data", data, "--out", out_dir});
-  if (rc != 0)
-    throw RuntimeError("cavg report: " + script + " failed with exit code " + std::to_string(rc) +
-                       " (an empty or blank plot, or matplotlib missing: apt-get install "
-                       "python3-matplotlib)");
+  return {python, script};
+}
+
+}  // namespace
+
+void write_report(const std::string& sweep_dir, const std::string& out_dir,
+                  const ReportOptions& opt) {
+  // Everything is read and checked before anything is written.
+  const SweepData sweep = load_sweep(sweep_dir);
+  const Tables t = build_tables(sweep);
+  const std::string curves = learning_curves_csv(sweep);
+  const AutomationData a = automation_csvs(sweep);
+  std::pair<std::string, std::string> plot;
+  if (opt.plots) plot = plotter(opt);
+  make_dirs(out_dir);
+  const Staging stage(out_dir);
+  const std::string data = path_join(stage.dir(), "data");
+  write_file_atomic(path_join(stage.dir(), "tables.md"), t.markdown);
+  write_file_atomic(path_join(stage.dir(), "tables.csv"), t.csv);
+  write_file_atomic(path_join(data, "curves.csv"), curves);
+  write_file_atomic(path_join(data, "velocity.csv"), a.velocity_csv);
+  write_file_atomic(path_join(data, "spacetime.csv"), a.spacetime_csv);
+  if (opt.plots) {
+    const int rc = run_inheriting({plot.first, plot.second, "--data", data, "--out", stage.dir()});
+    if (rc != 0)
+      throw RuntimeError("cavg report: " + plot.second + " failed with exit code " +
+                         std::to_string(rc) +
+                         " (an empty or blank plot, or matplotlib missing: apt-get install "
+                         "python3-matplotlib)");
+  }
+  stage.publish();
 }
 
 }  // namespace cavg::suite

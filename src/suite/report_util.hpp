@@ -37,4 +37,14 @@ const PaperRow* paper_row(const std::string& scenario, const std::string& method
 /// The paper's ablation entry of (key, value), or null (paper_results.cpp).
 const PaperAblation* paper_ablation(const std::string& key, const std::string& value);
 
+/// A summary the tables count: every field they read present and of its type, and the run's own
+/// (method and seed of its index row; the bytes its run.json recorded, `main` for the run's own
+/// summary, else an extra evaluation's). InputError naming the run and the file (report_checks.cpp).
+void check_summary(const RunEntry& r, const std::string& path,
+                   const std::map<std::string, double>& numbers,
+                   const std::map<std::string, std::string>& strings, bool main);
+
+/// The number of updates run `r` recorded in its config.yaml (0 when it has none).
+long recorded_updates(const RunEntry& r);
+
 }  // namespace cavg::suite::report_detail

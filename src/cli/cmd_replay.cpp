@@ -4,9 +4,16 @@
 // runs them (eval.automation_on_s switches the CAVs on part way). CAVs and humans get distinct
 // colours; --screenshot-every N saves the view every N decision steps through TraCI's
 // gui.screenshot. Headless: `xvfb-run -a cavg replay ...`.
+#include <netdb.h>
+#include <poll.h>
+#include <signal.h>
 #include <spdlog/spdlog.h>
 #include <stdlib.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <charconv>
 #include <cstdio>
 #include <cstring>
@@ -103,6 +110,54 @@ ReplayFlags take_replay_flags(int argc, char** argv, std::vector<char*>& rest) {
   return f;
 }
 
+// Why the X server of `display` ("[host]:N[.S]") cannot be reached ("" when it can): its local
+// socket /tmp/.X11-unix/XN, or TCP port 6000+N of host, within 2 s.
+std::string x_display_unreachable(const std::string& display) {
+  const auto colon = display.rfind(':');
+  if (colon == std::string::npos) return "not of the form [host]:N";
+  const std::string host = display.substr(0, colon);
+  const int n = std::atoi(display.c_str() + colon + 1);
+  if (host.empty() || host == "unix") {
+    const std::string path = "/tmp/.X11-unix/X" + std::to_string(n);
+    const int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (fd < 0) return std::string("socket: ") + std::strerror(errno);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", path.c_str());
+    const int rc = connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
+    const int err = errno;
+    close(fd);
+    return rc == 0 ? "" : path + ": " + std::strerror(err);
+  }
+  addrinfo hints{}, *res = nullptr;
+  hints.ai_socktype = SOCK_STREAM;
+  const std::string port = std::to_string(6000 + n);
+  if (getaddrinfo(host.c_str(), port.c_str(), &hints, &res) != 0 || !res)
+    return "unknown host " + host;
+  std::string why = "no X server at " + host + ":" + port;
+  for (addrinfo* p = res; p; p = p->ai_next) {
+    const int fd = socket(p->ai_family, p->ai_socktype | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    if (fd < 0) continue;
+    int rc = connect(fd, p->ai_addr, p->ai_addrlen);
+    if (rc != 0 && errno == EINPROGRESS) {
+      pollfd pfd{fd, POLLOUT, 0};
+      int soerr = 0;
+      socklen_t len = sizeof soerr;
+      rc = poll(&pfd, 1, 2000) == 1 && getsockopt(fd, SOL_SOCKET, SO_ERROR, &soerr, &len) == 0 &&
+                   soerr == 0
+               ? 0
+               : -1;
+    }
+    close(fd);
+    if (rc == 0) {
+      why.clear();
+      break;
+    }
+  }
+  freeaddrinfo(res);
+  return why;
+}
+
 std::string temp_dir() {
   const char* base = std::getenv("TMPDIR");
   std::string tmpl = std::string(base && *base ? base : "/tmp") + "/cavg-replay-XXXXXX";
@@ -150,6 +205,12 @@ void check_replay_inputs(const ReplayFlags& f, const Config& cfg) {
   if (f.gui_binary.find("gui") != std::string::npos && (!display || !*display))
     throw InputError("cavg replay: no X display (DISPLAY is unset); run it under xvfb-run -a, or "
                      "from a desktop session");
+  if (f.gui_binary.find("gui") != std::string::npos) {
+    const std::string why = x_display_unreachable(display);
+    if (!why.empty())
+      throw RuntimeError("cannot open the X display DISPLAY=" + std::string(display) +
+                         " (" + why + "); run it under xvfb-run -a, or from a desktop session");
+  }
   if (!f.screenshot_dir.empty()) make_dirs(f.screenshot_dir);
 }
 
@@ -164,6 +225,9 @@ int cmd_replay(int argc, char** argv) {
   if (a.run.empty() && a.config.empty())
     throw UsageError("cavg replay: --run DIR (a trained run) or --config F (IDM baseline) is required");
 
+  if (a.episodes == 0) throw UsageError("--episodes: must be at least 1 (got 0)");
+  // A GUI that dies leaves a closed socket: writing to it is an error, not a SIGPIPE.
+  signal(SIGPIPE, SIG_IGN);
   bool policy_run = false;
   const Config cfg = replay_config(a, policy_run);
   check_replay_inputs(f, cfg);

@@ -113,7 +113,9 @@ CapturedRun run_captured(const std::string& exe, const std::vector<std::string>&
     throw RuntimeError(std::string("fork failed: ") + std::strerror(errno));
   }
   if (pid == 0) {
-    // Child: only async-signal-safe calls until exec.
+    // Child: only async-signal-safe calls until exec. Its own process group, so that a timeout
+    // ends whatever it started too.
+    setpgid(0, 0);
     const int null_fd = open("/dev/null", O_RDONLY);
     if (null_fd >= 0) dup2(null_fd, 0);
     dup2(fds[1], 1);
@@ -123,6 +125,7 @@ CapturedRun run_captured(const std::string& exe, const std::vector<std::string>&
     _exit(127);
   }
   close(fds[1]);
+  setpgid(pid, pid);  // also from here: the group exists before any kill below
   const bool limited = timeout_s > 0.0;
   const auto deadline =
       Clock::now() + std::chrono::duration_cast<Clock::duration>(
@@ -155,6 +158,7 @@ CapturedRun run_captured(const std::string& exe, const std::vector<std::string>&
     else if (limited) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   if (r.timed_out) {
+    kill(-pid, SIGKILL);  // the process group: the child and what it started
     kill(pid, SIGKILL);
     while (waitpid(pid, &r.status, 0) < 0 && errno == EINTR) {
     }

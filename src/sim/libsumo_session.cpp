@@ -66,6 +66,12 @@ class CallTimer {
     rethrow(e, vehicle_id);                       \
   }
 
+#ifdef CAVG_SUMO_BACKEND_TRACI
+namespace {
+constexpr int kGuiRetries = 5;  // seconds libtraci waits for sumo-gui's TraCI port
+}  // namespace
+#endif
+
 CAVG_SESSION::CAVG_SESSION() {
   bool expected = false;
   if (!g_session_alive.compare_exchange_strong(expected, true)) {
@@ -103,7 +109,12 @@ void CAVG_SESSION::start(const std::vector<std::string>& args_in) {
       // Simulation::load restarts libsumo in-process with a new argument list.
       sumo_api::Simulation::load(std::vector<std::string>(args.begin() + 1, args.end()));
     } else {
+#ifdef CAVG_SUMO_BACKEND_TRACI
+      // A GUI that cannot start (no display) is given up after kGuiRetries seconds, not 60.
+      sumo_api::Simulation::start(args, -1, kGuiRetries);
+#else
       sumo_api::Simulation::start(args);
+#endif
     }
     const std::pair<int, std::string> v = sumo_api::Simulation::getVersion();
     version_ = v.second;

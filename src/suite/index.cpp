@@ -39,25 +39,53 @@ bool all_outputs_exist(const std::vector<RunStep>& steps) {
 void write_index_atomic(const std::string& path, const std::string& text) {
   const std::string tmp = path + "." + std::to_string(getpid()) + ".partial";
   {
-    std::FILE* f = std::fopen(tmp.c_str(), "w");
-    if (!f) throw RuntimeError("cannot write " + tmp + ": " + std::strerror(errno));
-    const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-    if (std::fclose(f) != 0 || !ok) throw RuntimeError("cannot write " + tmp);
+    const int fd = open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) throw RuntimeError("cannot write " + tmp + ": " + std::strerror(errno));
+    std::size_t done = 0;
+    int err = 0;
+    while (done < text.size()) {
+      const ssize_t n = write(fd, text.data() + done, text.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {
+        err = n < 0 ? errno : ENOSPC;
+        break;
+      }
+      done += static_cast<std::size_t>(n);
+    }
+    if (close(fd) != 0 && err == 0) err = errno;
+    if (err != 0) {
+      std::remove(tmp.c_str());  // a partial file is never left behind
+      throw RuntimeError("cannot write " + tmp + ": " + std::strerror(err));
+    }
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);
-  if (ec) throw RuntimeError("cannot rename " + tmp + " to " + path + ": " + ec.message());
+  if (ec) {
+    std::remove(tmp.c_str());
+    throw RuntimeError("cannot rename " + tmp + " to " + path + ": " + ec.message());
+  }
 }
 
 // Removes index temp files left by sweeps that are no longer running (killed mid-write).
+void remove_stale_temps(const std::string& dir, const std::string& pre);
+
+// Also the outcome files' temps in <out>/.outcomes ("<run>.<pid>.partial").
 void remove_stale_index_temps(const std::string& out_dir) {
-  for (const auto& e : fs::directory_iterator(out_dir)) {
+  remove_stale_temps(out_dir, "index.csv.");
+  std::error_code ec;
+  if (fs::is_directory(path_join(out_dir, ".outcomes"), ec))
+    remove_stale_temps(path_join(out_dir, ".outcomes"), "");
+}
+
+void remove_stale_temps(const std::string& dir, const std::string& pre) {
+  for (const auto& e : fs::directory_iterator(dir)) {
     const std::string n = e.path().filename().string();
-    const std::string pre = "index.csv.", post = ".partial";
+    const std::string post = ".partial";
     if (n.size() <= pre.size() + post.size() || n.rfind(pre, 0) != 0 ||
         n.compare(n.size() - post.size(), post.size(), post) != 0)
       continue;
-    const std::string pid_text = n.substr(pre.size(), n.size() - pre.size() - post.size());
+    std::string pid_text = n.substr(pre.size(), n.size() - pre.size() - post.size());
+    pid_text = pid_text.substr(pid_text.rfind('.') + 1);  // "<run>.<pid>": the pid
     const long pid = std::strtol(pid_text.c_str(), nullptr, 10);
     if (pid > 0 && kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) {
       std::error_code ec;

@@ -1,0 +1,3 @@
+scenario: {name: ring}
+env.horizon: 120
+env: {horizon: 100}

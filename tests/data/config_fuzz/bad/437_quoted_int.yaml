@@ -1,0 +1,2 @@
+scenario: {name: ring}
+env: {horizon: "100"}

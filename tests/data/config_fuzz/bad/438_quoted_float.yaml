@@ -1,0 +1,2 @@
+scenario: {name: ring}
+train: {lr: '0.001'}

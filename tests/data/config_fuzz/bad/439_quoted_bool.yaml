@@ -1,0 +1,2 @@
+scenario: {name: ring}
+env: {cav_relative_features: "true"}

@@ -1,0 +1,2 @@
+scenario: {name: ring}
+sumo: {network_dir: "net\x1bwork"}

@@ -1,0 +1,2 @@
+scenario: {name: ring}
+sumo: {netconvert: "net\tconvert"}

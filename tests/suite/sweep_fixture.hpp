@@ -47,7 +47,7 @@ inline std::vector<std::string> read_lines(const std::string& path) {
 }
 
 // A fake `cavg`: records its argv, optionally fails once for a run, sleeps, writes the expected
-// summary.json atomically (temp + rename), then appends its pid to a per-run counter file kept
+// summary.json (the run's method and seed) atomically (temp + rename), then appends its pid to a per-run counter file kept
 // outside the sweep directory. Environment: FAKE_COUNTERS (dir), FAKE_SLEEP (s), FAKE_FAIL (a
 // substring of --out that fails once: writes junk, then kills itself with SIGKILL).
 inline const char* const kFakeWorker = R"SH(#!/bin/bash
@@ -77,7 +77,10 @@ if [ -n "$FAKE_FAIL" ] && [[ "$out" == *"$FAKE_FAIL"* ]] && [ ! -e "$FAKE_COUNTE
   kill -9 $$
 fi
 sleep "${FAKE_SLEEP:-0.05}"
-echo '{"scenario": "ring", "method": "fake", "seed": 1, "return_mean": 1.5}' > "$f.partial"
+# The run's method and seed, from its directory name scenario__method[__key-value]__s<seed>.
+run=$(basename "$out"); [[ $run == eval_* ]] && run=$(basename "$(dirname "$out")")
+method=$(echo "$run" | awk -F'__' '{print $2}'); seed=${run##*__s}
+echo "{\"scenario\": \"ring\", \"method\": \"$method\", \"seed\": $seed, \"return_mean\": 1.5}" > "$f.partial"
 mv "$f.partial" "$f"
 echo $$ >> "$FAKE_COUNTERS/$key"
 echo "fake $cmd done: $out"

@@ -115,7 +115,7 @@ TEST(Suite, SeedCountAndErrorsNameTheKey) {
             std::string::npos);
   // Values that sanitize to the same directory name are refused.
   EXPECT_NE(err("scenarios: {ring: ring.yaml}\nmethods: [ppo]\nseeds: 1\n"
-                "sweep: {key: graph.adjacency, values: ['a b', 'a/b']}\n")
+                "sweep: {key: sumo.network_dir, values: ['a b', 'a/b']}\n")
                 .find("share the directory"),
             std::string::npos);
 }

@@ -77,10 +77,12 @@ Probe make_probe(const RunSpec& r, const std::string& work, int probe_episodes) 
   std::vector<std::string> sets = r.sets;
   sets.push_back("eval.episodes=1");
   if (r.method == "idm") {
-    p.steps.push_back({with_sets({"simulate", "--config", r.config_path, "--out", p.dir}, sets)});
+    p.steps.push_back({with_sets({"simulate", "--config", r.config_path, "--out", p.dir},
+                                 merge_overrides(sets))});
   } else {
     sets.push_back("train.episodes=" + std::to_string(probe_episodes));
-    p.steps.push_back({with_sets({"train", "--config", r.config_path, "--out", p.dir}, sets)});
+    p.steps.push_back({with_sets({"train", "--config", r.config_path, "--out", p.dir},
+                                 merge_overrides(sets))});
     p.steps.push_back({{"eval", "--run", p.dir, "--out", path_join(p.dir, "eval1"), "--set",
                         "eval.episodes=1"}});
   }
@@ -199,7 +201,7 @@ void project_runs(const Suite& suite, const std::vector<RunSpec>& runs, std::vec
       std::vector<std::string> ev = r.sets;
       ev.insert(ev.end(), suite.eval_sets.begin(), suite.eval_sets.end());
       ev.push_back(suite.eval_key + "=" + v);
-      extra += load_config(r.config_path, ev).eval.episodes;
+      extra += load_config(r.config_path, merge_overrides(ev)).eval.episodes;
     }
     const double s = project_run(p, r.method == "idm", opt.probe_episodes, cfg.train.episodes,
                                  cfg.eval.episodes, extra);

@@ -116,7 +116,8 @@ TEST(BadInput, MalformedConfigsNameTheFileAndLine) {
       {"env: {horizon: 5, horizon: 6}\n", ":1: key 'env.horizon': duplicate key"},
       {"seed: 1\n? [a, b]\n: 1\n", ":2: a key must be a plain name"},
       {"seed: 1\n---\nseed: 2\nbogus: 1\n", ":2: a second YAML document"},
-      {"\"a\\nb\": 1\n", ":1: key 'a\\nb': unknown key"},  // the newline is escaped: one line
+      // A control character in a key (issue 27); the newline is escaped: one line.
+      {"\"a\\nb\": 1\n", ":1: key 'a\\nb': a control character (0x0a) in a key"},
   };
   int i = 0;
   for (const auto& [text, expected] : cases) {

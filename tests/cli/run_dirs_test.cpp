@@ -63,7 +63,7 @@ TEST(RunDirs, SimulateAndEvalRefuseATrainingRunDirectory) {
       << r.err;
   r = run_cavg("eval --run " + run + " --out " + run);
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("is a training run directory"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("is the evaluated run itself"), std::string::npos) << r.err;
   EXPECT_EQ(slurp(run + "/config.yaml"), config);
   EXPECT_EQ(slurp(run + "/sumo.txt"), sumo);
   EXPECT_FALSE(fs::exists(run + "/summary.json"));
@@ -105,8 +105,15 @@ TEST(RunDirs, KilledBeforeTheFirstCheckpointResumesFromUpdateZeroOrRestarts) {
       r = run_cavg("train --resume " + run + " --set env.horizon=100");
       EXPECT_EQ(r.code, 2) << r.err;
       EXPECT_NE(r.err.find("'env.horizon': cannot change on --resume"), std::string::npos) << r.err;
-      // ... so give the killed run the reference's config and resume it from update 0.
+      // ... nor may its config.yaml be edited (issue 27: run.json records its hash) ...
       std::ofstream(run + "/config.yaml") << slurp(ref + "/config.yaml");
+      r = run_cavg("train --resume " + run);
+      EXPECT_EQ(r.code, 2) << r.err;
+      EXPECT_NE(r.err.find("config.yaml: edited since the run wrote it"), std::string::npos)
+          << r.err;
+      // ... so make it a run of the reference's config from before run ids (no run.json, which
+      // a resume adopts) and resume it from update 0.
+      fs::remove(run + "/run.json");
       r = run_cavg("train --resume " + run);
       ASSERT_EQ(r.code, 0) << r.err;
       EXPECT_NE(slurp(run + "/resume.log").find("resume from update 0 (no checkpoint yet)"),

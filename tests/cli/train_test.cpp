@@ -29,6 +29,14 @@ const char* kMetricsPrefix =
 
 std::string smoke() { return repo("experiments/smoke.yaml"); }
 
+// summary.json without its identity members (the last ones: run_id, policy_run_id), which differ
+// between any two runs (docs/run-identity.md).
+std::string summary_without_identity(const std::string& path) {
+  const std::string text = slurp(path);
+  const std::size_t at = text.find(",\n  \"run_id\"");
+  return at == std::string::npos ? text : text.substr(0, at);
+}
+
 }  // namespace
 
 TEST(Train, SmokeRunWritesTheRunDirectory) {
@@ -67,7 +75,19 @@ TEST(Train, SameSeedSameMetricsAndStopResumeMatches) {
   ASSERT_EQ(run_cavg(args + " --out " + a).code, 0);
   ASSERT_EQ(run_cavg(args + " --out " + b).code, 0);
   EXPECT_EQ(metrics_without_timing(a), metrics_without_timing(b));
-  EXPECT_EQ(slurp(a + "/eval/summary.json"), slurp(b + "/eval/summary.json"));
+  EXPECT_EQ(summary_without_identity(a + "/eval/summary.json"),
+            summary_without_identity(b + "/eval/summary.json"));
+  // Two runs of one config are two runs: each summary carries its own run's id.
+  std::map<std::string, double> num;
+  std::map<std::string, std::string> sa, sb, ia, ib;
+  cavg::read_json_scalars(slurp(a + "/eval/summary.json"), "a", num, sa);
+  cavg::read_json_scalars(slurp(b + "/eval/summary.json"), "b", num, sb);
+  cavg::read_json_scalars(slurp(a + "/run.json"), "a", num, ia);
+  cavg::read_json_scalars(slurp(b + "/run.json"), "b", num, ib);
+  EXPECT_EQ(sa["run_id"], ia["run_id"]);
+  EXPECT_EQ(sb["run_id"], ib["run_id"]);
+  EXPECT_NE(sa["run_id"], sb["run_id"]);
+  EXPECT_EQ(sa["config_hash"], ia["config_hash"]);
 
   // Stop run c with SIGTERM once its first checkpoint exists, then resume it.
   const pid_t pid = fork();

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <functional>
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -157,6 +158,37 @@ int finish_training(const std::string& out, const Config& cfg, env::MultiAgentEn
   return 0;
 }
 
+// --dry-run: the directory's rule and that it can be written; where training would start.
+int dry_run(const Config& cfg, const std::string& out, run::DirUse use, const std::string& flag) {
+  const run::TrainStart start = run::RunDir::check_writable(out, use, flag);
+  std::printf("ok: %s is valid; %s\n", cfg.source.c_str(),
+              start == run::TrainStart::kFromCheckpoint
+                  ? ("training would resume from " + rl::checkpoint_path(out)).c_str()
+                  : ("training would start at update 0 in " + out).c_str());
+  return 0;
+}
+
+// Rank 0 before the first update: a fresh run's resolved config and identity (written first, so
+// that a stopped run can resume), or the record of a resume from update 0.
+void begin_run(const run::RunDir& dir, run::TrainStart start, const Config& cfg,
+               const RunIdentity& ident, const std::function<void(const std::string&)>& record,
+               int ranks) {
+  const std::string& out = dir.path();
+  spdlog::info("train: {} on {}, {} episodes{}, run directory {}", to_string(cfg.method.name),
+               to_string(cfg.scenario.name), cfg.train.episodes,
+               ranks > 1 ? " per rank x " + std::to_string(ranks) + " ranks" : "", out);
+  if (start == run::TrainStart::kFresh) {
+    if (dir.state() == run::DirState::kTrainNoCheckpoint)
+      spdlog::info("train: {} holds a run that never reached a checkpoint; starting it afresh",
+                   out);
+    dir.write_config(cfg);
+    write_identity(out, ident);
+  } else if (start == run::TrainStart::kFromUpdateZero) {
+    spdlog::info("train: {} has no checkpoint yet; resuming from update 0", out);
+    record("update 0 (no checkpoint yet)");
+  }
+}
+
 int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   const int rank = group.rank();
   const bool rank0 = rank == 0;
@@ -185,14 +217,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   const Config stored = resume ? load_config(cfg_path) : cfg;
   if (resume) run::RunDir::check_resume_changes(stored, cfg);
   check_sumo_inputs(cfg);
-  if (a.dry_run) {
-    const run::TrainStart start = run::RunDir::check_writable(out, use, flag);
-    std::printf("ok: %s is valid; %s\n", cfg.source.c_str(),
-                start == run::TrainStart::kFromCheckpoint
-                    ? ("training would resume from " + rl::checkpoint_path(out)).c_str()
-                    : ("training would start at update 0 in " + out).c_str());
-    return 0;
-  }
+  if (a.dry_run) return dry_run(cfg, out, use, flag);
 
   // Rank 0 owns the run directory (and holds its lock for the whole run); the other ranks learn
   // where training starts from it. An error on rank 0 aborts the group.
@@ -217,7 +242,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   opt.run_id = ident.run_id;
   opt.config_hash = ident.config_hash;
   // A resume's record, once its inputs are validated: run.json, then resume.log and config.yaml.
-  auto record = [&](const std::string& from) {
+  const std::function<void(const std::string&)> record = [&](const std::string& from) {
     if (id_changed) write_identity(out, ident);
     dir->record_resume(stored, cfg, from + (id ? "" : " (run id " + ident.run_id +
                                                        " given to a run that predates run ids)"));
@@ -232,23 +257,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
     first = false;
     progress.update(done, total, ret);
   };
-  if (rank0) {
-    spdlog::info("train: {} on {}, {} episodes{}, run directory {}", to_string(cfg.method.name),
-                 to_string(cfg.scenario.name), cfg.train.episodes,
-                 group.size() > 1 ? " per rank x " + std::to_string(group.size()) + " ranks" : "",
-                 out);
-    // The resolved config is written before the first update so that a stopped run can resume.
-    if (start == run::TrainStart::kFresh) {
-      if (dir->state() == run::DirState::kTrainNoCheckpoint)
-        spdlog::info("train: {} holds a run that never reached a checkpoint; starting it afresh",
-                     out);
-      dir->write_config(cfg);
-      write_identity(out, ident);
-    } else if (start == run::TrainStart::kFromUpdateZero) {
-      spdlog::info("train: {} has no checkpoint yet; resuming from update 0", out);
-      record("update 0 (no checkpoint yet)");
-    }
-  }
+  if (rank0) begin_run(*dir, start, cfg, ident, record, group.size());
   const rl::TrainResult r = method.train(cfg, *env, opt);
   if (!rank0) return r.stopped ? stop_exit_code() : 0;  // rank 0 writes the results, evaluates
   return finish_training(out, cfg, *env, r, progress, ident);

@@ -170,6 +170,11 @@ class Schema {
   std::vector<KeySpec> entries_;
 };
 
+/// Parses one YAML document after the event-level checks of config_yaml.cpp: a key given twice in
+/// one mapping, a non-scalar key, a second document, an explicit tag other than the plain type, a
+/// quoted number or boolean, a control character. ConfigError naming `source` and the line.
+YAML::Node load_yaml(const std::string& text, const std::string& source);
+
 /// The schema of every key (built once).
 const Schema& schema();
 

@@ -208,8 +208,8 @@ void check_replay_inputs(const ReplayFlags& f, const Config& cfg) {
   if (f.gui_binary.find("gui") != std::string::npos) {
     const std::string why = x_display_unreachable(display);
     if (!why.empty())
-      throw RuntimeError("cannot open the X display DISPLAY=" + std::string(display) +
-                         " (" + why + "); run it under xvfb-run -a, or from a desktop session");
+      throw RuntimeError("cannot open the X display DISPLAY=" + std::string(display) + " (" + why +
+                         "); run it under xvfb-run -a, or from a desktop session");
   }
   if (!f.screenshot_dir.empty()) make_dirs(f.screenshot_dir);
 }

@@ -64,7 +64,8 @@ int cmd_simulate(int argc, char** argv) {
     throw Stopped(std::string(s.what()) + "; no results written", stop_exit_code());
   }
   RunIdentity id = make_identity(config_hash(cfg));
-  const run::Summary s = write_eval_outputs(a.out, cfg, "idm", eps, *env, st.get(), {id.run_id, ""});
+  const run::Summary s =
+      write_eval_outputs(a.out, cfg, "idm", eps, *env, st.get(), {id.run_id, ""});
   dir.write_config(cfg);
   id.summary_hash = file_hash(dir.file("summary.json"));
   write_identity(a.out, id);

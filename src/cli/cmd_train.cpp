@@ -3,9 +3,9 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <functional>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <optional>
 
 #include "cavg/common/error.hpp"
@@ -206,7 +206,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   std::optional<RunIdentity> id;
   if (resume) {
     run::RunDir::check(out, use, flag);  // the run's config.yaml is read next
-    id = verify_run(out, true);  // config.yaml unedited, the checkpoint the run's own
+    id = verify_run(out, true);          // config.yaml unedited, the checkpoint the run's own
   }
   const std::string cfg_path = resume ? path_join(out, "config.yaml") : a.config;
   Config cfg = load_config(cfg_path, a.sets);
@@ -237,19 +237,21 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   // The identity every checkpoint of this session carries; a fresh run's is new, a resume's the
   // run's own (a legacy run is adopted, a --set change adds the new config's hash).
   bool id_changed = false;
-  RunIdentity ident = resume ? resume_identity(out, id, cfg, id_changed)
-                             : make_identity(config_hash(cfg));
+  RunIdentity ident =
+      resume ? resume_identity(out, id, cfg, id_changed) : make_identity(config_hash(cfg));
   opt.run_id = ident.run_id;
   opt.config_hash = ident.config_hash;
   // A resume's record, once its inputs are validated: run.json, then resume.log and config.yaml.
   const std::function<void(const std::string&)> record = [&](const std::string& from) {
     if (id_changed) write_identity(out, ident);
-    dir->record_resume(stored, cfg, from + (id ? "" : " (run id " + ident.run_id +
-                                                       " given to a run that predates run ids)"));
+    dir->record_resume(
+        stored, cfg,
+        from + (id ? "" : " (run id " + ident.run_id + " given to a run that predates run ids)"));
   };
-  if (rank0 && opt.resume) opt.on_resume = [&](int update) {
-    record("update " + std::to_string(update) + " of checkpoints/latest.ckpt");
-  };
+  if (rank0 && opt.resume)
+    opt.on_resume = [&](int update) {
+      record("update " + std::to_string(update) + " of checkpoints/latest.ckpt");
+    };
   if (group.size() > 1) opt.reducer = &group.reducer();
   bool first = true;
   if (rank0) opt.progress = [&](int done, int total, double ret) {
@@ -297,8 +299,10 @@ int cmd_eval(int argc, char** argv) {
   // config.yaml unedited and the checkpoint the run's own, before either is read.
   const std::optional<RunIdentity> run_id = verify_run(a.run, true);
   if (!run_id)
-    spdlog::warn("eval: {} has no {} (a run written before run ids): its config.yaml and "
-                 "checkpoint are not checked against an identity", a.run, kIdentityFile);
+    spdlog::warn(
+        "eval: {} has no {} (a run written before run ids): its config.yaml and "
+        "checkpoint are not checked against an identity",
+        a.run, kIdentityFile);
   Config cfg;
   if (a.config.empty()) {
     cfg = load_config(run_cfg_path, a.sets);

@@ -58,7 +58,8 @@ std::unique_ptr<env::MultiAgentEnv> make_env(const Config& cfg, const std::strin
   return env::make_sumo_env(cfg, net_dir);
 }
 
-run::Summary write_eval_outputs(const std::string& dir, const Config& cfg, const std::string& method,
+run::Summary write_eval_outputs(const std::string& dir, const Config& cfg,
+                                const std::string& method,
                                 const std::vector<run::EpisodeMetrics>& eps,
                                 const env::MultiAgentEnv& env, run::SpacetimeWriter* st,
                                 const run::SummaryIds& ids) {

@@ -31,7 +31,8 @@ std::unique_ptr<env::MultiAgentEnv> make_env(const Config& cfg, const std::strin
 
 /// Writes the files of an evaluation into `dir`: spacetime.csv (already recorded by `st`, which is
 /// committed here), summary.json and sumo.txt. Returns the summary.
-run::Summary write_eval_outputs(const std::string& dir, const Config& cfg, const std::string& method,
+run::Summary write_eval_outputs(const std::string& dir, const Config& cfg,
+                                const std::string& method,
                                 const std::vector<run::EpisodeMetrics>& eps,
                                 const env::MultiAgentEnv& env, run::SpacetimeWriter* st,
                                 const run::SummaryIds& ids);

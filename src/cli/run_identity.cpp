@@ -20,7 +20,8 @@ void check_checkpoint(const std::string& dir, const std::optional<RunIdentity>& 
   if (!id) {
     if (ck.run_id.empty()) return;  // a legacy run and its own legacy checkpoint
     throw InputError(ckpt + ": belongs to another run (" + describe(ck) + "), but " + dir +
-                     " has no " + kIdentityFile + " (a run written before run ids): it is not "
+                     " has no " + kIdentityFile +
+                     " (a run written before run ids): it is not "
                      "this run's checkpoint");
   }
   const std::string mine = "run " + id->run_id + ", config " + id->config_hash + " in " + id_file;

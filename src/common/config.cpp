@@ -10,21 +10,21 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cstdio>
-#include <cstdlib>
 #include <cerrno>
-#include <cstring>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <limits>
 #include <set>
 #include <sstream>
 
+#include "cavg/common/error.hpp"
 #include "cavg/common/hash.hpp"
 #include "common/config_schema.hpp"
-#include "cavg/common/error.hpp"
 
 namespace cavg {
 
@@ -143,12 +143,12 @@ Config parse_root(const YAML::Node& root, const std::string& source,
     for (std::size_t j = 0; j < i; ++j)
       if (flat[i].first == flat[j].first)
         errors.emplace_back(where_of(source, flat[i].second), flat[i].first,
-                            "duplicate key (also given at " +
-                                where_of(source, flat[j].second) +
+                            "duplicate key (also given at " + where_of(source, flat[j].second) +
                                 ", spelt another way: dotted or nested)");
   if (flat.empty() && errors.empty() && overrides.empty())
-    throw ConfigError(source, "", "empty config (no key): a run states at least its scenario, "
-                                  "e.g. scenario: {name: ring}");
+    throw ConfigError(source, "",
+                      "empty config (no key): a run states at least its scenario, "
+                      "e.g. scenario: {name: ring}");
   std::vector<std::pair<std::string, YAML::Node>> over;
   std::set<std::string> over_keys;
   for (const auto& o : overrides) {

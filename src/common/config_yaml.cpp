@@ -58,7 +58,7 @@ class StructureCheck : public YAML::EventHandler {
  private:
   struct Frame {
     bool map;
-    bool expect_key;  // map: the next node is a key
+    bool expect_key;   // map: the next node is a key
     std::string path;  // dotted path of this collection
     std::set<std::string> keys;
     std::string key;  // map: the key whose value comes next
@@ -72,8 +72,8 @@ class StructureCheck : public YAML::EventHandler {
     return parent.empty() ? name : parent + "." + name;
   }
 
-  void check_collection_tag(const YAML::Mark& mark, const std::string& path,
-                            const std::string& tag, const char* core) const {
+  void check_collection_tag(const YAML::Mark& mark, const std::string& path, const std::string& tag,
+                            const char* core) const {
     if (tag.empty() || tag == "?" || tag == "!" || tag == core) return;
     throw ConfigError(at(mark), path, "explicit YAML tag '" + tag + "': write the plain value");
   }
@@ -102,8 +102,8 @@ class StructureCheck : public YAML::EventHandler {
                             " ('" + value + "'): write it without quotes or tag");
     }
     if (tag == core + plain) return;  // e.g. !!int 100: the type the plain text already has
-    throw ConfigError(at(mark), path, "explicit YAML tag '" + tag + "' on '" + value +
-                                          "': write the plain value");
+    throw ConfigError(at(mark), path,
+                      "explicit YAML tag '" + tag + "' on '" + value + "': write the plain value");
   }
 
   // The YAML 1.2 core-schema type of a plain scalar: int, float, bool or str.
@@ -111,8 +111,7 @@ class StructureCheck : public YAML::EventHandler {
     auto all = [&](std::size_t from, const char* set) {
       return from < v.size() && v.find_first_not_of(set, from) == std::string::npos;
     };
-    if (v == "true" || v == "True" || v == "TRUE" || v == "false" || v == "False" ||
-        v == "FALSE")
+    if (v == "true" || v == "True" || v == "TRUE" || v == "false" || v == "False" || v == "FALSE")
       return "bool";
     const std::size_t sign = !v.empty() && (v[0] == '+' || v[0] == '-') ? 1 : 0;
     if (all(sign, "0123456789")) return "int";

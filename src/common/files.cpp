@@ -24,7 +24,8 @@ std::string os_reason(int err, const std::string& file = "") {
   if (err) return std::strerror(err);
   struct statvfs st {};
   const std::string dir = fs::path(file).parent_path().empty()
-                              ? std::string(".") : fs::path(file).parent_path().string();
+                              ? std::string(".")
+                              : fs::path(file).parent_path().string();
   if (!file.empty() && statvfs(dir.c_str(), &st) == 0) {
     if (st.f_flag & ST_RDONLY) return std::strerror(EROFS);
     if (st.f_bavail == 0 || st.f_favail == 0) return std::strerror(ENOSPC);

@@ -45,8 +45,8 @@ std::string new_run_id() {
   while (got < sizeof bytes) {
     const ssize_t n = getrandom(bytes + got, sizeof bytes - got, 0);
     if (n < 0 && errno == EINTR) continue;
-    if (n < 0) throw RuntimeError(std::string("cannot draw a run id: getrandom: ") +
-                                  std::strerror(errno));
+    if (n < 0)
+      throw RuntimeError(std::string("cannot draw a run id: getrandom: ") + std::strerror(errno));
     got += static_cast<std::size_t>(n);
   }
   std::string s;
@@ -86,7 +86,8 @@ std::optional<RunIdentity> read_identity(const std::string& dir) {
   std::istringstream hs(strings["config_hashes"]);
   for (std::string h; hs >> h;) id.config_hashes.push_back(h);
   if (!is_hex(id.run_id, 32)) throw InputError(path + ": malformed run identity (run_id)");
-  if (!is_hex(id.config_hash, 16)) throw InputError(path + ": malformed run identity (config_hash)");
+  if (!is_hex(id.config_hash, 16))
+    throw InputError(path + ": malformed run identity (config_hash)");
   for (const auto& h : id.config_hashes)
     if (!is_hex(h, 16)) throw InputError(path + ": malformed run identity (config_hashes)");
   if (!id.legacy_checkpoint.empty() && !is_hex(id.legacy_checkpoint, 16))

@@ -148,12 +148,12 @@ std::vector<char> read_verified_file(const std::filesystem::path& file, const st
   errno = 0;
   std::ifstream in(file, std::ios::binary);
   if (!in)
-    throw InputError("checkpoint '" + name + "': cannot open file: " +
-                     (errno ? std::strerror(errno) : "unknown error"));
+    throw InputError("checkpoint '" + name +
+                     "': cannot open file: " + (errno ? std::strerror(errno) : "unknown error"));
   std::vector<char> buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (in.bad())
-    throw InputError("checkpoint '" + name + "': read error: " +
-                     (errno ? std::strerror(errno) : "unknown error"));
+    throw InputError("checkpoint '" + name +
+                     "': read error: " + (errno ? std::strerror(errno) : "unknown error"));
 
   constexpr std::size_t kHeader = sizeof(kMagic) + sizeof(std::uint32_t) + sizeof(std::uint64_t);
   if (buf.size() < sizeof(kMagic) || std::memcmp(buf.data(), kMagic, sizeof(kMagic)) != 0) {

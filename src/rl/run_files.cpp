@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <charconv>
 #include <cstring>
-#include <type_traits>
 #include <sstream>
+#include <type_traits>
 
 #include "cavg/common/csv.hpp"
 #include "cavg/common/error.hpp"
@@ -142,9 +142,12 @@ CheckpointIdentity read_checkpoint_identity(const std::string& file) {
     if (nl == std::string::npos) break;
     const std::string line = blob.substr(pos, nl - pos);
     pos = nl + 1;
-    if (line.rfind("run_id ", 0) == 0) id.run_id = line.substr(7);
-    else if (line.rfind("config_hash ", 0) == 0) id.config_hash = line.substr(12);
-    else if (line.rfind("update ", 0) == 0) break;
+    if (line.rfind("run_id ", 0) == 0)
+      id.run_id = line.substr(7);
+    else if (line.rfind("config_hash ", 0) == 0)
+      id.config_hash = line.substr(12);
+    else if (line.rfind("update ", 0) == 0)
+      break;
   }
   return id;
 }

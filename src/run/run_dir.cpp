@@ -1,11 +1,10 @@
 #include "cavg/run/run_dir.hpp"
 
 #include <fcntl.h>
+#include <stdlib.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
-
-#include <stdlib.h>
 
 #include <cerrno>
 #include <cstring>
@@ -236,8 +235,10 @@ void RunDir::check_results_place(const std::string& dir, const std::string& flag
   if (!evaluated_run.empty()) {
     const fs::path run = fs::weakly_canonical(fs::absolute(evaluated_run, ec), ec);
     if (out == run)
-      throw InputError(flag + " " + dir + ": is the evaluated run itself; write the results "
-                       "elsewhere, e.g. " + flag + " " + free_results_place(run));
+      throw InputError(flag + " " + dir +
+                       ": is the evaluated run itself; write the results "
+                       "elsewhere, e.g. " +
+                       flag + " " + free_results_place(run));
   }
   for (fs::path p = out; !p.empty() && p != p.parent_path(); p = p.parent_path()) {
     const fs::path parent = p.parent_path();
@@ -248,7 +249,8 @@ void RunDir::check_results_place(const std::string& dir, const std::string& flag
         throw InputError(flag + " " + dir + ": is inside " + (parent / entry).string() +
                          "/, an entry of the run " + parent.string() + " (" + to_string(st) +
                          "); results written there would replace the run's own: write them "
-                         "elsewhere, e.g. " + flag + " " + free_results_place(parent));
+                         "elsewhere, e.g. " +
+                         flag + " " + free_results_place(parent));
     }
   }
 }

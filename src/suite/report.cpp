@@ -16,9 +16,9 @@
 #include <set>
 #include <sstream>
 
+#include "cavg/common/config.hpp"
 #include "cavg/common/csv.hpp"
 #include "cavg/common/error.hpp"
-#include "cavg/common/config.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/identity.hpp"
 #include "cavg/common/json.hpp"
@@ -222,9 +222,11 @@ void check_spacetime(const RunEntry& r) {
   }
   const double want = num(r.numbers, "episodes");
   if (static_cast<double>(episodes.size()) != want || last_time.back() != last_time.front())
-    throw InputError(path + ": holds " + std::to_string(episodes.size()) + " episode(s), the last "
-                     "ending at " + (last_time.empty() ? "?" : last_time.back()) + " s, but run " +
-                     r.run + " recorded " + fmt(want, "%.0f") + " of equal length (truncated?)");
+    throw InputError(path + ": holds " + std::to_string(episodes.size()) +
+                     " episode(s), the last "
+                     "ending at " +
+                     (last_time.empty() ? "?" : last_time.back()) + " s, but run " + r.run +
+                     " recorded " + fmt(want, "%.0f") + " of equal length (truncated?)");
 }
 
 }  // namespace
@@ -289,7 +291,8 @@ namespace {
 class Staging {
  public:
   explicit Staging(const std::string& out_dir)
-      : out_(out_dir), dir_(path_join(out_dir, ".report." + std::to_string(getpid()) + ".partial")) {
+      : out_(out_dir),
+        dir_(path_join(out_dir, ".report." + std::to_string(getpid()) + ".partial")) {
     std::error_code ec;
     fs::remove_all(dir_, ec);
     make_dirs(path_join(dir_, "data"));

@@ -29,10 +29,13 @@ void check_summary(const RunEntry& r, const std::string& path,
   if (numbers.at("seed") != static_cast<double>(r.seed))
     throw InputError(self + ": holds results of another seed than index.csv's " +
                      std::to_string(r.seed));
-  const std::optional<RunIdentity> id = read_identity(main ? r.dir : path.substr(0, path.rfind('/')));
+  const std::optional<RunIdentity> id =
+      read_identity(main ? r.dir : path.substr(0, path.rfind('/')));
   if (id && !id->summary_hash.empty() && file_hash(path) != id->summary_hash)
-    throw InputError(self + ": edited or replaced since the run wrote it (its hash is not the one "
-                     "recorded in " + kIdentityFile + ")");
+    throw InputError(self +
+                     ": edited or replaced since the run wrote it (its hash is not the one "
+                     "recorded in " +
+                     kIdentityFile + ")");
 }
 
 // The number of updates run `r` recorded in its config.yaml (0 when it has none).
@@ -42,6 +45,5 @@ long recorded_updates(const RunEntry& r) {
   const Config c = load_config(p);
   return (c.train.episodes + c.train.episodes_per_update - 1) / c.train.episodes_per_update;
 }
-
 
 }  // namespace cavg::suite::report_detail

@@ -39,7 +39,8 @@ const PaperAblation* paper_ablation(const std::string& key, const std::string& v
 
 /// A summary the tables count: every field they read present and of its type, and the run's own
 /// (method and seed of its index row; the bytes its run.json recorded, `main` for the run's own
-/// summary, else an extra evaluation's). InputError naming the run and the file (report_checks.cpp).
+/// summary, else an extra evaluation's). InputError naming the run and the file
+/// (report_checks.cpp).
 void check_summary(const RunEntry& r, const std::string& path,
                    const std::map<std::string, double>& numbers,
                    const std::map<std::string, std::string>& strings, bool main);

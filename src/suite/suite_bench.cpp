@@ -81,8 +81,8 @@ Probe make_probe(const RunSpec& r, const std::string& work, int probe_episodes) 
                                  merge_overrides(sets))});
   } else {
     sets.push_back("train.episodes=" + std::to_string(probe_episodes));
-    p.steps.push_back({with_sets({"train", "--config", r.config_path, "--out", p.dir},
-                                 merge_overrides(sets))});
+    p.steps.push_back(
+        {with_sets({"train", "--config", r.config_path, "--out", p.dir}, merge_overrides(sets))});
     p.steps.push_back({{"eval", "--run", p.dir, "--out", path_join(p.dir, "eval1"), "--set",
                         "eval.episodes=1"}});
   }

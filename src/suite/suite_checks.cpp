@@ -34,8 +34,9 @@ void check_eval_key(const Suite& s, const std::string& where, const std::string&
   check_not_runner(s, where, key);
   if (eval_inert(key))
     throw ConfigError(s.source, where,
-                      "'" + key + "' has no effect on an evaluation (train.*, model.*, method.* "
-                      "and sumo.* are the run's): the evaluations would differ only in label");
+                      "'" + key +
+                          "' has no effect on an evaluation (train.*, model.*, method.* "
+                          "and sumo.* are the run's): the evaluations would differ only in label");
 }
 
 // Two values that parse to the same setting make identical runs under different labels.

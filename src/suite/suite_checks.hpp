@@ -11,7 +11,8 @@ namespace cavg::suite::detail {
 /// - `eval.key` or an `eval.set` key cannot change an evaluation (train.*, model.*, method.*,
 ///   sumo.*: the evaluation would be labelled with a value it never used);
 /// - `eval.set` names `eval.key`;
-/// - two values of `sweep.values` or of `eval.values` are the same value once parsed (8.0, 8.00, 8).
+/// - two values of `sweep.values` or of `eval.values` are the same value once parsed (8.0, 8.00,
+/// 8).
 void check_suite_keys(const Suite& s);
 
 }  // namespace cavg::suite::detail

@@ -183,8 +183,8 @@ std::vector<std::uint64_t> parse_seeds(const YAML::Node& sd, const std::string& 
     try {
       n = sd.as<long long>();
     } catch (const YAML::Exception&) {
-      throw ConfigError(source, "seeds", "expected a count or a list of seeds, got '" +
-                                             sd.Scalar() + "'");
+      throw ConfigError(source, "seeds",
+                        "expected a count or a list of seeds, got '" + sd.Scalar() + "'");
     }
     if (n < 1 || n > 100000) throw ConfigError(source, "seeds", "count must be in [1, 100000]");
     for (long long i = 1; i <= n; ++i) out.push_back(static_cast<std::uint64_t>(i));
@@ -193,8 +193,9 @@ std::vector<std::uint64_t> parse_seeds(const YAML::Node& sd, const std::string& 
       try {
         out.push_back(sd[i].as<std::uint64_t>());
       } catch (const YAML::Exception&) {
-        throw ConfigError(source, "seeds", "expected non-negative integer seeds, got '" +
-                                               (sd[i].IsScalar() ? sd[i].Scalar() : "?") + "'");
+        throw ConfigError(source, "seeds",
+                          "expected non-negative integer seeds, got '" +
+                              (sd[i].IsScalar() ? sd[i].Scalar() : "?") + "'");
       }
     }
   } else {

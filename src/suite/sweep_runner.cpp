@@ -74,8 +74,8 @@ class SweepRunner {
     write_index();
     if (only_.empty())
       log("sweep " + suite_.name + ": " + std::to_string(runs_.size()) + " runs, " +
-          std::to_string(already_complete()) + " already complete, " +
-          std::to_string(jobs_) + " jobs");
+          std::to_string(already_complete()) + " already complete, " + std::to_string(jobs_) +
+          " jobs");
     const auto poll = std::chrono::duration<double>(opt_.poll_s);
     while (!pending_.empty() || !running_.empty()) {
       const bool started = start_free_slots();
@@ -230,8 +230,11 @@ class SweepRunner {
         ++it;
       } else {
         const std::string why = invalid_results(suite_, runs_[it->run], out_dir_);
-        if (why.empty()) finish(*it, RunStatus::kComplete, "");
-        else finish(*it, RunStatus::kFailed, corrupt_note(why, path_join(out_dir_, runs_[it->run].name)));
+        if (why.empty())
+          finish(*it, RunStatus::kComplete, "");
+        else
+          finish(*it, RunStatus::kFailed,
+                 corrupt_note(why, path_join(out_dir_, runs_[it->run].name)));
         it = running_.erase(it);
       }
     }

@@ -33,8 +33,8 @@ std::string check_summary(const std::string& path, const RunSpec& run,
   const std::string dir = path.substr(0, path.rfind('/'));
   if (!id) {
     if (main && !strs["run_id"].empty())
-      return path + ": carries run id " + strs["run_id"] + ", but the run has no " +
-             kIdentityFile + " (results of another run)";
+      return path + ": carries run id " + strs["run_id"] + ", but the run has no " + kIdentityFile +
+             " (results of another run)";
     return "";
   }
   const std::string mine = "run " + id->run_id + " of its " + kIdentityFile;

@@ -1,5 +1,7 @@
 // The run identity file (cavg/common/identity.hpp): ids, hashes, run.json read back, and the
 // check that config.yaml was not edited since the run wrote it.
+#include "cavg/common/identity.hpp"
+
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -8,7 +10,6 @@
 #include "cavg/common/config.hpp"
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
-#include "cavg/common/identity.hpp"
 
 TEST(Identity, RunIdsAreRandomHex) {
   const std::string a = cavg::new_run_id(), b = cavg::new_run_id();
@@ -66,8 +67,11 @@ TEST(Identity, AnEditedConfigYamlIsRefusedNamingBoth) {
     FAIL() << "an edited config.yaml was accepted";
   } catch (const cavg::InputError& e) {
     const std::string m = e.what();
-    EXPECT_NE(m.find(cavg::path_join(d, "config.yaml") + ": edited since the run wrote it"), std::string::npos)
+    EXPECT_NE(m.find(cavg::path_join(d, "config.yaml") + ": edited since the run wrote it"),
+              std::string::npos)
         << m;
-    EXPECT_NE(m.find(cavg::path_join(d, "run.json") + " records " + id.config_hash), std::string::npos) << m;
+    EXPECT_NE(m.find(cavg::path_join(d, "run.json") + " records " + id.config_hash),
+              std::string::npos)
+        << m;
   }
 }

@@ -38,12 +38,13 @@ TEST(Spelling, AnEmptyConfigIsAnError) {
 }
 
 TEST(Spelling, QuotedNumbersAndTagsAreErrors) {
-  EXPECT_TRUE(has(error_of("env: {horizon: \"100\"}\n"), "key 'env.horizon': a quoted int ('100')"));
+  EXPECT_TRUE(
+      has(error_of("env: {horizon: \"100\"}\n"), "key 'env.horizon': a quoted int ('100')"));
   EXPECT_TRUE(has(error_of("train: {lr: '0.001'}\n"), "a quoted float"));
   EXPECT_TRUE(has(error_of("env: {cav_relative_features: \"true\"}\n"), "a quoted bool"));
   EXPECT_TRUE(has(error_of("env: {horizon: !!str 100}\n"), "a !!str-tagged int"));
-  EXPECT_TRUE(has(error_of("env: {horizon: !python/object 100}\n"),
-                  "explicit YAML tag '!python/object'"));
+  EXPECT_TRUE(
+      has(error_of("env: {horizon: !python/object 100}\n"), "explicit YAML tag '!python/object'"));
   EXPECT_TRUE(has(error_of("env: {horizon: !!float 100}\n"), "explicit YAML tag"));
   EXPECT_TRUE(has(error_of("env: !!python/dict {horizon: 100}\n"), "explicit YAML tag"));
   // The tag of the type the plain text already is, quoted text and quoted keys are fine.

@@ -36,8 +36,10 @@ TEST(SuiteChecks, RunnerKeysAreRefusedWherever) {
   EXPECT_TRUE(has(error_of("set: {method.name: ppo}\n"), "key 'set.method.name'"));
   EXPECT_TRUE(has(error_of("eval: {key: seed, values: [1, 2]}\n"), "key 'eval.key'"));
   try {
-    cavg::suite::parse_suite("scenarios: {ring: {config: r.yaml, set: {seed: 1}}}\n"
-                             "methods: [idm]\nseeds: 1\n", "s.yaml", "/x");
+    cavg::suite::parse_suite(
+        "scenarios: {ring: {config: r.yaml, set: {seed: 1}}}\n"
+        "methods: [idm]\nseeds: 1\n",
+        "s.yaml", "/x");
     FAIL() << "a scenario's set of seed was accepted";
   } catch (const cavg::ConfigError& e) {
     EXPECT_TRUE(has(e.what(), "key 'scenarios.ring.set.seed'")) << e.what();
@@ -54,15 +56,15 @@ TEST(SuiteChecks, EvalKeysMustChangeTheEvaluation) {
   EXPECT_TRUE(has(error_of("eval: {key: env.target_speed_mps, values: [5, 6], "
                            "set: {env.target_speed_mps: 3}}\n"),
                   "is eval.key itself"));
-  EXPECT_EQ(error_of("eval: {key: env.target_speed_mps, values: [5, 6], set: {eval.episodes: 2}}\n"),
-            "");
+  EXPECT_EQ(
+      error_of("eval: {key: env.target_speed_mps, values: [5, 6], set: {eval.episodes: 2}}\n"), "");
 }
 
 TEST(SuiteChecks, ValuesThatParseAlikeAreDuplicates) {
   EXPECT_TRUE(has(error_of("sweep: {key: env.target_speed_mps, values: [8.0, 8.00, 8]}\n"),
                   "'8.0' and '8.00' are the same value (8.0)"));
-  EXPECT_TRUE(has(error_of("eval: {key: eval.automation_on_s, values: [5, 5.0]}\n"),
-                  "key 'eval.values'"));
+  EXPECT_TRUE(
+      has(error_of("eval: {key: eval.automation_on_s, values: [5, 5.0]}\n"), "key 'eval.values'"));
   EXPECT_TRUE(has(error_of("sweep: {key: env.horizon, values: [100, 0]}\n"),
                   "key 'sweep.values': value '0'"));
   EXPECT_TRUE(has(error_of("sweep: {key: env.nope, values: [1, 2]}\n"), "unknown config key"));

@@ -47,9 +47,10 @@ inline std::vector<std::string> read_lines(const std::string& path) {
 }
 
 // A fake `cavg`: records its argv, optionally fails once for a run, sleeps, writes the expected
-// summary.json (the run's method and seed) atomically (temp + rename), then appends its pid to a per-run counter file kept
-// outside the sweep directory. Environment: FAKE_COUNTERS (dir), FAKE_SLEEP (s), FAKE_FAIL (a
-// substring of --out that fails once: writes junk, then kills itself with SIGKILL).
+// summary.json (the run's method and seed) atomically (temp + rename), then appends its pid to a
+// per-run counter file kept outside the sweep directory. Environment: FAKE_COUNTERS (dir),
+// FAKE_SLEEP (s), FAKE_FAIL (a substring of --out that fails once: writes junk, then kills itself
+// with SIGKILL).
 inline const char* const kFakeWorker = R"SH(#!/bin/bash
 cmd=$1
 all="$*"

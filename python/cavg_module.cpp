@@ -14,11 +14,8 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
-#include <stdlib.h>
 
-#include <atomic>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <vector>
 
@@ -29,37 +26,14 @@
 #include "cavg/rl/ddpg.hpp"
 #include "cavg/rl/trainer.hpp"
 #include "cavg/run/episodes.hpp"
+#include "py_env.hpp"
 
 namespace py = pybind11;
+using cavg::py_env::PyEnv;
+using cavg::py_env::view1d;
+using cavg::py_env::view2d;
 
 namespace {
-
-std::string make_temp_dir() {
-  const char* base = std::getenv("TMPDIR");
-  std::string tmpl = std::string(base && *base ? base : "/tmp") + "/cavg-py-XXXXXX";
-  std::vector<char> buf(tmpl.begin(), tmpl.end());
-  buf.push_back('\0');
-  if (!mkdtemp(buf.data())) throw cavg::RuntimeError("cannot create a temporary directory");
-  return buf.data();
-}
-
-// A read-only view of a row-major Eigen buffer owned by `owner`.
-template <typename Mat>
-py::array view2d(const Mat& m, py::handle owner) {
-  using T = typename Mat::Scalar;
-  py::array a(py::dtype::of<T>(), {static_cast<py::ssize_t>(m.rows()), static_cast<py::ssize_t>(m.cols())},
-              {static_cast<py::ssize_t>(m.cols() * sizeof(T)), static_cast<py::ssize_t>(sizeof(T))},
-              m.data(), owner);
-  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
-  return a;
-}
-
-py::array view1d(const Eigen::VectorXf& v, py::handle owner) {
-  py::array a(py::dtype::of<float>(), {static_cast<py::ssize_t>(v.size())},
-              {static_cast<py::ssize_t>(sizeof(float))}, v.data(), owner);
-  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
-  return a;
-}
 
 py::dict info_dict(const cavg::env::EnvOutput& o) {
   py::dict d;
@@ -78,71 +52,6 @@ py::dict info_dict(const cavg::env::EnvOutput& o) {
   d["collided"] = o.collided;
   return d;
 }
-
-class PyEnv {
- public:
-  PyEnv(const std::string& config, const std::vector<std::string>& sets, std::string work_dir)
-      : cfg_(cavg::load_config(config, sets)) {
-    if (cavg::find_executable(cfg_.sumo.netconvert).empty())
-      throw cavg::InputError("netconvert executable '" + cfg_.sumo.netconvert +
-                             "' not found (key sumo.netconvert; install Debian's 'sumo' package)");
-    if (work_dir.empty())
-      work_dir = cfg_.sumo.network_dir.empty() ? make_temp_dir() : cfg_.sumo.network_dir;
-    cavg::make_dirs(work_dir);
-    work_dir_ = work_dir;
-    env_ = std::make_unique<cavg::env::SumoMultiAgentEnv>(cfg_, work_dir_);
-  }
-
-  const cavg::env::SumoMultiAgentEnv& env() const { return *env_; }
-  cavg::env::SumoMultiAgentEnv& env() { return *env_; }
-  const cavg::Config& config() const { return cfg_; }
-
-  // (obs, nbr_idx, nbr_w, alive, reward, done) of the latest output, as views.
-  py::tuple arrays(py::handle self) const {
-    const cavg::env::EnvOutput& o = env_->output();
-    return py::make_tuple(view2d(o.obs, self), view2d(o.nbr_idx, self), view2d(o.nbr_w, self),
-                          view1d(o.alive, self), o.reward, o.done);
-  }
-
-  void reset(std::uint64_t seed) {
-    py::gil_scoped_release nogil;
-    const std::lock_guard<std::mutex> lock(mu_);
-    const Busy busy(busy_);
-    env_->reset(seed);
-  }
-
-  void step(py::array_t<float, py::array::c_style | py::array::forcecast> actions) {
-    const int n = env_->dims().max_agents;
-    if (actions.ndim() != 1 || actions.shape(0) != n)
-      throw py::value_error("actions: expected shape (" + std::to_string(n) + ",), got " +
-                            shape_str(actions));
-    const Eigen::Map<const Eigen::VectorXf> a(actions.data(), n);
-    py::gil_scoped_release nogil;
-    const std::lock_guard<std::mutex> lock(mu_);
-    const Busy busy(busy_);
-    env_->step(a);
-  }
-
-  static std::string shape_str(const py::array& a) {
-    std::string s = "(";
-    for (py::ssize_t i = 0; i < a.ndim(); ++i) s += std::to_string(a.shape(i)) + (a.ndim() == 1 ? "," : i + 1 < a.ndim() ? ", " : "");
-    return s + ")";
-  }
-
-  bool busy() const { return busy_.load(); }
-
- private:
-  cavg::Config cfg_;
-  std::string work_dir_;
-  std::unique_ptr<cavg::env::SumoMultiAgentEnv> env_;
-  struct Busy {  // marks a reset/step in progress (visible to other Python threads)
-    explicit Busy(std::atomic<bool>& f) : f_(f) { f_.store(true); }
-    ~Busy() { f_.store(false); }
-    std::atomic<bool>& f_;
-  };
-  std::mutex mu_;  ///< the GIL is released while the env runs: one reset/step at a time
-  std::atomic<bool> busy_{false};
-};
 
 // A trained policy of a run directory, deterministic (mean action clipped to the bounds).
 class PyPolicy {
@@ -213,7 +122,7 @@ class PyPolicy {
     if (!ok)
       throw py::value_error(std::string(name) + ": expected shape (" + std::to_string(rows) +
                             (cols < 0 ? "," : ", " + std::to_string(cols)) + "), got " +
-                            PyEnv::shape_str(a));
+                            cavg::py_env::shape_str(a));
   }
   py::array copy_actions() const {
     py::array_t<float> out(actions_.size());
@@ -257,14 +166,18 @@ void register_errors(py::module_& m) {
 }
 
 // cavg.Env: PyEnv's constructor, reset/step and read-only views of its latest output.
-void bind_env(py::module_& m) {
-  py::class_<PyEnv>(m, "Env",
-                    "Env(config, sets=[], work_dir=''): the multi-agent SUMO env of a cavg YAML "
-                    "config (`sets`: 'dotted.key=value' overrides as --set). One per process "
-                    "(libsumo).")
-      .def(py::init<const std::string&, const std::vector<std::string>&, std::string>(),
-           py::arg("config"), py::arg("sets") = std::vector<std::string>{},
-           py::arg("work_dir") = std::string())
+void bind_env(py::class_<PyEnv>& cls) {
+  cls.def(py::init([](const std::string& config, const std::vector<std::string>& sets,
+                      std::string work_dir, bool gui, const std::string& gui_binary,
+                      int width, int height) {
+                     return std::make_unique<PyEnv>(config, sets, std::move(work_dir),
+                                                    cavg::py_env::GuiSettings{gui, gui_binary,
+                                                                              width, height});
+                   }),
+          py::arg("config"), py::arg("sets") = std::vector<std::string>{},
+          py::arg("work_dir") = std::string(), py::arg("gui") = false,
+          py::arg("gui_binary") = std::string("sumo-gui"), py::arg("width") = 800,
+          py::arg("height") = 600)
       .def(
           "reset",
           [](py::object self, std::uint64_t seed) {
@@ -277,9 +190,9 @@ void bind_env(py::module_& m) {
           "done) as read-only views.")
       .def(
           "step",
-          [](py::object self, py::array_t<float, py::array::c_style | py::array::forcecast> a) {
+          [](py::object self, const cavg::py_env::FloatArray& a) {
             PyEnv& e = self.cast<PyEnv&>();
-            e.step(std::move(a));
+            e.step(a);
             return e.arrays(self);
           },
           py::arg("actions"),
@@ -334,11 +247,53 @@ void bind_policy(py::module_& m) {
 
 }  // namespace
 
+// cavg.Env: the observation bounds, the slot fields of slot reuse, sumo-gui.
+void bind_env_extra(py::class_<PyEnv>& cls) {
+  cls.def_property_readonly(
+         "obs_bounds",
+         [](const PyEnv& e) {
+           const auto& b = e.obs_bounds();
+           py::array_t<float> lo(static_cast<py::ssize_t>(b.low.size()));
+           py::array_t<float> hi(static_cast<py::ssize_t>(b.high.size()));
+           std::copy(b.low.begin(), b.low.end(), lo.mutable_data());
+           std::copy(b.high.begin(), b.high.end(), hi.mutable_data());
+           return py::make_tuple(lo, hi);
+         },
+         "(low, high) of each observation feature (obs_dim,), from the compiled network.")
+      .def_property_readonly("closed", [](const PyEnv& e) { return e.scenario().facts().closed; },
+                             "True on closed networks (ring, figure eight): no CAV leaves.")
+      .def_property_readonly(
+          "agent_uid",
+          [](py::object self) {
+            return cavg::py_env::agent_uid_view(self.cast<PyEnv&>().env().output(), self);
+          },
+          "Per-episode id of each slot's occupant (-1 = free), or None when the env has none.")
+      .def_property_readonly(
+          "terminated",
+          [](py::object self) {
+            return cavg::py_env::terminated_view(self.cast<PyEnv&>().env().output(), self);
+          },
+          "1 for a slot whose CAV left in the latest step, or None when the env has no such field.")
+      .def_property_readonly(
+          "step_s",
+          [](const PyEnv& e) { return e.config().env.sim_step_s * e.config().env.sims_per_step; },
+          "Length of one decision step (s): env.sim_step_s * env.sims_per_step.")
+      .def_property_readonly("gui", &PyEnv::gui, "True when SUMO runs in sumo-gui (over TraCI).")
+      .def("request_screenshot", &PyEnv::request_screenshot, py::arg("file"),
+           "sumo-gui: the next step() asks for a screenshot of the view into `file` (PNG), "
+           "written while SUMO simulates that step.");
+}
+
 PYBIND11_MODULE(_core, m) {
   m.doc() = "cavg: multi-agent SUMO env (libsumo) and trained policies, array form";
   register_errors(m);
   m.def("eval_seeds", &cavg::run::eval_seeds, py::arg("run_seed"), py::arg("episodes"),
         "The episode seeds cavg eval uses for a run with config seed `run_seed`.");
-  bind_env(m);
+  py::class_<PyEnv> env(m, "Env",
+                        "Env(config, sets=[], work_dir='', gui=False): the multi-agent SUMO env of "
+                        "a cavg YAML config (`sets`: 'dotted.key=value' overrides as --set). One "
+                        "per process (libsumo; gui=True: sumo-gui over TraCI, for render()).");
+  bind_env(env);
+  bind_env_extra(env);
   bind_policy(m);
 }

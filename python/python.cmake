@@ -45,11 +45,12 @@ target_link_libraries(cavg_env_probe PRIVATE cavg_env)
 
 if(CAVG_HAVE_PYTHON)
   # The module is a shared object: the layers linked into it are compiled position-independent.
-  set_target_properties(cavg_common cavg_scenario cavg_sim cavg_env cavg_nn cavg_run cavg_rl
+  set_target_properties(cavg_common cavg_scenario cavg_sim cavg_sim_traci cavg_env cavg_nn cavg_run cavg_rl
                         PROPERTIES POSITION_INDEPENDENT_CODE ON)
   set(cavg_py_dir ${PROJECT_BINARY_DIR}/python)
-  pybind11_add_module(cavg_python MODULE ${PROJECT_SOURCE_DIR}/python/cavg_module.cpp)
-  target_link_libraries(cavg_python PRIVATE cavg_rl cavg_run)
+  pybind11_add_module(cavg_python MODULE ${PROJECT_SOURCE_DIR}/python/cavg_module.cpp
+                      ${PROJECT_SOURCE_DIR}/python/py_env.cpp)
+  target_link_libraries(cavg_python PRIVATE cavg_rl cavg_run cavg_sim_traci)
   set_target_properties(cavg_python PROPERTIES OUTPUT_NAME _core
                         LIBRARY_OUTPUT_DIRECTORY ${cavg_py_dir}/cavg)
   # The pure-Python part of the package, copied beside the module at build time.

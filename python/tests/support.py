@@ -37,3 +37,60 @@ def run_probe(args, **kw):
         raise RuntimeError("CAVG_ENV_PROBE is not set (run the tests through ctest)")
     work = tempfile.mkdtemp(prefix="cavg-probe-")
     return subprocess.run([PROBE] + args + ["--work", work], capture_output=True, text=True, **kw)
+
+
+class ScriptedEnv:
+    """An object with cavg.Env's interface whose alive masks follow a script (one row per output,
+    the reset's first), for the ParallelEnv's slot logic independently of SUMO. Observation row s
+    at output t is [t, s, 0...]; the reward of output t is -t; the last row ends the episode
+    (``collide`` makes it a collision). ``uid``: per-output agent_uid rows, or None (an env
+    without the field)."""
+
+    def __init__(self, alive_rows, obs_dim=6, k=3, collide=False, uid=None, closed=False):
+        self.rows = [np.asarray(r, dtype=np.float32) for r in alive_rows]
+        self.max_agents = len(self.rows[0])
+        self.obs_dim, self.neighbor_slots = obs_dim, k
+        self.horizon = len(self.rows) - 1
+        self.closed = closed
+        self.obs_bounds = (np.full(obs_dim, -1e6, np.float32), np.full(obs_dim, 1e6, np.float32))
+        self.action_bounds = (-1.0, 1.0)
+        self.step_s = 0.1
+        self.gui = False
+        self.collide = collide
+        self.uids = uid
+        self.t = 0
+        self.actions = []
+
+    def _out(self):
+        n, t = self.max_agents, self.t
+        alive = self.rows[t]
+        obs = np.zeros((n, self.obs_dim), np.float32)
+        obs[:, 0], obs[:, 1] = t, np.arange(n)
+        obs[alive < 0.5] = 0.0
+        idx = np.full((n, self.neighbor_slots), -1, np.int32)
+        idx[:, 0] = np.where(alive > 0.5, np.arange(n), -1)
+        w = np.where(idx >= 0, 1.0, 0.0).astype(np.float32)
+        self.done = t == self.horizon
+        self.collided = self.done and self.collide
+        self.central_obs = np.concatenate([obs.ravel(), alive])[None, :]
+        return obs, idx, w, alive, float(-t), self.done
+
+    @property
+    def agent_uid(self):
+        return None if self.uids is None else np.asarray(self.uids[self.t], dtype=np.int32)
+
+    def reset(self, seed):
+        self.t = 0
+        self.seed = seed
+        return self._out()
+
+    def step(self, actions):
+        self.actions.append(np.array(actions))
+        self.t += 1
+        return self._out()
+
+    def info(self):
+        return {"step": self.t, "time_s": 0.1 * self.t}
+
+    def set_cav_control(self, on):
+        self.cav_control = on

@@ -20,6 +20,7 @@ import shutil
 import tempfile
 import time
 import warnings
+import weakref
 
 import numpy as np
 
@@ -30,30 +31,34 @@ from .spaces import check_seed, make_box
 
 
 class _SpaceMap:
-    """A read-only mapping agent -> space that builds each agent's space on first use."""
+    """A read-only mapping agent -> space that builds each agent's space on first use (it refers
+    to its env weakly, so that an env dropped without close() is freed at once)."""
 
-    def __init__(self, env, fn):
-        self._env, self._fn = env, fn
+    def __init__(self, env, method):
+        self._env, self._method = weakref.ref(env), method
+
+    def _fn(self, agent):
+        return getattr(self._env(), self._method)(agent)
 
     def __getitem__(self, agent):
-        if agent not in self._env._known:
+        if agent not in self._env()._known:
             raise KeyError(agent)
         return self._fn(agent)
 
     def __contains__(self, agent):
-        return agent in self._env._known
+        return agent in self._env()._known
 
     def __iter__(self):
-        return iter(self._env.possible_agents)
+        return iter(self._env().possible_agents)
 
     def __len__(self):
-        return len(self._env.possible_agents)
+        return len(self._env().possible_agents)
 
     def keys(self):
-        return list(self._env.possible_agents)
+        return list(self._env().possible_agents)
 
     def items(self):
-        return [(a, self._fn(a)) for a in self._env.possible_agents]
+        return [(a, self._fn(a)) for a in self._env().possible_agents]
 
 
 def gui_available(binary="sumo-gui"):
@@ -104,8 +109,8 @@ class ParallelEnv:
         self._obs_low, self._obs_high = lo, hi
         self._act_bounds = env.action_bounds
         self._obs_spaces, self._act_spaces = {}, {}
-        self.observation_spaces = _SpaceMap(self, self.observation_space)
-        self.action_spaces = _SpaceMap(self, self.action_space)
+        self.observation_spaces = _SpaceMap(self, "observation_space")
+        self.action_spaces = _SpaceMap(self, "action_space")
         self.state_space = make_box(np.concatenate([np.tile(lo, n), np.zeros(n, np.float32)]),
                                     np.concatenate([np.tile(hi, n), np.ones(n, np.float32)]),
                                     (n * env.obs_dim + n,))
@@ -186,6 +191,8 @@ class ParallelEnv:
         self._slot_name = [None] * env.max_agents
         self._slot_uid = [-1] * env.max_agents
         self._next_uid = 0
+        self._prev_alive, self._live = None, {}
+        self._names_gen += 1
         self._frame_file, self._frame = "", None
         obs, _, _, _, infos = self._transition(out)
         return obs, infos

@@ -94,3 +94,60 @@ class ScriptedEnv:
 
     def set_cav_control(self, on):
         self.cav_control = on
+
+
+def check_contract(tc, env, seed, max_steps=None, act=None):
+    """Runs one episode of a ParallelEnv and asserts the parallel contract at every step (the
+    project's own statement of PettingZoo's clauses). Returns (steps, left, names_per_slot): the
+    steps taken, the agents that left before the end, the names each slot held."""
+    obs, infos = env.reset(seed=seed)
+    tc.assertEqual(set(obs), set(env.agents))
+    tc.assertEqual(set(infos), set(env.agents))
+    rng = np.random.default_rng(seed)
+    finished, left = set(), []
+    per_slot = {}
+    live = set(env.agents)
+    prev_obs = dict(obs)
+    steps = 0
+    for a in env.agents:
+        per_slot.setdefault(infos[a]["slot"], []).append(a)
+    while env.agents:
+        tc.assertTrue(set(env.agents) <= set(env.possible_agents))
+        acts = {a: (act(a) if act else rng.uniform(-0.3, 0.3, 1).astype(np.float32))
+                for a in env.agents}
+        obs, rew, term, trunc, infos = env.step(acts)
+        steps += 1
+        for d in (rew, term, trunc, infos):
+            tc.assertEqual(set(d), set(obs))
+        new = set(obs) - live
+        for a in sorted(new):
+            per_slot.setdefault(infos[a]["slot"], []).append(a)
+        for a in env.agents:
+            tc.assertNotIn(a, finished, "an agent revived")
+        for a in obs:
+            tc.assertTrue(env.observation_space(a).contains(obs[a]), (a, obs[a]))
+            tc.assertIsInstance(rew[a], float)
+        for a in new:
+            tc.assertEqual(rew[a], 0.0)
+            tc.assertFalse(term[a] or trunc[a])
+        # Every agent present before the step is in the step's dicts (with its last entry if it
+        # left): no agent vanishes.
+        tc.assertTrue(live <= set(obs), live - set(obs))
+        for a in obs:
+            if a in live and term[a] and not env.env.done:
+                left.append(a)
+                tc.assertTrue(infos[a]["left"])
+                np.testing.assert_array_equal(obs[a], prev_obs[a])  # its last observation
+                tc.assertEqual(rew[a], env.env.reward)
+        done_now = {a for a in obs if term[a] or trunc[a]}
+        finished |= done_now
+        live = (live | new) - done_now
+        tc.assertEqual(set(env.agents), live)
+        if env.agents:
+            tc.assertFalse(env.env.done)
+        else:
+            tc.assertTrue(env.env.done, "agents is empty while the episode goes on")
+        prev_obs = dict(obs)
+        if max_steps and steps >= max_steps:
+            break
+    return steps, left, per_slot

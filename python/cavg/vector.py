@@ -193,9 +193,12 @@ class VectorEnv:
         self.close()
         raise WorkerError(i, message)
 
-    def _send_all(self, msg):
+    def _check_open(self):
         if self._closed:
-            raise RuntimeError("VectorEnv: closed")
+            raise RuntimeError("VectorEnv: closed (after close() or a worker's failure)")
+
+    def _send_all(self, msg):
+        self._check_open()
         for i, c in enumerate(self._conns):
             try:
                 c.send_bytes(msg if isinstance(msg, bytes) else msg(i))
@@ -221,6 +224,7 @@ class VectorEnv:
     def step(self, actions):
         """Applies actions (num_envs, max_agents) float (m/s^2) and steps every env; returns
         (obs, nbr_idx, nbr_w, alive, reward, done) (auto-reset: see the module's docstring)."""
+        self._check_open()
         a = np.asarray(actions)
         shape = (self.num_envs, self.max_agents)
         if a.shape != shape:

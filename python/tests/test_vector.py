@@ -1,0 +1,105 @@
+"""cavg.VectorEnv: env i seeded base + i gives the single env's trajectory; auto-reset; a worker's
+error or death raises WorkerError naming the env, within 5 s of a SIGKILL."""
+
+import os
+import signal
+import time
+import unittest
+
+import numpy as np
+
+import cavg
+from support import RING_V2, actions_for
+
+SHORT = ["env.warmup_steps=50", "env.horizon=30"]
+
+
+class Vector(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.venv = cavg.VectorEnv(RING_V2, 2, sets=SHORT)
+        cls.env = cavg.Env(RING_V2, SHORT)  # this process's own env, for the reference
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.venv.close()
+
+    def test_shapes(self):
+        v = self.venv
+        obs, idx, w, alive = v.reset(seed=0)
+        self.assertEqual(obs.shape, (2, 17, 6))
+        self.assertEqual(idx.shape, (2, 17, v.neighbor_slots))
+        self.assertEqual(idx.dtype, np.int32)
+        self.assertEqual(alive.shape, (2, 17))
+        self.assertEqual(v.num_envs, 2)
+        self.assertEqual(len(set(v.pids)), 2)
+        self.assertNotIn(os.getpid(), v.pids)
+
+    def test_env_i_is_seeded_base_plus_i_and_auto_resets(self):
+        v, env = self.venv, self.env
+        acts = actions_for(35, 17, 3)
+        frames = [np.array(v.reset(seed=100)[0])]
+        dones, final = [], None
+        for t in range(35):
+            out = v.step(np.stack([acts[t], -acts[t]]))
+            frames.append(np.array(out[0]))
+            dones.append(np.array(out[5]))
+            if t == 29:
+                final = np.array(v.final_obs)
+                self.assertFalse(v.collided.any())
+        for i in range(2):
+            ref = [np.array(env.reset(100 + i)[0])]
+            for t in range(30):
+                ref.append(np.array(env.step(acts[t] * (1 - 2 * i))[0]))
+            for t in range(30):
+                np.testing.assert_array_equal(frames[t][i], ref[t], f"env {i}, output {t}")
+            np.testing.assert_array_equal(final[i], ref[30])  # the episode's last output
+            # Auto-reset: the step that ends the episode returns the next one's first output,
+            # seeded base + i + num_envs.
+            np.testing.assert_array_equal(frames[30][i], env.reset(100 + i + 2)[0])
+        self.assertEqual([d.tolist() for d in dones[:29]], [[False, False]] * 29)
+        self.assertEqual(dones[29].tolist(), [True, True])
+        infos = v.infos()
+        self.assertEqual(len(infos), 2)
+        self.assertEqual(infos[0]["step"], 5)
+
+    def test_bad_actions(self):
+        v = self.venv
+        v.reset(seed=1)
+        with self.assertRaisesRegex(ValueError, r"expected shape \(2, 17\), got \(17,\)"):
+            v.step(np.zeros(17))
+        bad = np.zeros((2, 17), np.float32)
+        bad[1, 4] = np.nan
+        with self.assertRaisesRegex(ValueError, r"actions\[1, 4\] \(env 1, slot 4\) is not finite"):
+            v.step(bad)
+        with self.assertRaisesRegex(ValueError, "seed"):
+            v.reset(seed=0.5)
+
+
+class Failures(unittest.TestCase):
+    def test_sigkill_raises_naming_the_env(self):
+        v = cavg.VectorEnv(RING_V2, 2, sets=SHORT)
+        v.reset(seed=1)
+        os.kill(v.pids[1], signal.SIGKILL)
+        t0 = time.monotonic()
+        with self.assertRaises(cavg.WorkerError) as cm:
+            for _ in range(100):
+                v.step(np.zeros((2, 17), np.float32))
+        self.assertLess(time.monotonic() - t0, 5.0)
+        self.assertEqual(cm.exception.index, 1)
+        self.assertIn("env 1: worker process", str(cm.exception))
+        self.assertIn("killed by signal 9", str(cm.exception))
+        with self.assertRaisesRegex(RuntimeError, "closed"):
+            v.step(np.zeros((2, 17), np.float32))
+
+    def test_worker_error_names_the_env(self):
+        with self.assertRaises(cavg.WorkerError) as cm:
+            cavg.VectorEnv(RING_V2, 2, sets=["env.horizn=3"])
+        self.assertIn("ConfigError", str(cm.exception))
+        self.assertIn("env.horizn", str(cm.exception))
+        with self.assertRaisesRegex(ValueError, "num_envs"):
+            cavg.VectorEnv(RING_V2, 0)
+
+
+if __name__ == "__main__":
+    unittest.main()

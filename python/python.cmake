@@ -81,6 +81,8 @@ if(CAVG_BUILD_TESTS AND CAVG_HAVE_PYTHON)
     add_test(NAME python.${name} COMMAND ${Python3_EXECUTABLE} -m unittest -v ${module}
              WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/python/tests)
     set_tests_properties(python.${name} PROPERTIES LABELS python TIMEOUT 600 ENVIRONMENT
-      "PYTHONPATH=${cavg_py_dir};CAVG_ENV_PROBE=$<TARGET_FILE:cavg_env_probe>;CAVG_SOURCE_DIR=${PROJECT_SOURCE_DIR};CAVG_BINARY=$<TARGET_FILE:cavg>")
+      "PYTHONPATH=${cavg_py_dir};CAVG_ENV_PROBE=$<TARGET_FILE:cavg_env_probe>;CAVG_SOURCE_DIR=${PROJECT_SOURCE_DIR};CAVG_BINARY=$<TARGET_FILE:cavg>;CAVG_PIP_BUILD_DIR=${PROJECT_BINARY_DIR}/pip-test")
   endforeach()
+  # pip install . builds the whole module from the sources (ccache helps on a rerun).
+  set_tests_properties(python.pip_install PROPERTIES TIMEOUT 3600)
 endif()

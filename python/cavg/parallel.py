@@ -285,6 +285,9 @@ class ParallelEnv:
                 self._name_new(new, live)
                 self._names_gen += 1
             self._live, self._prev_alive, self._live_gen = live, alive, self._names_gen
+        if done and new:  # a CAV that arrives in the episode's last output never acts: unreported
+            live = {a: s for a, s in live.items() if s not in new}
+            new = ()
         self.agents = list(live)
         info = self.env.info()
         if clipped is not None:

@@ -121,6 +121,23 @@ class Slots(unittest.TestCase):
         self.assertTrue(all(term.values()))
         self.assertFalse(any(trunc.values()))
 
+    def test_a_cav_arriving_in_the_last_output_is_not_reported(self):
+        env = self.make([[1, 0], [1, 0], [1, 1]])
+        env.reset(seed=0)
+        env.step({"cav_0": A})
+        obs, rew, term, trunc, info = env.step({"cav_0": A})
+        self.assertEqual(set(obs), {"cav_0"})
+        self.assertTrue(trunc["cav_0"])
+
+    def test_names_restart_with_each_episode(self):
+        env = self.make()
+        for seed in (1, 2):
+            run(env)
+            obs, infos = env.reset(seed=seed)
+            self.assertEqual(env.agents, ["cav_0", "cav_1"])
+            self.assertEqual(infos["cav_1"]["neighbors"], ("cav_1",))
+            self.assertEqual(env.env.seed, seed)
+
     def test_actions_reach_their_slots(self):
         fake = ScriptedEnv(ALIVE)
         env = cavg.ParallelEnv(None, env=fake)

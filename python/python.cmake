@@ -74,6 +74,7 @@ endif()
 if(CAVG_BUILD_TESTS AND CAVG_HAVE_PYTHON)
   # One ctest per test file: each runs in its own process (one libsumo env per process).
   file(GLOB cavg_py_tests CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/python/tests/test_*.py)
+  list(FILTER cavg_py_tests EXCLUDE REGEX "test_render[.]py$")
   foreach(t ${cavg_py_tests})
     get_filename_component(name ${t} NAME_WE)
     string(REGEX REPLACE "^test_" "" name ${name})
@@ -83,6 +84,17 @@ if(CAVG_BUILD_TESTS AND CAVG_HAVE_PYTHON)
     set_tests_properties(python.${name} PROPERTIES LABELS python TIMEOUT 600 ENVIRONMENT
       "PYTHONPATH=${cavg_py_dir};CAVG_ENV_PROBE=$<TARGET_FILE:cavg_env_probe>;CAVG_SOURCE_DIR=${PROJECT_SOURCE_DIR};CAVG_BINARY=$<TARGET_FILE:cavg>;CAVG_PIP_BUILD_DIR=${PROJECT_BINARY_DIR}/pip-test")
   endforeach()
+  # render(): sumo-gui under a virtual X server (Debian: xvfb xauth).
+  find_program(XVFB_RUN xvfb-run)
+  if(XVFB_RUN)
+    add_test(NAME python.render COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24"
+             ${Python3_EXECUTABLE} -m unittest -v test_render
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/python/tests)
+    set_tests_properties(python.render PROPERTIES LABELS "python;gui" TIMEOUT 600 ENVIRONMENT
+      "PYTHONPATH=${cavg_py_dir};CAVG_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  else()
+    message(STATUS "cavg: python.render not registered (xvfb-run not found; Debian: xvfb xauth)")
+  endif()
   # pip install . builds the whole module from the sources (ccache helps on a rerun).
   set_tests_properties(python.pip_install PROPERTIES TIMEOUT 3600)
 endif()

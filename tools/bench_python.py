@@ -12,7 +12,11 @@ Each part runs in its own process (libsumo allows one simulation per process); c
 alternate for --rounds rounds and the best round of each is reported (a busy machine slows
 rounds unevenly), so the ratio compares like with like.
 
-usage: build/cavg-python tools/bench_python.py [--steps N] [--rounds R] [--traci-steps N] [--json]
+  vector  cavg.VectorEnv with 1, 2, 4 worker processes (--vector), env steps/s summed over
+          the envs; the ratio to the single env (python arrays) is the speed-up
+
+usage: build/cavg-python tools/bench_python.py [--steps N] [--rounds R] [--traci-steps N]
+                                              [--vector 1,2,4] [--json]
 (build/cavg-python runs the interpreter the module was built for, with the module importable.)
 """
 
@@ -65,6 +69,26 @@ def part_python(steps, form):
                 seed += 1
                 env.reset(seed=seed)
     return {"env_step_us": busy / steps * 1e6, "env_steps_per_s": steps / busy}
+
+
+def part_vector(steps, n):
+    """cavg.VectorEnv with n workers: env steps/s summed over the n envs (auto-reset included,
+    as in the single env's loop)."""
+    import numpy as np
+    import cavg
+    venv = cavg.VectorEnv(RING_V2, n, work_dir=tempfile.mkdtemp(prefix="cavg-bench-"))
+    zeros = np.zeros((n, venv.max_agents), dtype=np.float32)
+    venv.reset(seed=1)
+    for _ in range(200):
+        venv.step(zeros)
+    venv.reset(seed=1)
+    clock = time.perf_counter
+    t0 = clock()
+    for _ in range(steps):
+        venv.step(zeros)
+    busy = clock() - t0
+    venv.close()
+    return {"env_step_us": busy / (steps * n) * 1e6, "env_steps_per_s": steps * n / busy}
 
 
 def part_traci(steps):
@@ -162,36 +186,51 @@ def main():
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--traci-steps", type=int, default=300)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--vector", default="1,2,4",
+                    help="worker counts of the VectorEnv rows (empty: none)")
     ap.add_argument("--part", nargs="+", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.part:
         kind = a.part[0]
-        res = part_traci(int(a.part[1])) if kind == "traci" else part_python(int(a.part[1]), kind)
+        if kind == "traci":
+            res = part_traci(int(a.part[1]))
+        elif kind == "vector":
+            res = part_vector(int(a.part[1]), int(a.part[2]))
+        else:
+            res = part_python(int(a.part[1]), kind)
         print(json.dumps(res))
         return
     best = {}
     for _ in range(a.rounds):
-        for name, fn in (("cpp", lambda: run_cpp(a.steps)),
-                         ("python_arrays", lambda: run_part(["arrays", str(a.steps)])),
-                         ("python_dicts", lambda: run_part(["dicts", str(a.steps)]))):
+        parts = [("cpp", lambda: run_cpp(a.steps)),
+                 ("python_arrays", lambda: run_part(["arrays", str(a.steps)])),
+                 ("python_dicts", lambda: run_part(["dicts", str(a.steps)]))]
+        for n in [int(x) for x in a.vector.split(",") if x]:
+            parts.append((f"vector_{n}", lambda n=n: run_part(["vector", str(a.steps), str(n)])))
+        for name, fn in parts:
             r = fn()
             if name not in best or r["env_steps_per_s"] > best[name]["env_steps_per_s"]:
                 best[name] = r
     best["traci_flow_like"] = run_part(["traci", str(a.traci_steps)])
     cpp = best["cpp"]["env_steps_per_s"]
-    result = {k: dict(v, ratio_to_cpp=v["env_steps_per_s"] / cpp) for k, v in best.items()}
+    arrays = best["python_arrays"]["env_steps_per_s"]
+    result = {k: dict(v, ratio_to_cpp=v["env_steps_per_s"] / cpp,
+                      ratio_to_python_arrays=v["env_steps_per_s"] / arrays)
+              for k, v in best.items()}
     if a.json:
         print(json.dumps(result, indent=1))
         return
     names = {"cpp": "C++ env step (libsumo)", "python_arrays": "Python cavg.Env.step (arrays)",
              "python_dicts": "Python cavg.ParallelEnv.step (dicts)",
              "traci_flow_like": "Flow-like Python loop over TraCI"}
+    names.update({k: f"cavg.VectorEnv, {k[7:]} worker(s) (sum)" for k in result
+                  if k.startswith("vector_")})
     print(f"ring-v2 env steps/s (best of {a.rounds} rounds, {a.steps} steps each; "
           f"TraCI {a.traci_steps} steps)")
     for k, label in names.items():
         r = result[k]
         print(f"  {label:40s} {r['env_steps_per_s']:10.0f} /s  {r['env_step_us']:9.1f} us  "
-              f"x{r['ratio_to_cpp']:.3f} of C++")
+              f"x{r['ratio_to_cpp']:.3f} of C++  x{r['ratio_to_python_arrays']:.3f} of arrays")
 
 
 if __name__ == "__main__":

@@ -23,7 +23,8 @@ ROOT = os.path.dirname(os.path.abspath(__file__))
 class CMakeBuild(build_ext):
     def build_extension(self, ext):
         tag = sysconfig.get_config_var("SOABI") or f"py{sys.version_info[0]}{sys.version_info[1]}"
-        build_dir = os.environ.get("CAVG_PIP_BUILD_DIR") or os.path.join(ROOT, "build", f"pip-{tag}")
+        build_dir = (os.environ.get("CAVG_PIP_BUILD_DIR")
+                     or os.path.join(ROOT, "build", f"pip-{tag}"))
         args = ["cmake", "-S", ROOT, "-B", build_dir, "-DCMAKE_BUILD_TYPE=Release",
                 "-DCAVG_PYTHON_MODULE=ON", "-DCAVG_BUILD_TESTS=OFF",
                 f"-DPython3_EXECUTABLE={sys.executable}"]

@@ -31,8 +31,9 @@ std::unique_ptr<sim::TraciSession> make_gui_session(const GuiSettings& g) {
     throw InputError("render: no X display (DISPLAY is unset); run under xvfb-run -a");
   sim::GuiOptions o;
   o.binary = g.binary;
-  o.extra_args = {"--start", "true", "--quit-on-end", "true", "--window-size",
-                  std::to_string(g.width) + "," + std::to_string(g.height)};
+  o.extra_args = {"--start",       "true",
+                  "--quit-on-end", "true",
+                  "--window-size", std::to_string(g.width) + "," + std::to_string(g.height)};
   o.type_colors = {{"cav", 230, 25, 25, 255}, {"human", 40, 110, 255, 255}};
   return std::make_unique<sim::TraciSession>(o);
 }
@@ -82,9 +83,16 @@ ObsBounds observation_bounds(const scenario::CompiledScenario& sc, int obs_dim) 
   b.high.resize(obs_dim);
   for (int k = 0; k < obs_dim; ++k) {
     double lo = gap_lo, hi = gap_hi;  // odd features from 3 on: gaps
-    if (k == 0) lo = x_lo, hi = x_hi;
-    else if (k == 1) lo = 0.0, hi = V;
-    else if (k % 2 == 0) lo = -V, hi = V;  // 2, 4, 6, 8: speed differences
+    if (k == 0) {
+      lo = x_lo;
+      hi = x_hi;
+    } else if (k == 1) {
+      lo = 0.0;
+      hi = V;
+    } else if (k % 2 == 0) {  // 2, 4, 6, 8: speed differences
+      lo = -V;
+      hi = V;
+    }
     const double pad = 1e-3 * std::max(hi - lo, 1.0);
     b.low[k] = static_cast<float>(lo - pad);
     b.high[k] = static_cast<float>(hi + pad);
@@ -92,8 +100,8 @@ ObsBounds observation_bounds(const scenario::CompiledScenario& sc, int obs_dim) 
   return b;
 }
 
-PyEnv::PyEnv(const std::string& config, const std::vector<std::string>& sets,
-             std::string work_dir, const GuiSettings& gui)
+PyEnv::PyEnv(const std::string& config, const std::vector<std::string>& sets, std::string work_dir,
+             const GuiSettings& gui)
     : cfg_(load_config(config, sets)) {
   if (find_executable(cfg_.sumo.netconvert).empty())
     throw InputError("netconvert executable '" + cfg_.sumo.netconvert +

@@ -104,13 +104,17 @@ py::array view1d(const Vec& v, py::handle owner) {
 // and its terminal flag): views when this build's EnvOutput has them, else None.
 template <typename O>
 py::object agent_uid_view(const O& o, py::handle owner) {
-  if constexpr (requires { o.agent_uid.data(); }) return view1d(o.agent_uid, owner);
-  else return py::none();
+  if constexpr (requires { o.agent_uid.data(); })
+    return view1d(o.agent_uid, owner);
+  else
+    return py::none();
 }
 template <typename O>
 py::object terminated_view(const O& o, py::handle owner) {
-  if constexpr (requires { o.terminated.data(); }) return view1d(o.terminated, owner);
-  else return py::none();
+  if constexpr (requires { o.terminated.data(); })
+    return view1d(o.terminated, owner);
+  else
+    return py::none();
 }
 
 }  // namespace cavg::py_env

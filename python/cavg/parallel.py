@@ -199,11 +199,13 @@ class ParallelEnv:
 
     def _apply_options(self, options):
         if not isinstance(options, dict):
-            raise ValueError(f"reset: options: expected a dict or None, got {type(options).__name__}")
+            raise ValueError("reset: options: expected a dict or None, got "
+                             f"{type(options).__name__}")
         for key, value in options.items():
             if key == "cav_control":
                 if not isinstance(value, (bool, np.bool_)):
-                    raise ValueError(f"reset: options['cav_control']: expected a bool, got {value!r}")
+                    raise ValueError("reset: options['cav_control']: expected a bool, got "
+                                     f"{value!r}")
                 self.env.set_cav_control(bool(value))
             else:
                 warnings.warn(f"cavg.ParallelEnv.reset: option {key!r} is not one of the env's "

@@ -115,7 +115,8 @@ class VectorEnv:
     temporary directory each). ``timeout``: seconds a step or reset may take before WorkerError."""
 
     def __init__(self, config, num_envs, sets=(), work_dir="", timeout=600.0):
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+        if (isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer))
+                or num_envs < 1):
             raise ValueError(f"VectorEnv: num_envs: expected an integer >= 1, got {num_envs!r}")
         self.num_envs = int(num_envs)
         self.timeout = float(timeout)

@@ -254,6 +254,8 @@ class ParallelEnv:
 
     def _leavers(self, alive, reward, obs_d, rew_d, term_d, trunc_d, info_d):
         uid = self.env.agent_uid
+        if uid is None and alive == self._prev_alive:
+            return  # the same slots alive as in the previous output: no one left
         uid = uid.tolist() if uid is not None else None
         for s, name in enumerate(self._slot_name):
             if name is None:

@@ -22,7 +22,9 @@ runs one simulation per process), stepped all at once through shared memory.
 """
 
 import multiprocessing as mp
+import os
 import struct
+import time
 from multiprocessing import connection, shared_memory
 
 import numpy as np
@@ -62,7 +64,21 @@ def _write(b, i, out):
     b["reward"][i], b["done"][i] = out[4], out[5]
 
 
-def _worker(index, n_envs, config, sets, work_dir, conn):
+def _await(conn, spin_s):
+    """Waits for the parent's next command: polls the pipe for up to `spin_s` seconds (the next
+    step usually comes within an env step's time, and a sleeping process is slow to wake on a
+    busy machine), then blocks."""
+    if spin_s <= 0.0:
+        return
+    clock = time.perf_counter
+    end = clock() + spin_s
+    poll = conn.poll
+    while not poll(0):
+        if clock() > end:
+            return
+
+
+def _worker(index, n_envs, config, sets, work_dir, conn, spin_s):
     """One env: builds it, reports its dims, then serves reset/step/info until closed."""
     import pickle
 
@@ -76,6 +92,7 @@ def _worker(index, n_envs, config, sets, work_dir, conn):
         b = _views(shm.buf, layout)
         seed = 0
         while True:
+            _await(conn, spin_s)
             msg = conn.recv_bytes()
             op = msg[:1]
             if op == b"s":
@@ -114,12 +131,15 @@ class VectorEnv:
     docstring. ``work_dir``: where each env compiles its network (``<work_dir>/env<i>``; default a
     temporary directory each). ``timeout``: seconds a step or reset may take before WorkerError."""
 
-    def __init__(self, config, num_envs, sets=(), work_dir="", timeout=600.0):
+    def __init__(self, config, num_envs, sets=(), work_dir="", timeout=600.0, spin_us=None):
         if (isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer))
                 or num_envs < 1):
             raise ValueError(f"VectorEnv: num_envs: expected an integer >= 1, got {num_envs!r}")
         self.num_envs = int(num_envs)
         self.timeout = float(timeout)
+        if spin_us is None:  # spinning workers pay only while a core is left for the parent
+            spin_us = 200.0 if self.num_envs < (os.cpu_count() or 1) else 0.0
+        self.spin_s = max(float(spin_us), 0.0) * 1e-6
         self._closed = False
         self._shm = None
         self._procs, self._conns = [], []
@@ -129,7 +149,8 @@ class VectorEnv:
                 parent, child = ctx.Pipe()
                 wd = f"{work_dir}/env{i}" if work_dir else ""
                 p = ctx.Process(target=_worker, args=(i, self.num_envs, str(config), list(sets),
-                                                      wd, child), daemon=True, name=f"cavg-env{i}")
+                                                      wd, child, self.spin_s),
+                                daemon=True, name=f"cavg-env{i}")
                 p.start()
                 child.close()
                 self._procs.append(p)

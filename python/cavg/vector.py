@@ -64,18 +64,17 @@ def _write(b, i, out):
     b["reward"][i], b["done"][i] = out[4], out[5]
 
 
-def _await(conn, spin_s):
-    """Waits for the parent's next command: polls the pipe for up to `spin_s` seconds (the next
-    step usually comes within an env step's time, and a sleeping process is slow to wake on a
-    busy machine), then blocks."""
-    if spin_s <= 0.0:
-        return
-    clock = time.perf_counter
+def _await(conns, spin_s):
+    """Polls `conns` for up to `spin_s` seconds, yielding the CPU between polls; returns those
+    that are ready (empty: the caller blocks). A sleeping process is slow to wake on a busy
+    machine, and the next message usually comes within an env step's time."""
+    clock, yield_cpu = time.perf_counter, os.sched_yield
     end = clock() + spin_s
-    poll = conn.poll
-    while not poll(0):
-        if clock() > end:
-            return
+    while True:
+        ready = [c for c in conns if c.poll(0)]
+        if ready or clock() > end:
+            return ready
+        yield_cpu()
 
 
 def _worker(index, n_envs, config, sets, work_dir, conn, spin_s):
@@ -92,7 +91,8 @@ def _worker(index, n_envs, config, sets, work_dir, conn, spin_s):
         b = _views(shm.buf, layout)
         seed = 0
         while True:
-            _await(conn, spin_s)
+            if spin_s > 0.0:
+                _await((conn,), spin_s)
             msg = conn.recv_bytes()
             op = msg[:1]
             if op == b"s":
@@ -127,18 +127,20 @@ def _worker(index, n_envs, config, sets, work_dir, conn, spin_s):
 
 
 class VectorEnv:
-    """``VectorEnv(config, num_envs, sets=(), work_dir="", timeout=600)``; see the module's
-    docstring. ``work_dir``: where each env compiles its network (``<work_dir>/env<i>``; default a
-    temporary directory each). ``timeout``: seconds a step or reset may take before WorkerError."""
+    """``VectorEnv(config, num_envs, sets=(), work_dir="", timeout=600, spin_us=0)``; see the
+    module's docstring. ``work_dir``: where each env compiles its network (``<work_dir>/env<i>``;
+    default a temporary directory each). ``timeout``: seconds a step or reset may take before
+    WorkerError. ``spin_us``: the parent and the workers poll for a reply or the next command for
+    up to this long (yielding the CPU between polls) before they block: it saves the wake-up of a
+    sleeping process where the cores are free for it, and costs CPU where they are not (0: always
+    block)."""
 
-    def __init__(self, config, num_envs, sets=(), work_dir="", timeout=600.0, spin_us=None):
+    def __init__(self, config, num_envs, sets=(), work_dir="", timeout=600.0, spin_us=0.0):
         if (isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer))
                 or num_envs < 1):
             raise ValueError(f"VectorEnv: num_envs: expected an integer >= 1, got {num_envs!r}")
         self.num_envs = int(num_envs)
         self.timeout = float(timeout)
-        if spin_us is None:  # spinning workers pay only while a core is left for the parent
-            spin_us = 200.0 if self.num_envs < (os.cpu_count() or 1) else 0.0
         self.spin_s = max(float(spin_us), 0.0) * 1e-6
         self._closed = False
         self._shm = None
@@ -180,7 +182,9 @@ class VectorEnv:
         waiting = {c: i for i, c in enumerate(self._conns)}
         while waiting:
             sentinels = {self._procs[i].sentinel: i for i in waiting.values()}
-            ready = connection.wait(list(waiting) + list(sentinels), self.timeout)
+            ready = _await(list(waiting), self.spin_s) if self.spin_s > 0.0 else []
+            if not ready:
+                ready = connection.wait(list(waiting) + list(sentinels), self.timeout)
             if not ready:
                 self._fail(min(waiting.values()), f"no reply within {self.timeout:g} s")
             for r in ready:

@@ -3,6 +3,7 @@ error or death raises WorkerError naming the env, within 5 s of a SIGKILL."""
 
 import os
 import signal
+import threading
 import time
 import unittest
 
@@ -34,6 +35,17 @@ class Vector(unittest.TestCase):
         self.assertEqual(v.num_envs, 2)
         self.assertEqual(len(set(v.pids)), 2)
         self.assertNotIn(os.getpid(), v.pids)
+
+    def test_polling_gives_the_same_outputs(self):
+        acts = actions_for(10, 17, 4)
+        outs = []
+        for spin_us in (0.0, 500.0):
+            with cavg.VectorEnv(RING_V2, 1, sets=SHORT, spin_us=spin_us) as v:
+                v.reset(seed=7)
+                for a in acts:
+                    out = v.step(a[None, :])
+                outs.append(np.array(out[0]))
+        np.testing.assert_array_equal(outs[0], outs[1])
 
     def test_env_i_is_seeded_base_plus_i_and_auto_resets(self):
         v, env = self.venv, self.env
@@ -78,19 +90,33 @@ class Vector(unittest.TestCase):
 
 class Failures(unittest.TestCase):
     def test_sigkill_raises_naming_the_env(self):
-        v = cavg.VectorEnv(RING_V2, 2, sets=SHORT)
+        for spin_us in (0.0, 1000.0):  # blocking, and polling before it blocks
+            v = cavg.VectorEnv(RING_V2, 2, sets=SHORT, spin_us=spin_us)
+            v.reset(seed=1)
+            v.step(np.zeros((2, 17), np.float32))
+            os.kill(v.pids[1], signal.SIGKILL)
+            t0 = time.monotonic()
+            with self.assertRaises(cavg.WorkerError) as cm:
+                for _ in range(100):
+                    v.step(np.zeros((2, 17), np.float32))
+            self.assertLess(time.monotonic() - t0, 5.0)
+            self.assertEqual(cm.exception.index, 1)
+            self.assertIn("env 1: worker process", str(cm.exception))
+            self.assertIn("killed by signal 9", str(cm.exception))
+            with self.assertRaisesRegex(RuntimeError, "closed"):
+                v.step(np.zeros((2, 17), np.float32))
+
+    def test_killed_while_stepping(self):
+        # The parent is waiting in step() when the worker dies.
+        v = cavg.VectorEnv(RING_V2, 2, sets=["env.warmup_steps=50", "env.horizon=100000"])
         v.reset(seed=1)
-        os.kill(v.pids[1], signal.SIGKILL)
+        threading.Timer(0.5, os.kill, (v.pids[0], signal.SIGKILL)).start()
         t0 = time.monotonic()
         with self.assertRaises(cavg.WorkerError) as cm:
-            for _ in range(100):
+            while True:
                 v.step(np.zeros((2, 17), np.float32))
-        self.assertLess(time.monotonic() - t0, 5.0)
-        self.assertEqual(cm.exception.index, 1)
-        self.assertIn("env 1: worker process", str(cm.exception))
-        self.assertIn("killed by signal 9", str(cm.exception))
-        with self.assertRaisesRegex(RuntimeError, "closed"):
-            v.step(np.zeros((2, 17), np.float32))
+        self.assertLess(time.monotonic() - t0, 5.5)
+        self.assertEqual(cm.exception.index, 0)
 
     def test_worker_error_names_the_env(self):
         with self.assertRaises(cavg.WorkerError) as cm:

@@ -5,6 +5,8 @@
 #include <stdlib.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
@@ -52,8 +54,9 @@ std::string shape_str(const py::array& a) {
 // maxSpeed, and v_max itself stands in for a missing leader). A gap is at most L on a closed
 // network (the leader is within one lap; none: L) and at most the longest route on an open one;
 // it is never below minus the longest vehicle (overlapping vehicles in a collision). Positions
-// run over the routes' edges (the merge's ramp starts before 0). Every bound is widened by 0.1%
-// so that float rounding at an edge's end stays inside.
+// run over the routes' edges (the merge's ramp starts before 0); an open network without listed
+// routes leaves positions and gaps unbounded. Every finite bound is widened by 0.1% so that float
+// rounding at an edge's end stays inside.
 ObsBounds observation_bounds(const scenario::CompiledScenario& sc, int obs_dim) {
   const scenario::CompiledNetwork& net = sc.network();
   const scenario::ScenarioFacts& f = sc.facts();
@@ -76,7 +79,14 @@ ObsBounds observation_bounds(const scenario::CompiledScenario& sc, int obs_dim) 
   }
   double longest = 0.0;
   for (const auto& [type, length] : net.type_length_m) longest = std::max(longest, length);
-  const double gap_lo = -longest / L_min;
+  double gap_lo = -longest / L_min;
+  if (!net.spec.closed && net.spec.routes.empty()) {
+    // An open network whose routes the scenario does not list (e.g. a user's own .rou.xml): the
+    // positions and gaps have no bound known here.
+    const double inf = std::numeric_limits<double>::infinity();
+    x_lo = gap_lo = -inf;
+    x_hi = gap_hi = inf;
+  }
   const double V = std::max(f.max_speed_mps, f.speed_limit_mps) / f.speed_limit_mps;
   ObsBounds b;
   b.low.resize(obs_dim);
@@ -93,7 +103,7 @@ ObsBounds observation_bounds(const scenario::CompiledScenario& sc, int obs_dim) 
       lo = -V;
       hi = V;
     }
-    const double pad = 1e-3 * std::max(hi - lo, 1.0);
+    const double pad = std::isfinite(hi - lo) ? 1e-3 * std::max(hi - lo, 1.0) : 0.0;
     b.low[k] = static_cast<float>(lo - pad);
     b.high[k] = static_cast<float>(hi + pad);
   }

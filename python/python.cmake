@@ -45,11 +45,12 @@ target_link_libraries(cavg_env_probe PRIVATE cavg_env)
 
 if(CAVG_HAVE_PYTHON)
   # The module is a shared object: the layers linked into it are compiled position-independent.
-  set_target_properties(cavg_common cavg_scenario cavg_sim cavg_env cavg_nn cavg_run cavg_rl
+  set_target_properties(cavg_common cavg_scenario cavg_sim cavg_sim_traci cavg_env cavg_nn cavg_run cavg_rl
                         PROPERTIES POSITION_INDEPENDENT_CODE ON)
   set(cavg_py_dir ${PROJECT_BINARY_DIR}/python)
-  pybind11_add_module(cavg_python MODULE ${PROJECT_SOURCE_DIR}/python/cavg_module.cpp)
-  target_link_libraries(cavg_python PRIVATE cavg_rl cavg_run)
+  pybind11_add_module(cavg_python MODULE ${PROJECT_SOURCE_DIR}/python/cavg_module.cpp
+                      ${PROJECT_SOURCE_DIR}/python/py_env.cpp)
+  target_link_libraries(cavg_python PRIVATE cavg_rl cavg_run cavg_sim_traci)
   set_target_properties(cavg_python PROPERTIES OUTPUT_NAME _core
                         LIBRARY_OUTPUT_DIRECTORY ${cavg_py_dir}/cavg)
   # The pure-Python part of the package, copied beside the module at build time.
@@ -73,6 +74,7 @@ endif()
 if(CAVG_BUILD_TESTS AND CAVG_HAVE_PYTHON)
   # One ctest per test file: each runs in its own process (one libsumo env per process).
   file(GLOB cavg_py_tests CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/python/tests/test_*.py)
+  list(FILTER cavg_py_tests EXCLUDE REGEX "test_render[.]py$")
   foreach(t ${cavg_py_tests})
     get_filename_component(name ${t} NAME_WE)
     string(REGEX REPLACE "^test_" "" name ${name})
@@ -80,6 +82,19 @@ if(CAVG_BUILD_TESTS AND CAVG_HAVE_PYTHON)
     add_test(NAME python.${name} COMMAND ${Python3_EXECUTABLE} -m unittest -v ${module}
              WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/python/tests)
     set_tests_properties(python.${name} PROPERTIES LABELS python TIMEOUT 600 ENVIRONMENT
-      "PYTHONPATH=${cavg_py_dir};CAVG_ENV_PROBE=$<TARGET_FILE:cavg_env_probe>;CAVG_SOURCE_DIR=${PROJECT_SOURCE_DIR};CAVG_BINARY=$<TARGET_FILE:cavg>")
+      "PYTHONPATH=${cavg_py_dir};CAVG_ENV_PROBE=$<TARGET_FILE:cavg_env_probe>;CAVG_SOURCE_DIR=${PROJECT_SOURCE_DIR};CAVG_BINARY=$<TARGET_FILE:cavg>;CAVG_PIP_BUILD_DIR=${PROJECT_BINARY_DIR}/pip-test")
   endforeach()
+  # render(): sumo-gui under a virtual X server (Debian: xvfb xauth).
+  find_program(XVFB_RUN xvfb-run)
+  if(XVFB_RUN)
+    add_test(NAME python.render COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24"
+             ${Python3_EXECUTABLE} -m unittest -v test_render
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/python/tests)
+    set_tests_properties(python.render PROPERTIES LABELS "python;gui" TIMEOUT 600 ENVIRONMENT
+      "PYTHONPATH=${cavg_py_dir};CAVG_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  else()
+    message(STATUS "cavg: python.render not registered (xvfb-run not found; Debian: xvfb xauth)")
+  endif()
+  # pip install . builds the whole module from the sources (ccache helps on a rerun).
+  set_tests_properties(python.pip_install PROPERTIES TIMEOUT 3600)
 endif()

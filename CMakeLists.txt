@@ -44,6 +44,27 @@ find_library(LIBSUMO_LIBRARY sumocpp)
 if(NOT LIBSUMO_INCLUDE_DIR OR NOT LIBSUMO_LIBRARY)
   message(FATAL_ERROR "libsumo not found: install Debian's 'sumo' package (tools/setup.sh does)")
 endif()
+# libxsmm (optional): the nn.backend: xsmm GEMM kernels, JIT-generated for the CPU at run time.
+# Without it the build has the Eigen backend only, and nn.backend: xsmm is a config error.
+set(CAVG_XSMM AUTO CACHE STRING "libxsmm GEMM backend (nn.backend: xsmm): AUTO (when found), ON, OFF")
+set_property(CACHE CAVG_XSMM PROPERTY STRINGS AUTO ON OFF)
+set(CAVG_HAVE_XSMM OFF)
+if(NOT CAVG_XSMM STREQUAL "OFF")
+  find_path(XSMM_INCLUDE_DIR libxsmm.h)
+  find_library(XSMM_LIBRARY xsmm)
+  find_library(XSMM_NOBLAS_LIBRARY xsmmnoblas)  # stands in for the BLAS libxsmm's fallback names
+  if(XSMM_INCLUDE_DIR AND XSMM_LIBRARY AND XSMM_NOBLAS_LIBRARY)
+    set(CAVG_HAVE_XSMM ON)
+    add_library(xsmm_imported INTERFACE)
+    target_include_directories(xsmm_imported INTERFACE ${XSMM_INCLUDE_DIR})
+    target_link_libraries(xsmm_imported INTERFACE ${XSMM_LIBRARY} ${XSMM_NOBLAS_LIBRARY}
+                          Threads::Threads ${CMAKE_DL_LIBS} m)
+  elseif(CAVG_XSMM STREQUAL "ON")
+    message(FATAL_ERROR "CAVG_XSMM=ON but libxsmm was not found (Debian: libxsmm-dev)")
+  endif()
+endif()
+message(STATUS "cavg: libxsmm GEMM backend ${CAVG_HAVE_XSMM}")
+
 add_library(libsumo_imported SHARED IMPORTED)
 set_target_properties(libsumo_imported PROPERTIES
   IMPORTED_LOCATION "${LIBSUMO_LIBRARY}"
@@ -85,6 +106,11 @@ cavg_layer(scenario cavg_common pugixml::pugixml)           # pure-data networks
 cavg_layer(sim cavg_scenario libsumo_imported)              # the only layer that includes libsumo
 cavg_layer(env cavg_sim)                                    # multi-agent env, graph, rewards
 cavg_layer(nn cavg_common)                                  # layers, Adam, checkpoints
+if(CAVG_HAVE_XSMM)  # private: the others ask nn::backend_available() (common: the schema's check)
+  target_compile_definitions(cavg_nn PRIVATE CAVG_HAVE_XSMM=1)
+  target_compile_definitions(cavg_common PRIVATE CAVG_HAVE_XSMM=1)
+  target_link_libraries(cavg_nn PRIVATE xsmm_imported)
+endif()
 cavg_layer(run cavg_env)                                    # episodes, metrics, space-time, summaries
 cavg_layer(suite cavg_common)                               # sweeps, SLURM arrays, reports: no libsumo
 cavg_layer(rl cavg_nn cavg_run)                             # buffers, GAE, PPO, policies, trainer

@@ -57,6 +57,7 @@ const std::vector<FlagSpec>& flags() {
       text("end", &Args::end),
       text("seed", &Args::seed),
       text("penetration", &Args::penetration),
+      text("backend", &Args::backend),
   };
   return kFlags;
 }

@@ -26,6 +26,7 @@ struct Args {
   int reps = -1;               ///< bench --reps N (-1 = default)
   std::string osm, net;        ///< import --osm FILE.osm | --net FILE.net.xml
   std::string routes, period, end, seed, penetration;  ///< import's demand (parsed by import)
+  std::string backend;         ///< bench --backend eigen|xsmm ("" = eigen)
 };
 
 /// Parses argv[2..] for `command`; `allowed` lists the long flags it takes (without "--").

@@ -24,4 +24,16 @@ JsonObject spread_json(const Spread& s);
 /// multiple of the on-policy one, taken within each repetition. Printed unless `json`.
 JsonObject bench_offpolicy_figure(const std::string& work, bool json, int reps);
 
+/// --backend NAME: sets the process's GEMM backend ("" keeps eigen); UsageError for an unknown
+/// name or xsmm in a build without libxsmm.
+void use_bench_backend(const std::string& name);
+
+/// The core's fp32 FMA peak (nn::measure_fma_peak) and the GEMM backend in use; the peak's
+/// GFLOP/s go to `peak_gflops`. Printed unless `json`.
+JsonObject bench_peak_figure(bool json, double& peak_gflops);
+
+/// The nn figure: the CAVG actor-critic's forward+backward at minibatch 4096 against a plain Eigen
+/// GEMM, each also as a fraction of `peak` GFLOP/s. Printed unless `json`.
+JsonObject bench_nn_figure(bool json, int reps, double peak);
+
 }  // namespace cavg::cli

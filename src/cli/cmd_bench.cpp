@@ -13,6 +13,7 @@
 #include "cavg/common/spread.hpp"
 #include "cavg/env/bench.hpp"
 #include "cavg/env/sumo_env.hpp"
+#include "cavg/nn/backend.hpp"
 #include "cavg/nn/bench.hpp"
 #include "cavg/rl/bench.hpp"
 #include "cavg/rl/parallel.hpp"
@@ -26,9 +27,13 @@ namespace cavg::cli {
 namespace {
 const char* kBenchUsage =
     "usage: cavg bench [--json] [--only env|nn|train|offpolicy|train-mpi] [--reps N] [--out DIR]\n"
-    "       cavg bench --suite FILE [--jobs N] [--out DIR]\n"
+    "                  [--backend eigen|xsmm]\n"
+    "       cavg bench --suite FILE [--jobs N] [--out DIR] [--backend eigen|xsmm]\n"
     "Every figure is the median, with min-max, of N repetitions (default 5; env: 7 interleaved\n"
-    "env and bare-SUMO blocks); ratios are taken within each repetition.\n"
+    "env and bare-SUMO blocks); ratios are taken within each repetition. Every run first\n"
+    "measures the core's fp32 FMA peak (a register-resident FMA loop of the widest vector ISA\n"
+    "the CPU has) and gives the GFLOP/s figures as fractions of it too. --backend sets the\n"
+    "networks' GEMM backend (nn.backend; default eigen; with --suite: of every probe run).\n"
     "  env    ring-v2 env step (22 vehicles, 17 CAVs, observations, adjacency, human IDM) vs a\n"
     "         bare libsumo step of the same network under SUMO's own IDM, their ratio, steps/s\n"
     "  nn     forward+backward of the CAVG actor-critic at minibatch 4096: samples/s, GFLOP/s,\n"
@@ -66,7 +71,7 @@ Config merge_train_bench_config() {
 // returns its JSON object (medians of the per-env-step breakdown in microseconds, and the spread
 // of the throughput). `r` gets the repetition of median throughput.
 JsonObject bench_train_scenario(const Config& cfg, const std::string& name, const std::string& work,
-                                bool json, int reps, rl::TrainBenchResult& r) {
+                                bool json, int reps, double peak, rl::TrainBenchResult& r) {
   std::vector<rl::TrainBenchResult> all;
   std::vector<double> per_s, update_us, ratio, plain;
   const scenario::CompiledScenario scenario(cfg, work);  // netconvert once for every repetition
@@ -92,14 +97,17 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name, cons
   const double per = r.env_steps > 0 ? 1e6 / r.env_steps : 0;
   const double other_s = std::max(0.0, r.total_s - r.sim_s - r.inference_s - r.update_s);
   const char* largest = rl::largest_cost(r);
+  const double upd_peak = peak > 0 ? r.update_gflops / peak : 0.0;
   if (!json)
     std::printf(
         "training (marl_cavg, %s): %s env steps/s incl. updates (median, min-max of %d); update "
-        "%s us per env step; update GEMM rate %s of a plain GEMM's (%s GFLOP/s, both per CPU "
-        "second); in the median run, per env step: simulation %.1f us, env %.1f us, inference "
-        "%.1f us, update %.1f us, reset %.1f us, other %.1f us; largest: %s\n",
+        "%s us per env step; update GEMM rate %.1f GFLOP/s, %.3f of the FMA peak and %s of a plain "
+        "Eigen GEMM's (%s GFLOP/s, %.3f of the peak; all per CPU second); in the median run, per "
+        "env step: simulation %.1f us, env %.1f us, inference %.1f us, update %.1f us, reset "
+        "%.1f us, other %.1f us; largest: %s\n",
         name.c_str(), format_spread(thr, "%.0f").c_str(), reps, format_spread(upd, "%.1f").c_str(),
-        format_spread(gemm_ratio, "%.3f").c_str(), format_spread(gemm_rate, "%.1f").c_str(),
+        r.update_gflops, upd_peak, format_spread(gemm_ratio, "%.3f").c_str(),
+        format_spread(gemm_rate, "%.1f").c_str(), peak > 0 ? gemm_rate.median / peak : 0.0,
         r.sumo_s * per, r.env_s * per, r.inference_s * per, r.update_s * per, r.reset_s * per,
         other_s * per, largest);
   return JsonObject()
@@ -119,6 +127,8 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name, cons
       .set("other_us_per_step", other_s * per)
       .set("largest", largest)
       .set("update_gflops", r.update_gflops)
+      .set("update_peak_fraction", upd_peak)
+      .set("gemm_peak_fraction", peak > 0 ? gemm_rate.median / peak : 0.0)
       .set("update_gemm_ratio", gemm_ratio.median)
       .set("update_gemm_ratio_spread", spread_json(gemm_ratio));
 }
@@ -176,7 +186,8 @@ double two_rank_train_figure(const std::string& work, std::string& why) {
   for (const std::string& f : rl::mpi_oversubscribe_flags()) args.push_back(f);
   for (const std::string& x :
        {own_executable(), std::string("bench"), std::string("--only"), std::string("train-mpi"),
-        std::string("--json"), std::string("--out"), work})
+        std::string("--json"), std::string("--out"), work, std::string("--backend"),
+        std::string(nn::backend_name(nn::gemm_backend()))})
     args.push_back(x);
   const CapturedRun run = run_captured(launcher, args);
   const std::string& text = run.output;
@@ -204,7 +215,9 @@ double two_rank_train_figure(const std::string& work, std::string& why) {
 // wall time of the whole sweep.
 int bench_suite_command(const Args& a, const std::string& work) {
   const suite::Suite suite = suite::load_suite(a.suite);
-  const std::vector<suite::RunSpec> runs = suite::expand_suite(suite, /*validate=*/true);
+  std::vector<suite::RunSpec> runs = suite::expand_suite(suite, /*validate=*/true);
+  if (!a.backend.empty())
+    for (suite::RunSpec& r : runs) r.sets.push_back("nn.backend=" + a.backend);
   suite::SuiteBenchOptions opt;
   opt.jobs = a.jobs > 0 ? a.jobs : 1;
   opt.work_dir = path_join(work, "suite");
@@ -289,49 +302,13 @@ JsonObject bench_env_figure(const Args& a, const std::string& work) {
       .set("sumo_version", r.sumo_version);
 }
 
-// The nn figure: the actor-critic's fwd+bwd against a plain GEMM (printed unless `json`).
-JsonObject bench_nn_figure(bool json, int reps) {
-  nn::BenchSettings s;
-  s.batch = 4096;
-  s.frame_agents = 17;
-  std::vector<nn::BenchResult> rs;
-  std::vector<double> sps, model, gemm, ratio;
-  for (int k = 0; k < reps; ++k) {
-    rs.push_back(nn::bench_actor_critic(s));
-    sps.push_back(rs.back().samples_per_s);
-    model.push_back(rs.back().model_gflops);
-    gemm.push_back(rs.back().gemm_gflops);
-    ratio.push_back(rs.back().ratio);
-  }
-  const nn::BenchResult& r = rs.front();
-  const Spread sp = spread_of(sps), mp = spread_of(model), gp = spread_of(gemm),
-               rp = spread_of(ratio);
-  if (!json)
-    std::printf(
-        "CAVG actor-critic fwd+bwd (batch %d, %d heads; median, min-max of %d): %s samples/s, "
-        "%s GFLOP/s   plain GEMM %dx%dx%d: %s GFLOP/s   ratio %s (target >= 0.30)\n",
-        r.batch, r.heads, reps, format_spread(sp, "%.0f").c_str(), format_spread(mp).c_str(),
-        r.gemm_m, r.gemm_n, r.gemm_k, format_spread(gp).c_str(), format_spread(rp, "%.3f").c_str());
-  return JsonObject()
-      .set("batch", r.batch)
-      .set("heads", r.heads)
-      .set("reps", static_cast<long long>(reps))
-      .set("samples_per_s", sp.median)
-      .set("model_gflops", mp.median)
-      .set("gemm_gflops", gp.median)
-      .set("ratio", rp.median)
-      .set("samples_per_s_spread", spread_json(sp))
-      .set("model_gflops_spread", spread_json(mp))
-      .set("gemm_gflops_spread", spread_json(gp))
-      .set("ratio_spread", spread_json(rp));
-}
-
 // The training figures into `j` (each printed unless --json): ring-v2 ("train"), with MPI built
 // (not under mpirun) the same with 2 ranks ("train_mpi"), and merge-v2 ("train_merge").
-void bench_train_figures(const Args& a, const std::string& work, int reps, JsonObject& j) {
+void bench_train_figures(const Args& a, const std::string& work, int reps, double peak,
+                         JsonObject& j) {
   rl::TrainBenchResult r, merge;
   j.set("train", bench_train_scenario(ring_v2_bench_config("marl_cavg"), "ring-v2",
-                                      path_join(work, "train"), a.json, reps, r));
+                                      path_join(work, "train"), a.json, reps, peak, r));
   if (rl::mpi_built() && !rl::launched_by_mpi()) {
     // The 2-rank figure, measured right after the 1-rank one (same config and updates; each
     // rank collects its own episode per update, so 2 ranks take twice the env steps).
@@ -354,15 +331,18 @@ void bench_train_figures(const Args& a, const std::string& work, int reps, JsonO
     }
   }
   j.set("train_merge", bench_train_scenario(merge_train_bench_config(), "merge-v2",
-                                            path_join(work, "train_merge"), a.json, reps, merge));
+                                            path_join(work, "train_merge"), a.json, reps, peak,
+                                            merge));
 }
 
 }  // namespace
 
 int cmd_bench(int argc, char** argv) {
-  const Args a = parse_args(argc, argv, "bench", {"json", "only", "out", "reps", "suite", "jobs"});
+  const Args a = parse_args(argc, argv, "bench",
+                            {"json", "only", "out", "reps", "suite", "jobs", "backend"});
   if (print_help_if_asked(a, kBenchUsage)) return 0;
   check_bench_args(a);
+  use_bench_backend(a.backend);
   if (a.only == "train-mpi") return bench_train_group(a);
   const std::string work =
       a.out.empty()
@@ -378,9 +358,11 @@ int cmd_bench(int argc, char** argv) {
   const bool all = a.only.empty();
   const int reps = a.reps > 0 ? a.reps : 5;
   JsonObject j;
+  double peak = 0.0;
+  j.set("peak", bench_peak_figure(a.json, peak));
   if (all || a.only == "env") j.set("env", bench_env_figure(a, work));
-  if (all || a.only == "nn") j.set("nn", bench_nn_figure(a.json, reps));
-  if (all || a.only == "train") bench_train_figures(a, work, reps, j);
+  if (all || a.only == "nn") j.set("nn", bench_nn_figure(a.json, reps, peak));
+  if (all || a.only == "train") bench_train_figures(a, work, reps, peak, j);
   if (all || a.only == "offpolicy")
     j.set("offpolicy", bench_offpolicy_figure(path_join(work, "offpolicy"), a.json, reps));
   if (a.json) std::fputs(j.dump().c_str(), stdout);

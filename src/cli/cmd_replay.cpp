@@ -190,6 +190,7 @@ Config replay_config(const Args& a, bool& policy_run) {
     cfg = load_config(a.config, a.sets);
   }
   cfg.eval.episodes = a.episodes > 0 ? a.episodes : 1;
+  use_nn_backend(cfg);
   return cfg;
 }
 

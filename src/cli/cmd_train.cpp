@@ -217,6 +217,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   const Config stored = resume ? load_config(cfg_path) : cfg;
   if (resume) run::RunDir::check_resume_changes(stored, cfg);
   check_sumo_inputs(cfg);
+  use_nn_backend(cfg);
   if (a.dry_run) return dry_run(cfg, out, use, flag);
 
   // Rank 0 owns the run directory (and holds its lock for the whole run); the other ranks learn
@@ -317,6 +318,7 @@ int cmd_eval(int argc, char** argv) {
   if (cfg.method.name != MethodName::kIdm && !path_exists(rl::checkpoint_path(a.run)))
     throw InputError(rl::checkpoint_path(a.run) + ": missing; is " + a.run + " a trained run?");
   check_sumo_inputs(cfg);
+  use_nn_backend(cfg);
   run::RunDir::check_results_place(a.out, "--out", a.run);
   // --out R itself (a training run) is refused: its config.yaml and sumo.txt are the run's.
   const run::RunDir dir = run::RunDir::claim(a.out, run::DirUse::kResults, "--out");

@@ -8,6 +8,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/nn/backend.hpp"
 
 namespace cavg::cli {
 
@@ -30,6 +31,11 @@ void install_stop_handlers() {
 bool stop_requested() { return g_stop_signal.load() != 0; }
 
 int stop_exit_code() { return g_stop_signal.load() == SIGINT ? 128 + SIGINT : 128 + SIGTERM; }
+
+void use_nn_backend(const Config& cfg) {
+  nn::set_gemm_backend(cfg.nn.backend == NnBackend::kXsmm ? nn::GemmBackend::kXsmm
+                                                          : nn::GemmBackend::kEigen);
+}
 
 void check_sumo_inputs(const Config& cfg) {
   if (find_executable(cfg.sumo.netconvert).empty())

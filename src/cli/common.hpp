@@ -22,6 +22,9 @@ int stop_exit_code();
 /// naming it and the key) and sumo.network_dir not a file (ConfigError naming the key).
 void check_sumo_inputs(const Config& cfg);
 
+/// Sets the process's GEMM backend to cfg's nn.backend (every command that runs a policy).
+void use_nn_backend(const Config& cfg);
+
 /// Checks what a SUMO run needs before anything is written (netconvert present -> else
 /// InputError naming it), creates `out_dir` and builds the env; generated networks go to
 /// cfg.sumo.network_dir or <out_dir>/network; data-parallel worker `rank` > 0 uses the

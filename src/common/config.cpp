@@ -76,6 +76,14 @@ const char* to_string(ActionMode v) {
   }
   return "?";
 }
+const char* to_string(NnBackend v) { return v == NnBackend::kXsmm ? "xsmm" : "eigen"; }
+bool xsmm_built() {
+#ifdef CAVG_HAVE_XSMM
+  return true;
+#else
+  return false;
+#endif
+}
 const char* to_string(CarFollowModel v) {
   switch (v) {
     case CarFollowModel::kIdm: return "IDM";

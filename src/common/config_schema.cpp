@@ -188,6 +188,23 @@ void add_model_keys(Schema& s) {
   s.add_int("model.heads", CAVG_REF(int, model.heads), 0, 64, "attention heads");
   s.add_int("model.head_dim", CAVG_REF(int, model.head_dim), 1, 1024, "width per head");
   s.add_double("model.init_log_std", CAVG_REF(double, model.init_log_std), -10, 2, "");
+  s.add_custom({"nn.backend", "GEMM backend of the networks: eigen | xsmm (libxsmm builds)",
+                [](Config& c, const YAML::Node& n, const std::string& w) {
+                  const std::string v = scalar_as<std::string>(n, w, "nn.backend", "a string");
+                  if (v == "eigen") {
+                    c.nn.backend = NnBackend::kEigen;
+                  } else if (v != "xsmm") {
+                    throw ConfigError(w, "nn.backend",
+                                      "unknown value '" + v + "' (allowed: eigen, xsmm)");
+                  } else if (!xsmm_built()) {
+                    throw ConfigError(w, "nn.backend",
+                                      "xsmm: this cavg was built without libxsmm (install "
+                                      "libxsmm-dev and reconfigure), use eigen");
+                  } else {
+                    c.nn.backend = NnBackend::kXsmm;
+                  }
+                },
+                [](const Config& c) { return std::string(to_string(c.nn.backend)); }});
 }
 
 /// The keys of method.*.

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "cavg/nn/layers.hpp"
+#include "nn/gemm_backend.hpp"
 
 namespace cavg::nn::kernels {
 
@@ -22,6 +23,7 @@ constexpr Eigen::Index kPanelRows = 128;
 // dst = lhs * rhs (accumulate = false) or dst += lhs * rhs, lhs and dst (N x .) split by rows.
 template <typename Dst, typename Lhs, typename Rhs>
 void gemm_rows(Dst& dst, const Lhs& lhs, const Rhs& rhs, bool accumulate) {
+  if (use_xsmm()) return xsmm_gemm(dst, lhs, rhs, accumulate);
   const Eigen::Index n = lhs.rows();
   for (Eigen::Index r0 = 0; r0 < n; r0 += kPanelRows) {
     const Eigen::Index m = std::min(kPanelRows, n - r0);
@@ -39,9 +41,14 @@ void gemm_rows(Dst& dst, const Lhs& lhs, const Rhs& rhs, bool accumulate) {
 // depth block's sum to dst in one rounding, so while the depth fits one block (kc >= 152 floats
 // on AVX-512, more on narrower ISAs; the layers here have depth <= 128) the result is
 // bit-identical to (lhs * rhs) + bias. A single output column is a matrix-vector product that
-// accumulates into dst column by column, so it keeps the separate bias pass.
+// accumulates into dst column by column, so it keeps the separate bias pass. The xsmm backend
+// writes the bias and accumulates the product onto it (its kernels add in one rounding too).
 template <typename Dst, typename Lhs, typename Rhs>
 void gemm_rows_bias(Dst& dst, const Lhs& lhs, const Rhs& rhs, const Mat& bias) {
+  if (use_xsmm()) {
+    dst.rowwise() = bias.row(0);
+    return xsmm_gemm(dst, lhs, rhs, true);
+  }
   if (dst.cols() == 1) {
     gemm_rows(dst, lhs, rhs, false);
     dst.array() += bias(0, 0);
@@ -59,6 +66,13 @@ void gemm_rows_bias(Dst& dst, const Lhs& lhs, const Rhs& rhs, const Mat& bias) {
 template <typename A, typename B>
 void gemm_at_b_acc(Mat& grad, const A& a, const B& b) {
   const Eigen::Index n = a.rows();
+  if (use_xsmm()) {
+    for (Eigen::Index r0 = 0; r0 < n; r0 += kPanelRows) {
+      const Eigen::Index m = std::min(kPanelRows, n - r0);
+      xsmm_gemm(grad, a.middleRows(r0, m).transpose(), b.middleRows(r0, m), true);
+    }
+    return;
+  }
   for (Eigen::Index r0 = 0; r0 < n; r0 += kPanelRows) {
     const Eigen::Index m = std::min(kPanelRows, n - r0);
     grad.noalias() += a.middleRows(r0, m).transpose() * b.middleRows(r0, m);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "nn/gemm_backend.hpp"
 
 namespace cavg::nn {
 
@@ -203,7 +204,10 @@ namespace {
 // One layer of the MLP pipeline on one panel: out = act(in w + b) (bias written first).
 template <typename In, typename Out>
 void mlp_layer_panel(const In& in, const Mat& w, const Mat& b, Activation act, Out out) {
-  if (out.cols() == 1) {  // a matrix-vector product: bias added after (as Linear)
+  if (kernels::use_xsmm()) {
+    out.rowwise() = b.row(0);
+    kernels::xsmm_gemm(out, in, w, true);
+  } else if (out.cols() == 1) {  // a matrix-vector product: bias added after (as Linear)
     out.noalias() = in * w;
     out.array() += b(0, 0);
   } else {
@@ -256,7 +260,11 @@ void MlpTrunk::infer_linear1(const Eigen::Ref<const Mat>& x, const Mat& w, const
       std::swap(cur, prev);
     }
     // The matrix-vector product's rows do not depend on the other rows (as over the whole batch).
-    y.middleRows(r0, m).noalias() = prev->topRows(m) * w;
+    if (kernels::use_xsmm()) {
+      kernels::xsmm_gemm(y.middleRows(r0, m), prev->topRows(m), w, false);
+    } else {
+      y.middleRows(r0, m).noalias() = prev->topRows(m) * w;
+    }
   }
   y.array() += b(0, 0);
 }
@@ -286,17 +294,30 @@ const Mat& MlpTrunk::backward_panels(const Top& top, bool need_dx, bool param_gr
       const auto dm = d->topRows(m);
       if (param_grads) {
         const auto in = l == 0 ? x_.middleRows(r0, m) : act_out_[l - 1].middleRows(r0, m);
-        w.grad.noalias() += in.transpose() * dm;
+        if (kernels::use_xsmm()) {
+          kernels::xsmm_gemm(w.grad, in.transpose(), dm, true);
+        } else {
+          w.grad.noalias() += in.transpose() * dm;
+        }
         lin_[l].bias().grad += dm.colwise().sum();
       }
       if (l == 0) {
         if (need_dx) {
-          dx_.middleRows(r0, m).noalias() = dm * w.value.bottomRows(dx_cols).transpose();
+          if (kernels::use_xsmm()) {
+            kernels::xsmm_gemm(dx_.middleRows(r0, m), dm, w.value.bottomRows(dx_cols).transpose(),
+                               false);
+          } else {
+            dx_.middleRows(r0, m).noalias() = dm * w.value.bottomRows(dx_cols).transpose();
+          }
         }
         break;
       }
       auto dprev = next->topRows(m);
-      dprev.noalias() = dm * w.value.transpose();
+      if (kernels::use_xsmm()) {
+        kernels::xsmm_gemm(dprev, dm, w.value.transpose(), false);
+      } else {
+        dprev.noalias() = dm * w.value.transpose();
+      }
       activation_backward(settings_.activation, act_out_[l - 1].middleRows(r0, m), dprev, dprev);
       std::swap(d, next);
     }

@@ -27,6 +27,8 @@ enum class CarFollowModel { kIdm, kKrauss };
 /// acceleration the (noise-free) human IDM would choose in its place, so that the untrained policy
 /// follows its leader instead of holding whatever speed it has, zero included.
 enum class ActionMode { kAccel, kIdmResidual };
+/// The GEMM backend of the networks' matrix products (nn.backend; nn/backend.hpp).
+enum class NnBackend { kEigen, kXsmm };
 
 const char* to_string(ScenarioName v);
 const char* to_string(AdjacencyMode v);
@@ -35,6 +37,9 @@ const char* to_string(MethodName v);
 const char* to_string(HumanController v);
 const char* to_string(CarFollowModel v);
 const char* to_string(ActionMode v);
+const char* to_string(NnBackend v);
+/// True when this build has the libxsmm backend (nn.backend: xsmm).
+bool xsmm_built();
 
 struct RingConfig {
   double length_min_m = 230.0;  ///< ring length L; equal to length_max_m for a fixed ring
@@ -149,6 +154,10 @@ struct ModelConfig {
   double init_log_std = -0.5;
 };
 
+struct NnConfig {
+  NnBackend backend = NnBackend::kEigen;  ///< xsmm only in builds with libxsmm
+};
+
 struct MethodConfig {
   MethodName name = MethodName::kMarlCavg;
 };
@@ -220,6 +229,7 @@ struct Config {
   EnvConfig env;
   GraphConfig graph;
   ModelConfig model;
+  NnConfig nn;
   MethodConfig method;
   TrainConfig train;
   EvalConfig eval;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 
 namespace cavg::nn {
 
@@ -47,6 +48,20 @@ BenchResult bench_actor_critic(const BenchSettings& settings);
 /// wall time: on a shared machine it leaves out the time the thread was not running.
 double plain_gemm_gflops(int m, int k, int n, double seconds, std::uint64_t seed = 1,
                          bool thread_cpu_clock = false);
+
+/// The core's fp32 peak: a register-resident loop of independent FMAs for the widest vector ISA
+/// the CPU has (detected at run time: avx512 with 16 lanes, avx2+fma with 8, else multiply and
+/// add on 4), 2 FLOPs per lane and FMA, timed by the thread's CPU clock; the best of `rounds`
+/// rounds sharing `seconds`.
+struct FmaPeak {
+  double gflops = 0.0;
+  std::string isa;
+  int lanes = 0;
+};
+FmaPeak measure_fma_peak(double seconds = 0.3, int rounds = 5);
+
+/// The vector ISA Eigen was compiled for ("avx512", "avx2", "avx", "sse2", "none").
+std::string eigen_build_isa();
 
 /// CPU time of the calling thread in seconds (CLOCK_THREAD_CPUTIME_ID).
 double thread_cpu_seconds();

@@ -9,6 +9,10 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(CAVG_NATIVE "Tune for the build machine (-march=native); turn off for portable binaries" ON)
+# With CAVG_NATIVE off: the -march of the portable build ("" = the compiler's default, x86-64;
+# x86-64-v3 = any AVX2+FMA core). The xsmm backend's GEMM kernels are generated at run time for
+# the CPU the binary runs on either way (docs/performance.md).
+set(CAVG_MARCH "" CACHE STRING "-march of a build with CAVG_NATIVE=OFF (e.g. x86-64-v3)")
 option(CAVG_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(CAVG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (tools/test.sh: build-asan)" OFF)
 
@@ -79,6 +83,8 @@ target_compile_definitions(cavg_options INTERFACE
   CAVG_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CAVG_VERSION="${PROJECT_VERSION}")
 if(CAVG_NATIVE)
   target_compile_options(cavg_options INTERFACE -march=native)
+elseif(CAVG_MARCH)
+  target_compile_options(cavg_options INTERFACE -march=${CAVG_MARCH})
 endif()
 target_link_libraries(cavg_options INTERFACE Eigen3::Eigen)
 if(CAVG_SANITIZE)

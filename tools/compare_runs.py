@@ -25,7 +25,10 @@ CAVG_B must continue CAVG_A's checkpoint exactly (the same files as above, of th
 Prints one line per (method, scenario): IDENTICAL or DIFFERENT (with the files that differ),
 and exits 1 when any pair differs or a run fails, 0 otherwise. Extra `--set` overrides go to
 the runs of both executables, `--set-b` ones to CAVG_B's only: `--set-b seed=2` with the same
-executable twice shows that a difference is caught.
+executable twice shows that a difference is caught. `--new-key KEY` (repeatable) names a config
+key that one executable adds to the resolved config (e.g. nn.backend, new in CAVG_B): its line is
+dropped from both config.yaml files and summary.json's config_hash (the hash of that text) is
+masked, so that everything else is still compared byte for byte.
 """
 
 import argparse
@@ -53,6 +56,7 @@ TRAIN_SETS = [
     "train.update_every_steps=4", "eval.episodes=1", "eval.automation_on_s=0",
 ]
 TIMING_COLUMNS = re.compile(r"^(wall_s|.*_per_s)$")
+NEW_KEYS = []  # --new-key: config keys left out of the comparison
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -161,6 +165,31 @@ def resume_check(binaries, method, scenario, work, extra_sets):
                             "run/eval/summary.json", "run/eval/spacetime.csv"])
 
 
+def without_keys(text, keys):
+    """A resolved config.yaml's text without the lines of `keys` (and sections left empty)."""
+    out, path = [], []
+    for line in text.decode().split("\n"):
+        if not line.strip():
+            out.append((None, line))
+            continue
+        depth = (len(line) - len(line.lstrip(" "))) // 2
+        name = line.strip().split(":", 1)[0]
+        path = path[:depth] + [name]
+        out.append((".".join(path), line))
+    dropped = {k for k, _ in out if k in keys}
+    kept = [(k, l) for k, l in out if k not in dropped]
+    # a section header whose every key was dropped goes too
+    kept = [(k, l) for i, (k, l) in enumerate(kept)
+            if not (k and l.rstrip().endswith(":") and
+                    not (i + 1 < len(kept) and kept[i + 1][0] and
+                         kept[i + 1][0].startswith(k + ".")))]
+    return "\n".join(l for _, l in kept).encode()
+
+
+def masked_summary(data):
+    return re.sub(rb'"config_hash": *"[0-9a-f]*"', b'"config_hash": "-"', data)
+
+
 def differing_files(a, b, files):
     """The files (relative to job directories a and b) that differ, joined, or None."""
     differ = []
@@ -173,8 +202,11 @@ def differing_files(a, b, files):
             same = metrics_without_timing(pa) == metrics_without_timing(pb)
         elif f.endswith(".ckpt"):
             same = checkpoint_content(pa) == checkpoint_content(pb)
+        elif NEW_KEYS and f.endswith("config.yaml"):
+            same = without_keys(read(pa), NEW_KEYS) == without_keys(read(pb), NEW_KEYS)
         elif f.endswith("summary.json"):
-            same = summary_without_identity(pa) == summary_without_identity(pb)
+            sa, sb = summary_without_identity(pa), summary_without_identity(pb)
+            same = (masked_summary(sa) == masked_summary(sb)) if NEW_KEYS else sa == sb
         else:
             same = read(pa) == read(pb)
         if not same:
@@ -206,7 +238,11 @@ def main():
     ap.add_argument("--set-b", action="append", default=[], dest="sets_b")
     ap.add_argument("--resume-check", action="store_true",
                     help="also check that CAVG_B resumes CAVG_A's checkpoints exactly")
+    ap.add_argument("--new-key", action="append", default=[], dest="new_keys",
+                    help="a config key one executable adds: left out of config.yaml, and "
+                         "summary.json's config_hash masked")
     args = ap.parse_args()
+    NEW_KEYS.extend(args.new_keys)
     os.environ.setdefault("SUMO_HOME", "/usr/share/sumo")
     binaries = [os.path.abspath(args.cavg_a), os.path.abspath(args.cavg_b)]
     work = args.work or tempfile.mkdtemp(prefix="cavg_compare_")

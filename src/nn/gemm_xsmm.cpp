@@ -17,6 +17,9 @@ namespace cavg::nn::kernels {
 void xsmm_product(const View&, const View&, const View&, bool) {
   throw std::logic_error("xsmm_product: this build has no libxsmm");
 }
+Eigen::Index xsmm_panel_size(Eigen::Index at, Eigen::Index total) {
+  return std::min<Eigen::Index>(128, total - at);
+}
 #else
 namespace {
 
@@ -25,6 +28,18 @@ using Index = Eigen::Index;
 // Rows (or columns) of the batch dimension per kernel call: the operand panels of a call then
 // stay in the first cache levels (measured best of 32-4096 at the layers' widths, AVX-512).
 constexpr Index kPanel = 128;
+
+// The size of the panel starting at `at` of a dimension of `total`: kPanel, and a partial last
+// panel split into powers of two (64, 32, ..., 1), so that a batch of any size needs at most 8
+// kernel shapes per product: libxsmm generates each shape's kernel once (a JIT compilation of
+// tens of microseconds), and the PPO minibatches of present rows have every size.
+Index panel_size(Index at, Index total) {
+  const Index left = total - at;
+  if (left >= kPanel) return kPanel;
+  Index p = kPanel / 2;
+  while (p > left) p /= 2;
+  return p;
+}
 
 bool col_major(const View& v) { return v.rs == 1 || v.rows == 1; }
 Index leading_dim(const View& v) { return v.cols == 1 ? std::max<Index>(v.rows, 1) : v.cs; }
@@ -85,6 +100,8 @@ void call_kernel(const Operands& o, Index m, Index n, Index k, bool accumulate) 
 
 }  // namespace
 
+Index xsmm_panel_size(Index at, Index total) { return panel_size(at, total); }
+
 void xsmm_product(const View& c_in, const View& a_in, const View& b_in, bool accumulate) {
   if (a_in.rows != c_in.rows || b_in.cols != c_in.cols || a_in.cols != b_in.rows)
     throw std::logic_error("xsmm_product: shape mismatch");
@@ -117,8 +134,8 @@ void xsmm_product(const View& c_in, const View& a_in, const View& b_in, bool acc
   const Index ldc = leading_dim(c);
   const Index ldb = trans_b ? leading_dim(transposed(b)) : leading_dim(b);
   if (m >= n) {  // panels of c's rows (and a's)
-    for (Index r0 = 0; r0 < m; r0 += kPanel) {
-      const Index pm = std::min(kPanel, m - r0);
+    for (Index r0 = 0, pm = 0; r0 < m; r0 += pm) {
+      pm = panel_size(r0, m);
       const View ap = copy_a_panels
                           ? col_major_copy({a.p + r0 * a.rs, pm, k, a.rs, a.cs}, buf_a)
                           : View{a.p + r0, pm, k, 1, leading_dim(a)};
@@ -127,8 +144,8 @@ void xsmm_product(const View& c_in, const View& a_in, const View& b_in, bool acc
     }
     return;
   }
-  for (Index j0 = 0; j0 < n; j0 += kPanel) {  // panels of c's columns (and op(b)'s)
-    const Index pn = std::min(kPanel, n - j0);
+  for (Index j0 = 0, pn = 0; j0 < n; j0 += pn) {  // panels of c's columns (and op(b)'s)
+    pn = panel_size(j0, n);
     const View bp = trans_b ? View{b.p + j0 * b.cs, k, pn, b.rs, b.cs}
                             : View{b.p + j0 * ldb, k, pn, 1, ldb};
     const Operands o{{c.p + j0 * ldc, m, pn, 1, ldc}, a, bp, trans_b};

@@ -67,8 +67,8 @@ template <typename A, typename B>
 void gemm_at_b_acc(Mat& grad, const A& a, const B& b) {
   const Eigen::Index n = a.rows();
   if (use_xsmm()) {
-    for (Eigen::Index r0 = 0; r0 < n; r0 += kPanelRows) {
-      const Eigen::Index m = std::min(kPanelRows, n - r0);
+    for (Eigen::Index r0 = 0, m = 0; r0 < n; r0 += m) {
+      m = xsmm_panel_size(r0, n);
       xsmm_gemm(grad, a.middleRows(r0, m).transpose(), b.middleRows(r0, m), true);
     }
     return;

@@ -295,7 +295,11 @@ const Mat& MlpTrunk::backward_panels(const Top& top, bool need_dx, bool param_gr
       if (param_grads) {
         const auto in = l == 0 ? x_.middleRows(r0, m) : act_out_[l - 1].middleRows(r0, m);
         if (kernels::use_xsmm()) {
-          kernels::xsmm_gemm(w.grad, in.transpose(), dm, true);
+          for (Eigen::Index q0 = 0, q = 0; q0 < m; q0 += q) {  // depth panels of fixed sizes
+            q = kernels::xsmm_panel_size(q0, m);
+            kernels::xsmm_gemm(w.grad, in.middleRows(q0, q).transpose(), dm.middleRows(q0, q),
+                               true);
+          }
         } else {
           w.grad.noalias() += in.transpose() * dm;
         }

@@ -17,6 +17,7 @@ packages=(
   xvfb xauth                      # `cavg replay` in sumo-gui headless (xvfb-run), the gui tests
   slurm-wlm munge procps          # `cavg sweep --slurm` (job arrays); tools/slurm_local.sh, the slurm test
   universal-ctags                 # tools/code_size.py (the size limits of the sources; ctest code.size)
+  libxsmm-dev                     # optional GEMM backend nn.backend: xsmm (JIT kernels, docs/performance.md)
 )
 
 missing=()

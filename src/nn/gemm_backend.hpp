@@ -26,8 +26,8 @@ inline View transposed(const View& v) { return {v.p, v.cols, v.rows, v.cs, v.rs}
 /// std::logic_error in builds without libxsmm.
 void xsmm_product(const View& c, const View& a, const View& b, bool accumulate);
 
-/// The depth panels of A^T B products through libxsmm: 128 rows, and a partial last panel in
-/// powers of two (gemm_xsmm.cpp's panel_size), `at` the first row of a panel of `total`.
+/// The depth panels of A^T B products through libxsmm (gemm_xsmm.cpp's panel_size): 128 rows,
+/// the last one partial; `at` the first row of a panel of `total`.
 Eigen::Index xsmm_panel_size(Eigen::Index at, Eigen::Index total);
 
 inline bool use_xsmm() { return gemm_backend() == GemmBackend::kXsmm; }

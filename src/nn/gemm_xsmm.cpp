@@ -29,17 +29,13 @@ using Index = Eigen::Index;
 // stay in the first cache levels (measured best of 32-4096 at the layers' widths, AVX-512).
 constexpr Index kPanel = 128;
 
-// The size of the panel starting at `at` of a dimension of `total`: kPanel, and a partial last
-// panel split into powers of two (64, 32, ..., 1), so that a batch of any size needs at most 8
-// kernel shapes per product: libxsmm generates each shape's kernel once (a JIT compilation of
-// tens of microseconds), and the PPO minibatches of present rows have every size.
-Index panel_size(Index at, Index total) {
-  const Index left = total - at;
-  if (left >= kPanel) return kPanel;
-  Index p = kPanel / 2;
-  while (p > left) p /= 2;
-  return p;
-}
+// The size of the panel starting at `at` of a dimension of `total`: kPanel, the last one
+// partial. libxsmm generates each shape's kernel once (a JIT compilation of tens of
+// microseconds), so the PPO minibatches of present rows, of every size, add at most one kernel
+// per (product, size). Splitting the partial panel into powers of two (at most 8 shapes per
+// product) was measured slower: merge-v2's update at 0.74x the Eigen backend's GFLOP/s against
+// 0.87x (its minibatches of ~100-200 rows then run kernels of 2-16 rows).
+Index panel_size(Index at, Index total) { return std::min(kPanel, total - at); }
 
 bool col_major(const View& v) { return v.rs == 1 || v.rows == 1; }
 Index leading_dim(const View& v) { return v.cols == 1 ? std::max<Index>(v.rows, 1) : v.cs; }

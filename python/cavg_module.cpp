@@ -219,7 +219,7 @@ void bind_env(py::class_<PyEnv>& cls) {
         return py::make_tuple(e.env().dims().action_min, e.env().dims().action_max);
       })
       .def_property_readonly("horizon", [](const PyEnv& e) { return e.env().dims().horizon; })
-      .def_property_readonly("scenario", [](const PyEnv& e) { return cavg::to_string(e.config().scenario.name); },
+      .def_property_readonly("scenario", [](const PyEnv& e) { return e.config().scenario.name; },
                              "scenario.name of the config: ring, figure_eight or merge.")
       .def_property_readonly("network_length_m", [](const PyEnv& e) { return e.env().network_length_m(); },
                              "L of the observations: the current episode's network length (m).")

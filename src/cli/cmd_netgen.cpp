@@ -5,6 +5,7 @@
 
 #include "cavg/common/config.hpp"
 #include "cavg/common/error.hpp"
+#include "cavg/scenario/registry.hpp"
 #include "cavg/scenario/scenario.hpp"
 #include "cli/args.hpp"
 
@@ -16,6 +17,8 @@ const char* kNetgenUsage =
     "       cavg netgen --config F --variant NAME --out ROOT\n"
     "Writes <name>.nod.xml, .edg.xml, .con.xml, .net.xml (via netconvert), .rou.xml and .sumocfg\n"
     "of the configured scenario into DIR. A ring with a length range uses its lower bound.\n"
+    "A user's scenario (scenario.name: sumo) is checked and copied into DIR with a .sumocfg\n"
+    "naming the copies.\n"
     "With --variant, the committed layout: ROOT/networks/NAME/ (plain XML and .net.xml) and\n"
     "ROOT/sumo_cfg/NAME/ (.rou.xml and .sumocfg referring to the network by a relative path).\n";
 }
@@ -40,7 +43,7 @@ int cmd_netgen(int argc, char** argv) {
     opt.sim_step_s = cfg.env.sim_step_s;
     opt.netconvert_timeout_s = cfg.sumo.netconvert_timeout_s;
     opt.config_source = cfg.source;
-    files = scenario::write_scenario(scenario::build_scenario(cfg), opt);
+    files = scenario::scenario_entry(cfg).netgen(cfg, opt);
   }
   std::printf("network: %s\nroutes:  %s\nsumocfg: %s\n", files.net_xml.c_str(),
               files.rou_xml.c_str(), files.sumocfg.c_str());

@@ -273,7 +273,7 @@ int cmd_replay(int argc, char** argv) {
   if (plan.automation_on_s > 0 && policy_run)
     std::snprintf(switch_note, sizeof(switch_note), ", automation on at %g s", plan.automation_on_s);
   spdlog::info("replay: {} on {} in {}, {} episode(s){}",
-               policy_run ? to_string(cfg.method.name) : "idm", to_string(cfg.scenario.name),
+               policy_run ? to_string(cfg.method.name) : "idm", cfg.scenario.name,
                f.gui_binary, plan.episodes, switch_note);
   const auto eps = run::run_episodes(env, plan, policy, nullptr);
   session.close();

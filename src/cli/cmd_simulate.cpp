@@ -56,7 +56,7 @@ int cmd_simulate(int argc, char** argv) {
     st = std::make_unique<run::SpacetimeWriter>(dir.file("spacetime.csv"),
                                                 cfg.eval.spacetime_every);
   spdlog::info("simulate: {} episodes of {} steps on {} (IDM)", plan.episodes, cfg.env.horizon,
-               to_string(cfg.scenario.name));
+               cfg.scenario.name);
   std::vector<run::EpisodeMetrics> eps;
   try {
     eps = run::run_episodes(*env, plan, nullptr, st.get());

@@ -15,6 +15,7 @@
 #include "cavg/rl/parallel.hpp"
 #include "cavg/rl/trainer.hpp"
 #include "cavg/run/run_dir.hpp"
+#include "cavg/scenario/registry.hpp"
 #include "cli/args.hpp"
 #include "cli/common.hpp"
 #include "cli/run_identity.hpp"
@@ -175,7 +176,7 @@ void begin_run(const run::RunDir& dir, run::TrainStart start, const Config& cfg,
                int ranks) {
   const std::string& out = dir.path();
   spdlog::info("train: {} on {}, {} episodes{}, run directory {}", to_string(cfg.method.name),
-               to_string(cfg.scenario.name), cfg.train.episodes,
+               cfg.scenario.name, cfg.train.episodes,
                ranks > 1 ? " per rank x " + std::to_string(ranks) + " ranks" : "", out);
   if (start == run::TrainStart::kFresh) {
     if (dir.state() == run::DirState::kTrainNoCheckpoint)
@@ -213,6 +214,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
   const rl::TrainingMethod& method = rl::training_method(cfg);  // ConfigError for idm
   validate_for_training(cfg);
+  scenario::check_scenario_inputs(cfg, true);
   // A resume changes only the keys that leave the training done so far as it was.
   const Config stored = resume ? load_config(cfg_path) : cfg;
   if (resume) run::RunDir::check_resume_changes(stored, cfg);

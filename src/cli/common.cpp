@@ -8,6 +8,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/scenario/registry.hpp"
 
 namespace cavg::cli {
 
@@ -32,6 +33,7 @@ bool stop_requested() { return g_stop_signal.load() != 0; }
 int stop_exit_code() { return g_stop_signal.load() == SIGINT ? 128 + SIGINT : 128 + SIGTERM; }
 
 void check_sumo_inputs(const Config& cfg) {
+  scenario::check_scenario_inputs(cfg, false);  // a user's scenario: its files
   if (find_executable(cfg.sumo.netconvert).empty())
     throw InputError("netconvert executable '" + cfg.sumo.netconvert +
                      "' not found (key sumo.netconvert in " + cfg.source +

@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -28,14 +29,6 @@
 
 namespace cavg {
 
-const char* to_string(ScenarioName v) {
-  switch (v) {
-    case ScenarioName::kRing: return "ring";
-    case ScenarioName::kFigureEight: return "figure_eight";
-    case ScenarioName::kMerge: return "merge";
-  }
-  return "?";
-}
 const char* to_string(AdjacencyMode v) {
   switch (v) {
     case AdjacencyMode::kBoth: return "both";
@@ -113,19 +106,26 @@ void flatten(const YAML::Node& node, const std::string& prefix, const std::strin
 void validate(const Config& c, const std::string& source) {
   if (!(c.env.action_min_mps2 < c.env.action_max_mps2))
     throw ConfigError(source, "env.action_min_mps2", "must be below env.action_max_mps2");
-  if (c.scenario.name != ScenarioName::kMerge) {
-    const int n_cav = static_cast<int>(std::lround(c.traffic.penetration * c.traffic.vehicles));
-    if (c.traffic.max_agents < n_cav)
-      throw ConfigError(source, "traffic.max_agents",
-                        "is " + std::to_string(c.traffic.max_agents) + " but the scenario has " +
-                            std::to_string(n_cav) + " CAVs");
-  }
   if (c.eval.automation_on_s > c.env.horizon * c.env.sim_step_s * c.env.sims_per_step)
     throw ConfigError(source, "eval.automation_on_s", "is beyond the episode's end");
-  if (c.env.reward_waiting_at_zero && c.scenario.name != ScenarioName::kMerge)
-    throw ConfigError(source, "env.reward_waiting_at_zero",
-                      "applies to the merge's reward only (no vehicle waits to enter a closed "
-                      "network)");
+  validate_scenario(c);
+}
+
+// The sumo scenario's files relative to the config file's directory (SUMO's own convention for
+// the paths inside a .sumocfg), made absolute so that a run's config.yaml finds them again.
+void resolve_scenario_paths(Config& c) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path base = fs::is_regular_file(c.source, ec) ? fs::absolute(c.source, ec).parent_path()
+                                                          : fs::current_path(ec);
+  auto resolve = [&](std::string& p) {
+    if (!p.empty() && fs::path(p).is_relative()) p = (base / p).lexically_normal().string();
+  };
+  auto& s = c.scenario.sumo;
+  resolve(s.config);
+  resolve(s.net);
+  for (auto& p : s.routes) resolve(p);
+  for (auto& p : s.additional) resolve(p);
 }
 
 // Every key-level error (unknown keys, wrong types, out-of-range values, bad overrides) is
@@ -190,9 +190,14 @@ Config parse_root(const YAML::Node& root, const std::string& source,
   for (const auto& kv : over) apply(kv, "--set");
   if (errors.size() == 1) throw errors.front();
   if (!errors.empty()) throw ConfigError(errors);
+  for (const std::string& key : given)
+    if (!key_shown(key, cfg))
+      errors.emplace_back(source, key, "does not apply to scenario '" + cfg.scenario.name + "'");
+  if (!errors.empty()) throw errors.front();
   apply_scenario_defaults(cfg, given);
   apply_method_defaults(cfg, given);
   validate(cfg, source);
+  resolve_scenario_paths(cfg);
   return cfg;
 }
 
@@ -252,30 +257,12 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
   return parse_config(read_config_text(path), path, overrides);
 }
 
-void validate_for_training(const Config& c) {
-  if (c.scenario.name == ScenarioName::kMerge) {
-    if (!(c.traffic.penetration > 0.0))
-      throw ConfigError(c.source, "traffic.penetration",
-                        "is 0: the merge inflow holds no CAV, so there is no agent to train");
-    if (!(c.scenario.merge.inflow_vph > 0.0))
-      throw ConfigError(c.source, "scenario.merge.inflow_vph",
-                        "is 0: no vehicle (and no CAV) enters, so there is no agent to train");
-    return;
-  }
-  const long n_cav = std::lround(c.traffic.penetration * c.traffic.vehicles);
-  if (n_cav < 1) {
-    std::ostringstream os;
-    os << "gives no CAV (" << c.traffic.penetration << " x " << c.traffic.vehicles
-       << " vehicles rounds to 0), so there is no agent to train";
-    throw ConfigError(c.source, "traffic.penetration", os.str());
-  }
-}
-
 std::string to_yaml(const Config& cfg) {
   // Nested mapping in schema order, written by hand so the text is stable across yaml-cpp versions.
   std::ostringstream os;
   std::vector<std::string> open;  // currently open mapping path
   for (const auto& e : schema().entries()) {
+    if (!key_shown(e.key, cfg)) continue;
     std::vector<std::string> parts;
     std::stringstream ks(e.key);
     for (std::string p; std::getline(ks, p, '.');) parts.push_back(p);
@@ -303,6 +290,7 @@ std::string config_hash(const Config& cfg) {
 std::vector<ConfigChange> config_diff(const Config& before, const Config& after) {
   std::vector<ConfigChange> out;
   for (const auto& e : schema().entries()) {
+    if (!key_shown(e.key, before) && !key_shown(e.key, after)) continue;
     std::string b = e.get(before), a = e.get(after);
     if (a != b) out.push_back({e.key, std::move(b), std::move(a)});
   }

@@ -23,11 +23,19 @@ void add_seed_and_scenario_keys(Schema& s) {
                   c.seed = v;
                 },
                 [](const Config& c) { return std::to_string(c.seed); }});
-  s.add_enum<ScenarioName>("scenario.name", CAVG_REF(ScenarioName, scenario.name),
-                           {{"ring", ScenarioName::kRing},
-                            {"figure_eight", ScenarioName::kFigureEight},
-                            {"merge", ScenarioName::kMerge}},
-                           "scenario");
+  s.add_custom({"scenario.name", "scenario (an entry of the scenario registry)",
+                [](Config& c, const YAML::Node& n, const std::string& w) {
+                  const std::string v = scalar_as<std::string>(n, w, "scenario.name", "a string");
+                  if (!find_scenario_config(v)) {
+                    std::string allowed;
+                    for (const auto& name : scenario_config_names())
+                      allowed += (allowed.empty() ? "" : ", ") + name;
+                    throw ConfigError(w, "scenario.name",
+                                      "unknown value '" + v + "' (allowed: " + allowed + ")");
+                  }
+                  c.scenario.name = v;
+                },
+                [](const Config& c) { return c.scenario.name; }});
   s.add_custom(
       {"scenario.ring.length_m", "ring length L (m), or [min, max] drawn per reset",
        [](Config& c, const YAML::Node& n, const std::string& w) {
@@ -83,6 +91,19 @@ void add_seed_and_scenario_keys(Schema& s) {
                CAVG_REF(double, scenario.merge.highway_depart_speed_mps), 0, 70, "");
   s.add_double("scenario.merge.ramp_depart_speed_mps",
                CAVG_REF(double, scenario.merge.ramp_depart_speed_mps), 0, 70, "");
+  s.add_string("scenario.sumo.config", CAVG_REF(std::string, scenario.sumo.config),
+               "a .sumocfg (relative to the config file)");
+  s.add_string("scenario.sumo.net", CAVG_REF(std::string, scenario.sumo.net),
+               "a .net.xml, when scenario.sumo.config is not set");
+  s.add_string_list("scenario.sumo.routes", CAVG_REF(std::vector<std::string>, scenario.sumo.routes),
+                    "route files, with scenario.sumo.net");
+  s.add_string_list("scenario.sumo.additional",
+                    CAVG_REF(std::vector<std::string>, scenario.sumo.additional),
+                    "additional files, with scenario.sumo.net");
+  s.add_double("scenario.sumo.v_max_mps", CAVG_REF(double, scenario.sumo.v_max_mps), 0, 100,
+               "v_max of the observations; 0 = the network's highest lane speed");
+  s.add_bool("scenario.sumo.merge_reward", CAVG_REF(bool, scenario.sumo.merge_reward),
+             "the merge's reward form (headway term) instead of the ring's");
 }
 
 /// The keys of traffic.*.
@@ -95,6 +116,9 @@ void add_traffic_keys(Schema& s) {
                "SUMO minGap of CAVs is at least this");
   s.add_int("traffic.cav_speed_mode", CAVG_REF(int, traffic.cav_speed_mode), 0, 63,
             "SUMO speed mode of policy-driven CAVs");
+  s.add_string_list("traffic.cav_vtypes", CAVG_REF(std::vector<std::string>, traffic.cav_vtypes),
+                    "sumo scenario: vTypes whose vehicles become CAVs with probability "
+                    "traffic.penetration");
 }
 
 /// The keys of human.* (the IDM, then the SUMO vType).
@@ -165,7 +189,9 @@ void add_env_keys(Schema& s) {
   s.add_bool("env.cav_relative_features", CAVG_REF(bool, env.cav_relative_features),
              "add leading/following CAV features");
   s.add_bool("env.reward_waiting_at_zero", CAVG_REF(bool, env.reward_waiting_at_zero),
-             "merge reward: vehicles waiting to enter count at 0 m/s in v_bar");
+             "open networks' reward: vehicles waiting to enter count at 0 m/s in v_bar");
+  s.add_double("env.lookahead_m", CAVG_REF(double, env.lookahead_m), 1, 100000,
+               "sumo scenario: leader/follower search along the route (m)");
 }
 
 /// The keys of graph.*.

@@ -151,6 +151,30 @@ class Schema {
          },
          [=](const Config& c) { return std::string(to_string(ref(const_cast<Config&>(c)))); }});
   }
+  /// A list of strings: a YAML sequence, or one string for a list of one.
+  void add_string_list(const std::string& key,
+                       std::function<std::vector<std::string>&(Config&)> ref,
+                       const std::string& help) {
+    entries_.push_back({key, help,
+                        [=](Config& c, const YAML::Node& n, const std::string& w) {
+                          std::vector<std::string> v;
+                          if (n.IsSequence()) {
+                            for (const auto& item : n)
+                              v.push_back(scalar_as<std::string>(item, w, key, "a string"));
+                          } else if (!n.IsNull()) {
+                            v.push_back(scalar_as<std::string>(n, w, key, "a list of strings"));
+                          }
+                          ref(c) = std::move(v);
+                        },
+                        [=](const Config& c) {
+                          YAML::Emitter e;
+                          e << YAML::Flow << YAML::BeginSeq;
+                          for (const auto& s : ref(const_cast<Config&>(c)))
+                            e << YAML::DoubleQuoted << s;
+                          e << YAML::EndSeq;
+                          return std::string(e.c_str());
+                        }});
+  }
   void add_custom(KeySpec spec) { entries_.push_back(std::move(spec)); }
 
   const KeySpec* find(const std::string& key) const {
@@ -182,5 +206,10 @@ const Schema& schema();
 /// by the config or by --set); config_defaults.cpp.
 void apply_scenario_defaults(Config& c, const std::set<std::string>& given);
 void apply_method_defaults(Config& c, const std::set<std::string>& given);
+/// The scenario's cross-key checks (its registry entry's validate).
+void validate_scenario(const Config& c);
+/// Whether config.yaml lists `key` for c's scenario: a key that is some scenario's own key
+/// (ScenarioConfigEntry::own_keys) only for that scenario, every other key always.
+bool key_shown(const std::string& key, const Config& c);
 
 }  // namespace cavg::config_detail

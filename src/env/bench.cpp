@@ -17,7 +17,7 @@ using Clock = std::chrono::steady_clock;
 
 Config ring_v2_bench_config(int steps, int warmup_steps, const std::string& netconvert) {
   Config cfg;
-  cfg.scenario.name = ScenarioName::kRing;
+  cfg.scenario.name = "ring";
   cfg.scenario.ring.length_min_m = cfg.scenario.ring.length_max_m = 230.0;
   cfg.traffic.vehicles = 22;
   cfg.traffic.penetration = 17.0 / 22.0;

@@ -13,6 +13,19 @@ constexpr double kLeaderRangeM = 2000.0;
 }  // namespace
 
 void SumoMultiAgentEnv::Impl::find_leaders() {
+  if (facts_->lookahead_m > 0.0) {
+    // Along the vehicle's route, across junctions, up to the look-ahead (SUMO may report a
+    // leader beyond it, within its braking distance: none then).
+    const double range = facts_->lookahead_m;
+    for (const int r : active_) {
+      Veh& h = vehs_[r];
+      const double d = sim_->leader(ids_[r], range, str_buf_);
+      h.leader = str_buf_.empty() ? -1 : index_.find(ids_, str_buf_);
+      if (h.leader >= 0 && d + h.min_gap_m > range) h.leader = -1;
+      h.gap = h.leader >= 0 ? d + h.min_gap_m : range;
+    }
+    return;
+  }
   if (!net_->ordered_loop) {
     for (const int r : active_) {
       Veh& h = vehs_[r];

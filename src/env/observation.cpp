@@ -88,7 +88,11 @@ void SumoMultiAgentEnv::Impl::write_agent(int s, int r, double L, AgentStats& st
   h.xy_stamp = output_stamp_;
   out_.alive[s] = 1.0f;
   const scenario::LaneInfo& li = net_->lanes[h.lane_ref];
-  const double x = net_->edges[li.edge].offset_m + h.lane_pos;
+  // A user's network: x / L is the fraction of its route driven (L = the look-ahead for gaps).
+  const double x =
+      facts_->lookahead_m > 0.0
+          ? L * std::clamp(sim_->distance_m(ids_[r]) / std::max(h.route_length_m, 1.0), 0.0, 1.0)
+          : net_->edges[li.edge].offset_m + h.lane_pos;
   const double v_lead = h.leader >= 0 ? vehs_[h.leader].v : v_max_;
   const double v_follow = h.follower >= 0 ? vehs_[h.follower].v : 0.0;
   const double gap_follow = h.follower >= 0 ? h.follower_gap : L;
@@ -123,6 +127,8 @@ void SumoMultiAgentEnv::Impl::write_output() {
   write_records(info);
   info.collisions = collisions_step_;
   info.arrived = arrived_step_;
+  info.arrived_travel_s = arrived_travel_s_;
+  info.teleports = teleports_step_;
   if (!net_->spec.closed) info.waiting = sim_->pending_number();
   info.time_s = sim_->time_s();
 
@@ -130,8 +136,12 @@ void SumoMultiAgentEnv::Impl::write_output() {
   out_.obs.setZero();
   out_.alive.setZero();
   AgentStats st;
-  for (int s = 0; s < dims_.max_agents; ++s)
+  for (int s = 0; s < dims_.max_agents; ++s) {
     if (slot_rec_[s] >= 0) write_agent(s, slot_rec_[s], L, st);
+    out_.terminated[s] = slot_left_[s] ? 1.0f : 0.0f;
+    out_.agent_uid[s] = slot_uid_[s];
+    slot_left_[s] = 0;
+  }
   info.cav_accel_abs_mps2 = st.a_n > 0 ? st.a_sum / st.a_n : 0.0;
   info.mean_time_headway_s = st.h_n > 0 ? st.h_sum / st.h_n : 0.0;
   info.min_time_headway_s = st.h_min;
@@ -143,13 +153,12 @@ void SumoMultiAgentEnv::Impl::write_output() {
 
   graph_.build(graph_params_, out_.alive, slot_x_, slot_y_, slot_v_, out_.nbr_idx, out_.nbr_w);
 
+  // v_bar: on an open network the waiting vehicles may count at 0 m/s (closed ones refuse it).
+  const double v_bar =
+      reward_params_.waiting_at_zero ? speed_with_waiting_mps(info) : info.mean_speed_mps;
   const double r = reward_params_.merge
-                       ? merge_reward(reward_params_,
-                                      reward_params_.waiting_at_zero ? speed_with_waiting_mps(info)
-                                                                     : info.mean_speed_mps,
-                                      info.mean_time_headway_s, st.h_n > 0)
-                       : closed_reward(reward_params_, info.mean_speed_mps,
-                                       info.cav_accel_abs_mps2);
+                       ? merge_reward(reward_params_, v_bar, info.mean_time_headway_s, st.h_n > 0)
+                       : closed_reward(reward_params_, v_bar, info.cav_accel_abs_mps2);
   out_.reward = static_cast<float>(r);
 }
 

@@ -3,11 +3,15 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cavg/scenario/registry.hpp"
+
 namespace cavg::env {
 
 RewardParams RewardParams::from(const Config& cfg) {
   RewardParams p;
-  p.merge = cfg.scenario.name == ScenarioName::kMerge;
+  scenario::ScenarioFacts facts;
+  scenario::scenario_entry(cfg).facts(cfg, facts);
+  p.merge = facts.merge_reward;
   p.w_v = cfg.env.w_v;
   p.w_a = cfg.env.w_a;
   p.w_h = cfg.env.w_h;

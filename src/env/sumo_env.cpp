@@ -97,6 +97,11 @@ SumoMultiAgentEnv::Impl::Impl(const Config& cfg, const scenario::CompiledScenari
   slot_y_ = Eigen::VectorXd::Zero(a);
   slot_v_ = Eigen::VectorXd::Zero(a);
   slot_rec_.assign(a, -1);
+  slot_free_from_.assign(a, 0);
+  slot_uid_.assign(a, -1);
+  slot_left_.assign(a, 0);
+  out_.terminated = Eigen::VectorXf::Zero(a);
+  out_.agent_uid = Eigen::VectorXi::Constant(a, -1);
 
   capacity_ = facts_->capacity;
   ids_.assign(capacity_, std::string());
@@ -167,8 +172,9 @@ long SumoMultiAgentEnv::arrived_total() const { return impl_->arrived_total_; }
 // episode
 
 // The simulator's arguments of the current episode.
+// A user's network keeps the teleports of its .sumocfg (SUMO's default: after 300 s of waiting).
 std::vector<std::string> SumoMultiAgentEnv::Impl::start_args() const {
-  return {"sumo",
+  std::vector<std::string> args = {"sumo",
           "-c",
           net_->files.sumocfg,
           "--step-length",
@@ -187,11 +193,15 @@ std::vector<std::string> SumoMultiAgentEnv::Impl::start_args() const {
           "true",
           "--no-warnings",
           "true"};
+  if (facts_->teleports) args.erase(args.begin() + 7, args.begin() + 9);
+  return args;
 }
 
 void SumoMultiAgentEnv::Impl::reset(std::uint64_t seed) {
   sumo_seed_ = static_cast<int>(sim::stream_seed(seed, sim::EpisodeStream::kSumo) % 2147483648ULL);
   noise_rng_.seed(sim::stream_seed(seed, sim::EpisodeStream::kNoise));
+  episode_seed_ = seed;
+  teleport_depart_s_.clear();
   normal_.reset();
   if (facts_->ring_length_range) {
     std::mt19937_64 len_rng(sim::stream_seed(seed, sim::EpisodeStream::kRingLength));
@@ -239,6 +249,8 @@ void SumoMultiAgentEnv::Impl::reset(std::uint64_t seed) {
   controlling_ = true;
   assign_new_slots();
   arrived_step_ = 0;
+  arrived_travel_s_ = 0.0;
+  teleports_step_ = 0;
   collisions_step_ = 0;
   write_output();
   out_.reward = 0.0f;
@@ -251,6 +263,8 @@ void SumoMultiAgentEnv::Impl::step(const Eigen::Ref<const Eigen::VectorXf>& acti
   if (actions.size() != dims_.max_agents)
     throw RuntimeError("SumoMultiAgentEnv::step: actions must have max_agents entries");
   arrived_step_ = 0;
+  arrived_travel_s_ = 0.0;
+  teleports_step_ = 0;
   collisions_step_ = 0;
   for (int k = 0; k < cfg_.env.sims_per_step && !collided_; ++k) sim_step(&actions);
   ++out_.step;
@@ -317,6 +331,7 @@ void SumoMultiAgentEnv::Impl::sim_step(const Eigen::Ref<const Eigen::VectorXf>* 
   if (!facts_->closed) {
     remove_arrived();
     register_departed();
+    if (facts_->teleports) handle_teleports();
   }
   read_state();
   if (controlling_) assign_new_slots();

@@ -7,6 +7,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -40,7 +41,9 @@ struct SumoMultiAgentEnv::Impl {
     double speed_cmd = 0.0;  ///< the setSpeed value in force while speed_held
     long xy_stamp = -1;      ///< output_stamp_ of the step whose x/y are in x, y
     bool is_new = true;
-    bool slot_denied = false;  ///< entered when every slot was used: drives as a human
+    bool slot_denied = false;  ///< found every slot taken: drives as a human until one frees
+    double depart_s = 0.0;     ///< when it entered the network
+    double route_length_m = 0.0;  ///< a user's network: the length of its route's edges
   };
   /// Sums over the agent slots of one output, for the step information.
   struct AgentStats {
@@ -63,9 +66,18 @@ struct SumoMultiAgentEnv::Impl {
   // vehicle table (vehicle_table.cpp)
   void clear_vehicles();
   void register_departed();
+  void register_ids(const std::vector<std::string>& ids);
   void remove_arrived();
   void read_state();
   void assign_new_slots();
+  /// Whether a vehicle of vType `type` with id `id` is a CAV (the network's CAV types, or a
+  /// drawn type and the draw of the episode seed and the id says so).
+  bool is_cav(const std::string& type, const std::string& id) const;
+  /// A user's network: vehicles that start a teleport leave (a CAV: its terminal step), those
+  /// that end one enter again.
+  void handle_teleports();
+  void remove_record(int r);
+  void user_network_record(const std::string& id, Veh& h);
 
   /// Leaders and bumper gaps of every vehicle: by sorting positions along the lap on an
   /// ordered loop, else by Vehicle::getLeader (leaders.cpp).
@@ -101,6 +113,9 @@ struct SumoMultiAgentEnv::Impl {
   bool controlling_ = false;  ///< warm-up over
   bool collided_ = false;
   int sumo_seed_ = 0;
+  std::uint64_t episode_seed_ = 0;
+  std::vector<std::string> route_buf_;  ///< a vehicle's route edges (user networks)
+  std::unordered_map<std::string, double> teleport_depart_s_;  ///< teleporting: departure time
   std::mt19937_64 noise_rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
 
@@ -112,13 +127,22 @@ struct SumoMultiAgentEnv::Impl {
   std::vector<int> free_;          ///< free records
   std::vector<int> active_;        ///< records present, in insertion order
   std::vector<int> slot_rec_;      ///< slot -> record (-1 = dead or unused)
-  int next_slot_ = 0;
+  int next_slot_ = 0;              ///< slots below it have been used in this episode
+  /// slot -> the decision step (out_.step) from which a vacated slot takes a new CAV: the step
+  /// after its occupant's terminal step (the slot contract); unused while slot_rec_ >= 0.
+  std::vector<int> slot_free_from_;
+  std::vector<int> slot_uid_;        ///< slot -> agent uid of its occupant, -1 = free
+  std::vector<char> slot_left_;      ///< slot -> its occupant left in this decision step
+  int vacated_slots_ = 0;            ///< used slots now free
+  int next_uid_ = 0;                 ///< the next CAV under control gets this uid
   IdIndex index_;
   std::vector<std::string> departed_buf_, arrived_buf_;
   std::string str_buf_;
   std::string type_buf_;
   long arrived_total_ = 0;
   int arrived_step_ = 0;
+  double arrived_travel_s_ = 0.0;  ///< travel times of arrived_step_'s vehicles
+  int teleports_step_ = 0;
   int collisions_step_ = 0;
 
   std::vector<std::pair<double, int>> order_;  ///< (x along the lap, record), capacity_ scratch

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "cavg/common/error.hpp"
+#include "cavg/common/hash.hpp"
 #include "env/sumo_env_impl.hpp"
 
 namespace cavg::env {
@@ -14,13 +15,21 @@ void SumoMultiAgentEnv::Impl::clear_vehicles() {
   for (int r = capacity_ - 1; r >= 0; --r) free_.push_back(r);
   index_.clear();
   std::fill(slot_rec_.begin(), slot_rec_.end(), -1);
+  std::fill(slot_uid_.begin(), slot_uid_.end(), -1);
+  std::fill(slot_left_.begin(), slot_left_.end(), 0);
   next_slot_ = 0;
+  vacated_slots_ = 0;
+  next_uid_ = 0;
   arrived_total_ = 0;
 }
 
 void SumoMultiAgentEnv::Impl::register_departed() {
   sim_->departed_ids(departed_buf_);
-  for (const std::string& id : departed_buf_) {
+  register_ids(departed_buf_);
+}
+
+void SumoMultiAgentEnv::Impl::register_ids(const std::vector<std::string>& ids) {
+  for (const std::string& id : ids) {
     if (free_.empty())
       throw RuntimeError("vehicle table full (" + std::to_string(capacity_) + " vehicles)");
     const int r = free_.back();
@@ -28,17 +37,63 @@ void SumoMultiAgentEnv::Impl::register_departed() {
     ids_[r] = id;
     vehs_[r] = Veh{};
     Veh& h = vehs_[r];
+    h.depart_s = sim_->time_s();
     sim_->type_id(id, type_buf_);
-    h.cav = type_buf_ == "cav";
+    h.cav = is_cav(type_buf_, id);
     h.min_gap_m = sim_->type_min_gap_m(type_buf_);
     auto len = net_->type_length_m.find(type_buf_);
     h.length_m = len != net_->type_length_m.end() ? len->second : 5.0;
     sim_->set_speed_mode(id, facts_->human_speed_mode);
     h.speed_mode = facts_->human_speed_mode;
-    if (h.cav && facts_->multi_lane) sim_->set_lane_change_mode(id, 512);
+    if (h.cav && facts_->multi_lane && !facts_->cavs_change_lanes)
+      sim_->set_lane_change_mode(id, 512);
+    if (facts_->lookahead_m > 0.0) user_network_record(id, h);
     index_.insert(ids_, r);
     active_.push_back(r);
   }
+}
+
+// A user's network: the length of the vehicle's route (for x / L) and, back from a teleport, its
+// first departure.
+void SumoMultiAgentEnv::Impl::user_network_record(const std::string& id, Veh& h) {
+  sim_->route_edges(id, route_buf_);
+  for (const std::string& e : route_buf_) {
+    auto len = net_->layout.edge_length_m.find(e);
+    if (len != net_->layout.edge_length_m.end()) h.route_length_m += len->second;
+  }
+  auto t = teleport_depart_s_.find(id);
+  if (t != teleport_depart_s_.end()) {
+    h.depart_s = t->second;
+    teleport_depart_s_.erase(t);
+  }
+}
+
+bool SumoMultiAgentEnv::Impl::is_cav(const std::string& type, const std::string& id) const {
+  const auto& cav = net_->cav_types;
+  if (std::find(cav.begin(), cav.end(), type) != cav.end()) return true;
+  const auto& drawn = net_->drawn_cav_types;
+  if (drawn.empty() || std::find(drawn.begin(), drawn.end(), type) == drawn.end()) return false;
+  // A uniform draw in [0, 1) from the episode seed and the id: insertion order cannot change it.
+  std::uint64_t z = fnv1a64(id, episode_seed_ ^ 0x9e3779b97f4a7c15ull);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  z ^= z >> 31;
+  return static_cast<double>(z >> 11) * 0x1.0p-53 < cfg_.traffic.penetration;
+}
+
+void SumoMultiAgentEnv::Impl::handle_teleports() {
+  if (sim_->starting_teleport_number() > 0) {
+    sim_->starting_teleport_ids(arrived_buf_);
+    for (const std::string& id : arrived_buf_) {
+      const int r = index_.find(ids_, id);
+      if (r < 0) continue;
+      teleport_depart_s_[id] = vehs_[r].depart_s;
+      remove_record(r);
+      ++teleports_step_;
+    }
+  }
+  sim_->ending_teleport_ids(departed_buf_);
+  if (!departed_buf_.empty()) register_ids(departed_buf_);
 }
 
 void SumoMultiAgentEnv::Impl::remove_arrived() {
@@ -46,16 +101,32 @@ void SumoMultiAgentEnv::Impl::remove_arrived() {
   sim_->arrived_ids(arrived_buf_);
   for (const std::string& id : arrived_buf_) {
     const int r = index_.find(ids_, id);
-    if (r < 0) continue;
-    index_.erase(ids_, id);
-    Veh& h = vehs_[r];
-    if (h.slot >= 0) slot_rec_[h.slot] = -1;
-    h.slot = -1;
-    active_.erase(std::find(active_.begin(), active_.end(), r));
-    free_.push_back(r);
+    if (r < 0) {
+      if (!teleport_depart_s_.empty()) teleport_depart_s_.erase(id);  // a teleport's end
+      continue;
+    }
+    arrived_travel_s_ += sim_->time_s() - vehs_[r].depart_s;
     ++arrived_step_;
     ++arrived_total_;
+    remove_record(r);
   }
+}
+
+// Drops record r; a CAV's slot gets its terminal step: the output of this decision step shows it
+// dead with terminated set, and it takes a new CAV from the next decision step on.
+void SumoMultiAgentEnv::Impl::remove_record(int r) {
+  index_.erase(ids_, ids_[r]);
+  Veh& h = vehs_[r];
+  if (h.slot >= 0) {
+    slot_rec_[h.slot] = -1;
+    slot_uid_[h.slot] = -1;
+    slot_left_[h.slot] = 1;
+    slot_free_from_[h.slot] = out_.step + 1;
+    ++vacated_slots_;
+  }
+  h.slot = -1;
+  active_.erase(std::find(active_.begin(), active_.end(), r));
+  free_.push_back(r);
 }
 
 void SumoMultiAgentEnv::Impl::read_state() {
@@ -117,17 +188,35 @@ void SumoMultiAgentEnv::Impl::read_state() {
   }
 }
 
+// A CAV without a slot takes the lowest slot never used in this episode; once every slot has been
+// used, a slot vacated before the current decision step (so that at least one output shows it
+// dead between two occupants). A CAV that finds none drives as a human until one frees.
 void SumoMultiAgentEnv::Impl::assign_new_slots() {
-  if (next_slot_ >= dims_.max_agents) return;
+  if (next_slot_ >= dims_.max_agents && vacated_slots_ == 0) return;
+  int reuse_from = 0;  // vacated slots below it are taken or not free yet
   for (const int r : active_) {
     Veh& h = vehs_[r];
-    if (!h.cav || h.slot >= 0 || h.slot_denied) continue;
-    if (next_slot_ >= dims_.max_agents) {
+    if (!h.cav || h.slot >= 0) continue;
+    int slot = -1;
+    if (next_slot_ < dims_.max_agents) {
+      slot = next_slot_++;
+    } else {
+      while (reuse_from < dims_.max_agents &&
+             (slot_rec_[reuse_from] >= 0 || slot_free_from_[reuse_from] > out_.step))
+        ++reuse_from;
+      if (reuse_from < dims_.max_agents) {
+        slot = reuse_from;
+        --vacated_slots_;
+      }
+    }
+    if (slot < 0) {
       h.slot_denied = true;
+      if (vacated_slots_ == 0) return;
       continue;
     }
-    h.slot = next_slot_++;
-    slot_rec_[h.slot] = r;
+    h.slot = slot;
+    slot_rec_[slot] = r;
+    slot_uid_[slot] = next_uid_++;
   }
 }
 

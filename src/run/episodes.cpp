@@ -9,6 +9,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/json.hpp"
 #include "cavg/common/seeds.hpp"
+#include "cavg/scenario/registry.hpp"
 
 namespace cavg::run {
 
@@ -17,6 +18,7 @@ void EpisodeAccumulator::begin(std::uint64_t seed) {
   m_.seed = seed;
   speed_sum_ = accel_sum_ = 0;
   arrived_ = 0;
+  travel_sum_s_ = 0;
   waiting_sum_ = speed_waiting_sum_ = 0;
   have_headway_ = false;
 }
@@ -28,6 +30,8 @@ void EpisodeAccumulator::add(const env::EnvOutput& out) {
   m_.return_sum += out.reward;
   m_.collisions += out.info.collisions;
   arrived_ += out.info.arrived;
+  travel_sum_s_ += out.info.arrived_travel_s;
+  m_.teleports += out.info.teleports;
   waiting_sum_ += out.info.waiting;
   speed_waiting_sum_ += env::speed_with_waiting_mps(out.info);
   if (out.info.min_time_headway_s > 0) {
@@ -47,6 +51,8 @@ EpisodeMetrics EpisodeAccumulator::finish(double step_s) const {
     m.waiting_mean = waiting_sum_ / m.steps;
     m.velocity_with_waiting_mps = speed_waiting_sum_ / m.steps;
   }
+  m.arrived = arrived_;
+  m.travel_time_mean_s = arrived_ > 0 ? travel_sum_s_ / arrived_ : 0.0;
   return m;
 }
 
@@ -77,14 +83,20 @@ Summary summarize(const std::vector<EpisodeMetrics>& eps) {
   mean_std(eps, &EpisodeMetrics::waiting_mean, s.waiting_mean, unused);
   mean_std(eps, &EpisodeMetrics::velocity_with_waiting_mps, s.velocity_with_waiting_mps, unused);
   bool have = false;
+  long arrived = 0;
+  double travel_sum_s = 0;
   for (const auto& e : eps) {
     s.collisions += e.collisions;
+    s.teleports += e.teleports;
+    arrived += e.arrived;
+    travel_sum_s += e.travel_time_mean_s * e.arrived;
     if (e.min_time_headway_s > 0) {
       s.min_time_headway_s = have ? std::min(s.min_time_headway_s, e.min_time_headway_s)
                                   : e.min_time_headway_s;
       have = true;
     }
   }
+  s.travel_time_mean_s = arrived > 0 ? travel_sum_s / arrived : 0.0;
   return s;
 }
 
@@ -183,7 +195,7 @@ std::vector<std::uint64_t> eval_seeds(std::uint64_t run_seed, int episodes) {
 std::string summary_json(const Summary& s, const Config& cfg, const std::string& method,
                          const std::string& sumo_version, const SummaryIds& ids) {
   JsonObject j;
-  j.set("scenario", to_string(cfg.scenario.name))
+  j.set("scenario", cfg.scenario.name)
       .set("method", method)
       .set("seed", static_cast<long long>(cfg.seed))
       .set("episodes", s.episodes)
@@ -203,19 +215,12 @@ std::string summary_json(const Summary& s, const Config& cfg, const std::string&
       .set("automation_on_s", cfg.eval.automation_on_s)
       .set("sumo_version", sumo_version)
       .set("config_hash", config_hash(cfg));
-  if (cfg.scenario.name == ScenarioName::kRing) {
-    // All-human uniform-flow equilibrium (scenarios.md section 2), for the ring's lower length.
-    const auto& h = cfg.human;
-    const double s_gap = cfg.scenario.ring.length_min_m / cfg.traffic.vehicles - 5.0;
-    double lo = 0, hi = h.v0_mps;
-    for (int it = 0; it < 200; ++it) {
-      const double v = 0.5 * (lo + hi);
-      const double need = (h.s0_m + v * h.time_headway_s) /
-                          std::sqrt(std::max(1e-12, 1 - std::pow(v / h.v0_mps, h.delta)));
-      (need < s_gap ? lo : hi) = v;
-    }
-    j.set("equilibrium_speed_mps", s_gap > h.s0_m ? 0.5 * (lo + hi) : 0.0);
-  }
+  const scenario::ScenarioEntry& entry = scenario::scenario_entry(cfg);
+  if (entry.config.open)  // the open networks' figures (scenarios.md section 8)
+    j.set("travel_time_mean_s", s.travel_time_mean_s)
+        .set("teleports", static_cast<long long>(s.teleports));
+  if (entry.summary_fields)
+    for (const auto& [key, value] : entry.summary_fields(cfg)) j.set(key, value);
   std::vector<double> returns, speeds;
   for (const auto& e : s.per_episode) {
     returns.push_back(e.return_sum);

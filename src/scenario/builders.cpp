@@ -287,16 +287,4 @@ ScenarioSpec build_merge(const Config& cfg) {
   return spec;
 }
 
-ScenarioSpec build_scenario(const Config& cfg) {
-  switch (cfg.scenario.name) {
-    case ScenarioName::kRing:
-      return build_ring(cfg, cfg.scenario.ring.length_min_m);
-    case ScenarioName::kFigureEight:
-      return build_figure_eight(cfg);
-    case ScenarioName::kMerge:
-      return build_merge(cfg);
-  }
-  throw ConfigError(cfg.source, "scenario.name", "unknown scenario");
-}
-
 }  // namespace cavg::scenario

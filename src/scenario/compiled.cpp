@@ -7,35 +7,11 @@
 #include <filesystem>
 
 #include "cavg/common/error.hpp"
+#include "cavg/scenario/registry.hpp"
 
 namespace cavg::scenario {
 
 namespace {
-
-double speed_limit_of(const Config& cfg) {
-  switch (cfg.scenario.name) {
-    case ScenarioName::kRing:
-      return cfg.scenario.ring.speed_limit_mps;
-    case ScenarioName::kFigureEight:
-      return cfg.scenario.figure_eight.speed_limit_mps;
-    case ScenarioName::kMerge:
-    default:
-      return cfg.scenario.merge.speed_limit_mps;
-  }
-}
-
-bool multi_lane_of(const Config& cfg) {
-  const auto& s = cfg.scenario;
-  switch (s.name) {
-    case ScenarioName::kRing:
-      return s.ring.lanes > 1;
-    case ScenarioName::kFigureEight:
-      return s.figure_eight.lanes > 1;
-    case ScenarioName::kMerge:
-    default:
-      return s.merge.highway_lanes > 1 || s.merge.merge_lanes > 1;
-  }
-}
 
 // The lanes, laid end to end by their edges' offsets, cover [0, total_length_m) exactly once.
 bool tiles_the_lap(const CompiledNetwork& net) {
@@ -50,6 +26,8 @@ bool tiles_the_lap(const CompiledNetwork& net) {
   return tiles &&
          std::abs(spans.back().first + spans.back().second - net.layout.total_length_m) <= kTolM;
 }
+
+}  // namespace
 
 // The tables of `net` (edges, lanes, loop routes, type lengths, single_lane_edges,
 // ordered_loop) from its spec and layout; `ring` says whether the network is the ring.
@@ -107,29 +85,37 @@ void build_network_tables(CompiledNetwork& net, bool ring) {
   for (const auto& t : spec.vtypes) net.type_length_m[t.id] = t.length_m;
 }
 
-}  // namespace
+CompiledNetwork compile_generated(const Config& cfg, ScenarioSpec spec, const std::string& work_dir,
+                                  const std::string& dir_name, bool ordered_ring) {
+  CompiledNetwork net;
+  net.spec = std::move(spec);
+  const std::string dir = (std::filesystem::path(work_dir) / dir_name).string();
+  std::filesystem::create_directories(dir);
+  WriteOptions wo;
+  wo.net_dir = dir;
+  wo.netconvert = cfg.sumo.netconvert;
+  wo.netconvert_timeout_s = cfg.sumo.netconvert_timeout_s;
+  wo.config_source = cfg.source;
+  net.files = write_scenario(net.spec, wo);
+  net.layout = read_layout(net.files.net_xml, net.spec);
+  build_network_tables(net, ordered_ring);
+  return net;
+}
 
 CompiledScenario::CompiledScenario(const Config& cfg, const std::string& work_dir)
-    : cfg_(cfg), work_dir_(work_dir) {
-  const auto& ring = cfg.scenario.ring;
+    : cfg_(cfg), work_dir_(work_dir), entry_(&scenario_entry(cfg)) {
   facts_.name = cfg.scenario.name;
-  facts_.speed_limit_mps = speed_limit_of(cfg);
-  facts_.multi_lane = multi_lane_of(cfg);
+  facts_.open = entry_->config.open;
   facts_.human_speed_mode = cfg.human.speed_mode;
   facts_.cav_speed_mode = cfg.traffic.cav_speed_mode;
-  facts_.capacity =
-      cfg.scenario.name == ScenarioName::kMerge ? 1024 : std::max(cfg.traffic.vehicles, 1);
-  facts_.ring_length_range = cfg.scenario.name == ScenarioName::kRing && ring.length_is_range();
-  if (facts_.ring_length_range) {
-    facts_.ring_length_min_m = std::lround(std::ceil(ring.length_min_m));
-    facts_.ring_length_max_m = std::lround(std::floor(ring.length_max_m));
-  }
-  // A fixed-length scenario has its one network; a length range starts with its longest ring.
-  const bool is_ring = cfg.scenario.name == ScenarioName::kRing;
-  const double first_length = facts_.ring_length_range ? ring.length_max_m : ring.length_min_m;
-  first_ = &compile(is_ring ? std::lround(first_length) : 0);
+  facts_.capacity = std::max(cfg.traffic.vehicles, 1);
+  entry_->facts(cfg, facts_);
+  first_ = &compile(entry_->first_key(cfg));
   facts_.closed = first_->spec.closed;
-  facts_.max_speed_mps = facts_.speed_limit_mps;
+  if (!(facts_.speed_limit_mps > 0.0)) facts_.speed_limit_mps = first_->max_lane_speed_mps;
+  if (!(facts_.speed_limit_mps > 0.0))
+    throw InputError(first_->files.net_xml + ": no lane with a speed limit > 0");
+  facts_.max_speed_mps = std::max(facts_.max_speed_mps, facts_.speed_limit_mps);
   for (const auto& t : first_->spec.vtypes)
     facts_.max_speed_mps = std::max(facts_.max_speed_mps, t.max_speed_mps);
 }
@@ -137,30 +123,14 @@ CompiledScenario::CompiledScenario(const Config& cfg, const std::string& work_di
 CompiledScenario::~CompiledScenario() = default;
 
 const CompiledNetwork& CompiledScenario::ring_network(long length_m) const {
-  if (cfg_.scenario.name != ScenarioName::kRing) return *first_;
+  if (!facts_.ring_length_range) return *first_;
   return compile(length_m);
 }
 
 const CompiledNetwork& CompiledScenario::compile(long key) const {
   auto it = nets_.find(key);
   if (it != nets_.end()) return it->second;
-  const bool ring = cfg_.scenario.name == ScenarioName::kRing;
-  CompiledNetwork net;
-  net.spec = ring ? build_ring(cfg_, static_cast<double>(key)) : build_scenario(cfg_);
-  const std::string dir =
-      (std::filesystem::path(work_dir_) /
-       (ring ? net.spec.name + "_L" + std::to_string(key) : net.spec.name))
-          .string();
-  std::filesystem::create_directories(dir);
-  WriteOptions wo;
-  wo.net_dir = dir;
-  wo.netconvert = cfg_.sumo.netconvert;
-  wo.netconvert_timeout_s = cfg_.sumo.netconvert_timeout_s;
-  wo.config_source = cfg_.source;
-  net.files = write_scenario(net.spec, wo);
-  net.layout = read_layout(net.files.net_xml, net.spec);
-  net.ring_length_m = ring ? static_cast<double>(key) : 0.0;
-  build_network_tables(net, ring);
+  CompiledNetwork net = entry_->compile(cfg_, key, work_dir_);
   if (net.spec.closed && static_cast<int>(net.spec.vehicles.size()) > facts_.capacity)
     throw RuntimeError("scenario has more initial vehicles than traffic.vehicles");
   return nets_.emplace(key, std::move(net)).first->second;

@@ -249,6 +249,29 @@ int CAVG_SESSION::pending_number() {
                  return static_cast<int>(sumo_api::Simulation::getPendingVehicles().size()));
 }
 
+int CAVG_SESSION::starting_teleport_number() {
+  static const std::string kNone;
+  CAVG_SUMO_CALL(kNone, return sumo_api::Simulation::getStartingTeleportNumber());
+}
+
+void CAVG_SESSION::starting_teleport_ids(std::vector<std::string>& out) {
+  static const std::string kNone;
+  CAVG_SUMO_CALL(kNone, out = sumo_api::Simulation::getStartingTeleportIDList());
+}
+
+void CAVG_SESSION::ending_teleport_ids(std::vector<std::string>& out) {
+  static const std::string kNone;
+  CAVG_SUMO_CALL(kNone, out = sumo_api::Simulation::getEndingTeleportIDList());
+}
+
+double CAVG_SESSION::distance_m(const std::string& id) {
+  CAVG_SUMO_CALL(id, return sumo_api::Vehicle::getDistance(id));
+}
+
+void CAVG_SESSION::route_edges(const std::string& id, std::vector<std::string>& out) {
+  CAVG_SUMO_CALL(id, out = sumo_api::Vehicle::getRoute(id));
+}
+
 #ifdef CAVG_SUMO_BACKEND_TRACI
 // --- sumo-gui extras ----------------------------------------------------------------------------
 

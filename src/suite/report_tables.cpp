@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "cavg/common/config.hpp"
 #include "cavg/suite/report.hpp"
 #include "suite/report_util.hpp"
 
@@ -125,7 +126,8 @@ void main_tables(const Runs& runs, std::string& md, CsvOut& csv) {
       return r.sweep_key.empty() && r.scenario == label;
     });
     const std::string scen = scenario_name(*rs.front());
-    const bool merge = scen == "merge";
+    const ScenarioConfigEntry* entry = find_scenario_config(scen);
+    const bool merge = entry && entry->open;  // the open-network columns
     md += "## " + label + " (" + scen + ")\n\n";
     std::vector<std::string> head = {"method",        "n",         "velocity (m/s)",
                                      "paper velocity", "acc (m/s^2)", "paper acc (m/s^2)",

@@ -224,7 +224,7 @@ TEST(Config, EveryInterfaceKeyTakesAnOverride) {
   for (const auto& [k, v] : keys) over.push_back(k + "=" + v);
   const Config c = parse_config("", "t", over);
   EXPECT_EQ(c.seed, 9u);
-  EXPECT_EQ(c.scenario.name, cavg::ScenarioName::kFigureEight);
+  EXPECT_EQ(c.scenario.name, "figure_eight");
   EXPECT_DOUBLE_EQ(c.scenario.ring.length_max_m, 270);
   EXPECT_DOUBLE_EQ(c.scenario.figure_eight.radius_m, 35);
   EXPECT_EQ(c.scenario.figure_eight.lanes, 2);

@@ -55,7 +55,7 @@ TEST(Regeneration, VariantConfigsHoldPaperNumbers) {
   const int ring_cav[3] = {4, 12, 17};
   for (int i = 0; i < 3; ++i) {
     const Config c = variant_config("ring-v" + std::to_string(i));
-    EXPECT_EQ(c.scenario.name, ScenarioName::kRing);
+    EXPECT_EQ(c.scenario.name, "ring");
     EXPECT_DOUBLE_EQ(c.scenario.ring.length_min_m, 230.0);
     EXPECT_FALSE(c.scenario.ring.length_is_range());
     EXPECT_EQ(c.traffic.vehicles, 22);
@@ -73,7 +73,7 @@ TEST(Regeneration, VariantConfigsHoldPaperNumbers) {
   const double eight_kmh[3] = {25.0, 25.0, 40.0};
   for (int i = 0; i < 3; ++i) {
     const Config c = variant_config("eight-v" + std::to_string(i));
-    EXPECT_EQ(c.scenario.name, ScenarioName::kFigureEight);
+    EXPECT_EQ(c.scenario.name, "figure_eight");
     EXPECT_EQ(c.scenario.figure_eight.lanes, eight_lanes[i]);
     EXPECT_DOUBLE_EQ(c.scenario.figure_eight.radius_m, 30.0);
     EXPECT_EQ(c.traffic.vehicles, 14);
@@ -87,7 +87,7 @@ TEST(Regeneration, VariantConfigsHoldPaperNumbers) {
   const double inflow[3] = {1000.0, 1500.0, 2000.0};
   for (int i = 0; i < 3; ++i) {
     const Config c = variant_config("merge-v" + std::to_string(i));
-    EXPECT_EQ(c.scenario.name, ScenarioName::kMerge);
+    EXPECT_EQ(c.scenario.name, "merge");
     EXPECT_DOUBLE_EQ(c.scenario.merge.inflow_vph, inflow[i]);
     EXPECT_DOUBLE_EQ(c.scenario.merge.ramp_inflow_vph, 100.0);
     EXPECT_EQ(c.scenario.merge.highway_lanes, 1);

@@ -66,7 +66,7 @@ inline std::string attr_of(const std::string& line, const std::string& name) {
 
 inline Config ring_config(double penetration = 0.18) {
   Config c;
-  c.scenario.name = ScenarioName::kRing;
+  c.scenario.name = "ring";
   c.traffic.vehicles = 22;
   c.traffic.penetration = penetration;
   return c;

@@ -1,7 +1,9 @@
-// Env conformance over ring, figure eight and merge on real SUMO: shapes, finite values, mask,
-// horizon, determinism per seed, and no allocation by the project's code in step().
+// Env conformance over every registered scenario on real SUMO (as OpenSpiel's api_test runs every
+// registered game): shapes, finite values, mask, horizon, determinism per seed, no allocation by
+// the project's code in step(), and agents entering and leaving by the slot contract.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -9,6 +11,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/env/reward.hpp"
 #include "cavg/env/sumo_env.hpp"
+#include "cavg/scenario/registry.hpp"
 #include "cavg/sim/libsumo_session.hpp"
 #include "sumo_test_util.hpp"
 
@@ -71,17 +74,28 @@ class UncountedSim final : public sim::TrafficSim {
   FWD(void, arrived_ids, (std::vector<std::string>& out), (out))
   FWD(int, arrived_number, (), ())
   FWD(int, pending_number, (), ())
+  FWD(int, starting_teleport_number, (), ())
+  FWD(void, starting_teleport_ids, (std::vector<std::string>& out), (out))
+  FWD(void, ending_teleport_ids, (std::vector<std::string>& out), (out))
+  FWD(double, distance_m, (const std::string& id), (id))
+  FWD(void, route_edges, (const std::string& id, std::vector<std::string>& out), (id, out))
 #undef FWD
  private:
   sim::LibsumoSession s_;
 };
 
-Config config_for(int which) {
-  if (which == 0) return testing::ring_config(230, 17, 0.2);
-  if (which == 1) return testing::eight_config();
-  Config c = testing::merge_config(2000, 0.25);
-  c.env.warmup_steps = 600;
-  return c;
+// Every registered scenario, by name (the built-ins and tests/sumo/test_scenario.cpp's).
+std::vector<std::string> scenario_names() {
+  std::vector<std::string> names;
+  for (const scenario::ScenarioEntry* e : scenario::registered_scenarios())
+    names.push_back(e->config.name);
+  return names;
+}
+
+Config example_of(const std::string& name, const std::string& dir) {
+  Config cfg;
+  cfg.scenario.name = name;
+  return scenario::scenario_entry(cfg).example(dir);
 }
 
 void check_output(const env::SumoMultiAgentEnv& e, const env::EnvOutput& o) {
@@ -109,15 +123,25 @@ void check_output(const env::SumoMultiAgentEnv& e, const env::EnvOutput& o) {
     }
   }
   EXPECT_EQ(o.info.vehicles, e.vehicle_count());
+  ASSERT_EQ(o.terminated.size(), d.max_agents);
+  ASSERT_EQ(o.agent_uid.size(), d.max_agents);
+  for (int s = 0; s < d.max_agents; ++s) {
+    const bool alive = o.alive[s] > 0.5f;
+    EXPECT_EQ(o.agent_uid[s] >= 0, alive) << "slot " << s;
+    if (o.terminated[s] > 0.5f) {
+      EXPECT_FALSE(alive) << "a terminated slot is dead in its terminal step";
+    }
+  }
 }
 
-class Conformance : public ::testing::TestWithParam<int> {};
+class Conformance : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(Conformance, ShapesMaskHorizonDeterminismNoAlloc) {
-  Config cfg = config_for(GetParam());
+  const std::string dir = testing::scratch_dir();
+  Config cfg = example_of(GetParam(), dir);
   cfg.env.horizon = 60;
   UncountedSim sim;
-  env::SumoMultiAgentEnv e(cfg, testing::scratch_dir(), sim);
+  env::SumoMultiAgentEnv e(cfg, dir, sim);
   std::vector<float> run_a, run_b, run_c;
   std::vector<int> steps_alive;
   for (int ep = 0; ep < 3; ++ep) {
@@ -151,12 +175,55 @@ TEST_P(Conformance, ShapesMaskHorizonDeterminismNoAlloc) {
   EXPECT_NE(run_a, run_c) << "different seeds must differ";
 }
 
-INSTANTIATE_TEST_SUITE_P(Scenarios, Conformance, ::testing::Values(0, 1, 2),
-                         [](const auto& info) {
-                           return std::string(info.param == 0   ? "Ring"
-                                              : info.param == 1 ? "FigureEight"
-                                                                : "Merge");
-                         });
+// Agents entering and leaving (open networks): with few slots, every slot is used and reused.
+// The slot contract: a leaving CAV's terminal output shows its slot dead with terminated set, a
+// new occupant appears at the earliest one output later with a new uid (uids count up from 0 in
+// the order the CAVs came under control), and closed networks never vacate a slot.
+TEST_P(Conformance, AgentsEnterAndLeaveByTheSlotContract) {
+  const std::string dir = testing::scratch_dir();
+  Config cfg = example_of(GetParam(), dir);
+  const bool open = find_scenario_config(cfg.scenario.name)->open;
+  if (open) cfg.traffic.max_agents = 3;
+  cfg.env.horizon = open ? 900 : 60;
+  env::SumoMultiAgentEnv e(cfg, dir);
+  const int a = e.dims().max_agents;
+  const env::EnvOutput& o0 = e.reset(7);
+  std::vector<float> alive(o0.alive.data(), o0.alive.data() + a);
+  std::vector<int> uid(o0.agent_uid.data(), o0.agent_uid.data() + a);
+  int max_uid = *std::max_element(uid.begin(), uid.end());
+  std::vector<int> occupants(a, 0);
+  for (int s = 0; s < a; ++s) occupants[s] = alive[s] > 0.5f;
+  int terminated = 0, reused = 0;
+  const Eigen::VectorXf act = Eigen::VectorXf::Zero(a);
+  for (;;) {
+    const env::EnvOutput& o = e.step(act);
+    for (int s = 0; s < a; ++s) {
+      const bool was = alive[s] > 0.5f, is = o.alive[s] > 0.5f;
+      EXPECT_EQ(o.terminated[s] > 0.5f, was && !is) << "slot " << s << " step " << o.step;
+      if (was && is) {
+        EXPECT_EQ(o.agent_uid[s], uid[s]) << "an agent keeps its uid";
+      }
+      if (!was && is) {
+        EXPECT_EQ(o.agent_uid[s], max_uid + 1) << "uids count up in order of control";
+        max_uid = std::max(max_uid, o.agent_uid[s]);
+        reused += occupants[s]++ > 0;
+      }
+      terminated += o.terminated[s] > 0.5f;
+      alive[s] = o.alive[s];
+      uid[s] = o.agent_uid[s];
+    }
+    if (o.done) break;
+  }
+  if (open) {
+    EXPECT_GT(terminated, 0) << "no CAV left the network";
+    EXPECT_GT(reused, 0) << "no vacated slot took a new CAV";
+  } else {
+    EXPECT_EQ(terminated, 0) << "no CAV leaves a closed network";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenarios, Conformance, ::testing::ValuesIn(scenario_names()),
+                         [](const auto& info) { return info.param; });
 
 TEST(Conformance, RingSlotsAndObservationsMatchLayout) {
   Config cfg = testing::ring_config(230, 17, 0.0);

@@ -24,7 +24,7 @@ inline std::string scratch_dir() {
 /// Ring of `length_m` with 22 vehicles, `n_cav` CAVs, noise `noise_std`.
 inline Config ring_config(double length_m, int n_cav, double noise_std) {
   Config c;
-  c.scenario.name = ScenarioName::kRing;
+  c.scenario.name = "ring";
   c.scenario.ring.length_min_m = c.scenario.ring.length_max_m = length_m;
   c.traffic.vehicles = 22;
   c.traffic.penetration = n_cav / 22.0;

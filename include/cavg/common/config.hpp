@@ -7,14 +7,15 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
 namespace cavg {
 
-enum class ScenarioName { kRing, kFigureEight, kMerge };
 enum class AdjacencyMode { kBoth, kPosition, kVelocity };
 enum class NoiseScaling { kPerStep, kSqrtDt };
 enum class MethodName { kIdm, kPpo, kDdpg, kMappo, kMaddpg, kMarlCavg };
@@ -28,7 +29,6 @@ enum class CarFollowModel { kIdm, kKrauss };
 /// follows its leader instead of holding whatever speed it has, zero included.
 enum class ActionMode { kAccel, kIdmResidual };
 
-const char* to_string(ScenarioName v);
 const char* to_string(AdjacencyMode v);
 const char* to_string(NoiseScaling v);
 const char* to_string(MethodName v);
@@ -65,11 +65,25 @@ struct MergeConfig {
   double ramp_depart_speed_mps = 7.5;
 };
 
+/// A user's own SUMO scenario (scenarios.md section 9): a .sumocfg, or a net with route files.
+/// Relative paths are relative to the config file (resolved by load_config()).
+struct SumoScenarioConfig {
+  std::string config;                   ///< a .sumocfg; "" = net + routes
+  std::string net;                      ///< a .net.xml (when config is "")
+  std::vector<std::string> routes;      ///< route files (when config is "")
+  std::vector<std::string> additional;  ///< additional files (e.g. traffic-light programs)
+  double v_max_mps = 0.0;  ///< v_max of the observations; 0 = the network's highest lane speed
+  bool merge_reward = false;  ///< the merge's reward form (headway term), else the ring's
+};
+
 struct ScenarioConfig {
-  ScenarioName name = ScenarioName::kRing;
+  /// An entry of the scenario registry: ring, figure_eight, merge, sumo (see
+  /// scenario_config_names()).
+  std::string name = "ring";
   RingConfig ring;
   FigureEightConfig figure_eight;
   MergeConfig merge;
+  SumoScenarioConfig sumo;
 };
 
 struct TrafficConfig {
@@ -78,6 +92,9 @@ struct TrafficConfig {
   int max_agents = 22;        ///< agent slots (merge: CAVs beyond this drive as humans)
   double cav_min_gap_m = 1.0; ///< SUMO minGap of CAVs at least this (safe-speed buffer)
   int cav_speed_mode = 1;     ///< SUMO speed mode of a CAV while its policy drives it
+  /// sumo scenario: vTypes whose vehicles become CAVs with probability penetration (a draw per
+  /// vehicle seeded by the episode seed and the vehicle id).
+  std::vector<std::string> cav_vtypes;
 };
 
 /// The SUMO vType of the humans (scenarios.md section 7), kept apart from the IDM's parameters:
@@ -132,6 +149,9 @@ struct EnvConfig {
   /// Merge reward: v_bar counts the vehicles waiting to enter at 0 m/s (speed_with_waiting_mps),
   /// so that holding traffic outside is not rewarded. Off: the paper's v_bar.
   bool reward_waiting_at_zero = false;
+  /// sumo scenario: leader and follower search distance along the route (m); gaps are divided
+  /// by it.
+  double lookahead_m = 200.0;
 };
 
 struct GraphConfig {
@@ -227,6 +247,30 @@ struct Config {
 
   std::string source;  ///< where it came from (file name) for error messages
 };
+
+/// The config half of an entry of the scenario registry (the scenario layer's ScenarioEntry holds
+/// the rest: its builder and its facts). Config parsing finds the scenario here by name.
+struct ScenarioConfigEntry {
+  std::string name;
+  bool open = false;  ///< vehicles enter and leave (the open-network metrics and report columns)
+  /// Defaults of the keys the config did not give (`given`: the keys it set).
+  std::function<void(Config&, const std::set<std::string>& given)> defaults;
+  /// Cross-key checks after the defaults (ConfigError naming the file and the key).
+  std::function<void(const Config&)> validate;
+  /// The checks only training needs: the scenario holds at least one possible agent.
+  std::function<void(const Config&)> training_check;
+  /// Keys config.yaml lists only for this scenario (so that a run of another scenario keeps its
+  /// config.yaml and config hash): this scenario's own keys.
+  std::vector<std::string> own_keys;
+};
+
+/// Adds `entry` to the scenarios config parsing knows (an entry of the same name is replaced).
+/// The built-in entries (ring, figure_eight, merge, sumo) are always there.
+void register_scenario_config(ScenarioConfigEntry entry);
+/// The entry named `name`, or nullptr.
+const ScenarioConfigEntry* find_scenario_config(const std::string& name);
+/// The names of every registered scenario, built-ins first, in registration order.
+std::vector<std::string> scenario_config_names();
 
 /// Largest config file load_config() reads (bytes).
 constexpr std::size_t kMaxConfigBytes = 1 << 20;

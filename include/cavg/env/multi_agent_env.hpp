@@ -1,7 +1,10 @@
 // The multi-agent environment contract shared by the simulator side (env layer) and the learners
-// (rl layer). Agents are CAV slots 0..max_agents-1; a CAV keeps its slot while present and a slot
-// that has been vacated never revives within the same episode. Every buffer is allocated once at
-// construction; reset() and step() only write into them.
+// (rl layer). Agents are CAV slots 0..max_agents-1; a CAV keeps its slot while present. When it
+// leaves (arrival, teleport, collision) the output of that step is its terminal step (alive 0,
+// terminated 1, the step's reward its last); a slot vacated in step t takes a new CAV at the
+// earliest in step t + 1, so between two occupants of a slot at least one output shows it dead.
+// Closed networks never vacate a slot. Every buffer is allocated once at construction; reset()
+// and step() only write into them.
 #pragma once
 
 #include <Eigen/Core>
@@ -33,6 +36,8 @@ struct StepInfo {
   double cav_accel_abs_mps2 = 0.0;   ///< mean |commanded acceleration| of the controlled CAVs
   int collisions = 0;                ///< collisions detected in this step
   int arrived = 0;                   ///< vehicles that left the network in this step (merge outflow)
+  double arrived_travel_s = 0.0;     ///< sum of the travel times (arrival - departure) of those
+  int teleports = 0;                 ///< vehicles SUMO teleported in this step
   int waiting = 0;                   ///< vehicles waiting to enter (SUMO's insertion backlog after
                                      ///< the step; open networks only, 0 on closed ones)
   double mean_time_headway_s = 0.0;  ///< mean gap/speed of CAVs with a leader that move
@@ -56,6 +61,12 @@ struct EnvOutput {
   RowMatXf obs;           ///< (max_agents x obs_dim) local observations; zeros for dead slots
   RowMatXf central_obs;   ///< (1 x central_obs_dim) all observations flattened + alive mask
   Eigen::VectorXf alive;  ///< (max_agents) 1 = slot holds a CAV present this step, else 0
+  /// (max_agents) 1 = the slot's CAV left the network in this step (its terminal step; alive is
+  /// 0), else 0. At the horizon the alive agents are truncated, not terminated.
+  Eigen::VectorXf terminated;
+  /// (max_agents) per-episode id of the slot's occupant: 0, 1, 2, ... in the order the CAVs
+  /// came under control; -1 for a free slot.
+  Eigen::VectorXi agent_uid;
   RowMatXi nbr_idx;       ///< (max_agents x K) agent slots of N_i, col 0 = i, -1 = empty
   RowMatXf nbr_w;         ///< (max_agents x K) adjacency weights M(i,j), 0 for empty slots
   float reward = 0.0f;    ///< shared reward of the last step (collision penalty included)

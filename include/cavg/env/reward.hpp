@@ -7,6 +7,7 @@ namespace cavg::env {
 
 struct RewardParams {
   bool merge = false;  ///< merge form (headway term) instead of ring / figure-eight form
+  /// From cfg and the reward form of its scenario's registry entry (ScenarioFacts::merge_reward).
   double w_v = 2.0, w_a = 4.0, w_h = 0.1;
   double target_speed_mps = 30.0 / 3.6;  ///< v_T
   double accel_threshold_mps2 = 0.0;     ///< a_hat

@@ -27,6 +27,9 @@ struct EpisodeMetrics {
   /// networks holding traffic outside cannot raise it (equal to velocity_mean_mps when none wait).
   double velocity_with_waiting_mps = 0.0;
   double min_time_headway_s = 0.0;   ///< minimum CAV time headway seen (0 = none measured)
+  long arrived = 0;                  ///< vehicles that left the network
+  double travel_time_mean_s = 0.0;   ///< mean travel time of those (0 = none arrived)
+  int teleports = 0;                 ///< vehicles SUMO teleported
 };
 
 /// Accumulates EpisodeMetrics step by step.
@@ -42,6 +45,7 @@ class EpisodeAccumulator {
   EpisodeMetrics m_;
   double speed_sum_ = 0, accel_sum_ = 0;
   long arrived_ = 0;
+  double travel_sum_s_ = 0;
   double waiting_sum_ = 0, speed_waiting_sum_ = 0;
   bool have_headway_ = false;
 };
@@ -57,6 +61,9 @@ struct Summary {
   double waiting_mean = 0;  ///< mean over episodes of EpisodeMetrics::waiting_mean
   double velocity_with_waiting_mps = 0;  ///< mean over episodes of the same field
   double min_time_headway_s = 0;
+  /// Mean travel time of the vehicles that arrived, over every episode's arrivals together.
+  double travel_time_mean_s = 0;
+  int teleports = 0;
   std::vector<EpisodeMetrics> per_episode;
 };
 Summary summarize(const std::vector<EpisodeMetrics>& eps);

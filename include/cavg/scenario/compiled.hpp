@@ -55,12 +55,19 @@ struct CompiledNetwork {
   /// search may go by position. Not the figure eight: at its crossing SUMO's getLeader also
   /// reports vehicles on the crossing lanes, which no order along the lap reproduces.
   bool ordered_loop = false;
+  /// vTypes whose vehicles are CAVs ("cav" on the generated networks; a user's CAV vTypes).
+  std::vector<std::string> cav_types = {"cav"};
+  /// vTypes whose vehicles are CAVs by a per-vehicle draw with traffic.penetration.
+  std::vector<std::string> drawn_cav_types;
+  double max_lane_speed_mps = 0.0;  ///< a user's network: its highest lane speed
 };
 
 /// The facts of a scenario that do not depend on the drawn ring length.
 struct ScenarioFacts {
-  ScenarioName name = ScenarioName::kRing;
+  std::string name = "ring";      ///< its entry in the scenario registry
   bool closed = true;             ///< vehicles loop forever (ring, figure eight)
+  bool open = false;              ///< vehicles enter and leave (the open-network metrics)
+  bool merge_reward = false;      ///< the merge's reward form (headway term), else the ring's
   double speed_limit_mps = 30.0;  ///< scenario.<name>.speed_limit_mps: v_max of the observations
   /// The largest speed a vehicle may reach: the speed limit or a vType's maxSpeed.
   double max_speed_mps = 30.0;
@@ -68,9 +75,16 @@ struct ScenarioFacts {
   int human_speed_mode = 1;       ///< human.speed_mode: vehicles no policy drives
   int cav_speed_mode = 1;         ///< traffic.cav_speed_mode: CAVs while their policy drives them
   int capacity = 0;  ///< vehicle records: traffic.vehicles on closed networks, 1024 on the merge
+  /// Leader and follower search along each vehicle's route up to this distance, with x / L the
+  /// fraction of its route driven (a user's network); 0 = the benchmarks' search and x.
+  double lookahead_m = 0.0;
+  bool teleports = false;          ///< SUMO may teleport (a user's network); else disabled
+  bool cavs_change_lanes = false;  ///< SUMO changes the CAVs' lanes (else they keep theirs)
   bool ring_length_range = false;  ///< a ring whose length is drawn per episode
   long ring_length_min_m = 0, ring_length_max_m = 0;  ///< the integer lengths it may draw
 };
+
+struct ScenarioEntry;  // cavg/scenario/registry.hpp
 
 class CompiledScenario {
  public:
@@ -85,8 +99,8 @@ class CompiledScenario {
   const ScenarioFacts& facts() const { return facts_; }
   /// The network compiled by the constructor (a length range: the ring of length max).
   const CompiledNetwork& network() const { return *first_; }
-  /// The ring of integer length `length_m` (compiled on first use); on the other scenarios and
-  /// a fixed ring, network().
+  /// The ring of integer length `length_m` (compiled on first use, a scenario whose facts have
+  /// ring_length_range); on the other scenarios and a fixed ring, network().
   const CompiledNetwork& ring_network(long length_m) const;
 
  private:
@@ -94,6 +108,7 @@ class CompiledScenario {
 
   Config cfg_;
   std::string work_dir_;
+  const ScenarioEntry* entry_ = nullptr;
   ScenarioFacts facts_;
   mutable std::map<long, CompiledNetwork> nets_;  ///< by ring length (m); fixed networks: key 0
   const CompiledNetwork* first_ = nullptr;

@@ -139,7 +139,9 @@ ScenarioSpec build_figure_eight(const Config& cfg);
 /// byte apart from the priority attributes. Flows: flow_human = (1-PR) Q, flow_cav = PR Q (each
 /// omitted when 0), flow_ramp = ramp_inflow_vph humans; all departLane "free".
 ScenarioSpec build_merge(const Config& cfg);
-/// Dispatches on cfg.scenario.name (ring: the lower bound of the length range).
+/// The spec of cfg's generated scenario (its registry entry's network of key 0; the ring: the
+/// lower bound of the length range). ConfigError naming scenario.name for a scenario that is
+/// not generated (sumo: the user's files). entries.cpp.
 ScenarioSpec build_scenario(const Config& cfg);
 
 /// Paths of the files write_scenario() produced (con_xml empty when the spec has no connections).

@@ -67,6 +67,11 @@ class TraciSession final : public TrafficSim {
   void arrived_ids(std::vector<std::string>& out) override;
   int arrived_number() override;
   int pending_number() override;
+  int starting_teleport_number() override;
+  void starting_teleport_ids(std::vector<std::string>& out) override;
+  void ending_teleport_ids(std::vector<std::string>& out) override;
+  double distance_m(const std::string& id) override;
+  void route_edges(const std::string& id, std::vector<std::string>& out) override;
 
   // --- sumo-gui ---------------------------------------------------------------------------
   /// Asks sumo-gui to save the view as `file` (PNG by extension); SUMO writes it during the next

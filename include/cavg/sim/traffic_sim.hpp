@@ -79,6 +79,22 @@ class TrafficSim {
   /// Vehicles whose departure time has come but that SUMO could not insert yet (its insertion
   /// backlog: on an open network, the queue outside the network's entrance).
   virtual int pending_number() = 0;
+  // --- a user's network (simulators that model none of it keep these defaults) -----------------
+  /// Vehicles that SUMO started to teleport during the last step (they leave their lane), and
+  /// those that ended a teleport (back on a lane). Default: none.
+  virtual int starting_teleport_number() { return 0; }
+  virtual void starting_teleport_ids(std::vector<std::string>& out) { out.clear(); }
+  virtual void ending_teleport_ids(std::vector<std::string>& out) { out.clear(); }
+  /// Distance the vehicle has driven since it entered (m). Default: 0.
+  virtual double distance_m(const std::string& id) {
+    (void)id;
+    return 0.0;
+  }
+  /// The edges of the vehicle's current route (written into `out`). Default: none.
+  virtual void route_edges(const std::string& id, std::vector<std::string>& out) {
+    (void)id;
+    out.clear();
+  }
 };
 
 }  // namespace cavg::sim

@@ -49,7 +49,9 @@ class RuleBoundsTest(unittest.TestCase):
         self.assertEqual(free["collisions"], 0)
         self.assertEqual(held["collisions"], 0)
         self.assertGreater(held["velocity_mean_mps"], 1.2 * free["velocity_mean_mps"])
-        self.assertLess(held["outflow_vph"], 0.7 * free["outflow_vph"])
+        # 1128 against 1608 veh/h (0.70x) with every CAV under the rule (slots reused; before,
+        # the CAVs beyond the 24th drove as humans).
+        self.assertLess(held["outflow_vph"], 0.75 * free["outflow_vph"])
         self.assertGreater(held["waiting_to_enter_mean"], free["waiting_to_enter_mean"] + 10.0)
         # Counted at 0 m/s, the vehicles held outside undo the gain (summary.json's
         # velocity_with_waiting_mps).

@@ -49,6 +49,7 @@ const std::vector<FlagSpec>& flags() {
       on("wait", &Args::wait),
       text("slurm-args", &Args::slurm_args),
       text("suite", &Args::suite),
+      text("scenario", &Args::scenario),
       count("reps", &Args::reps),
       text("osm", &Args::osm),
       text("net", &Args::net),

@@ -23,6 +23,7 @@ struct Args {
   bool wait = false;           ///< sweep --slurm --wait: return when the array has ended
   std::string slurm_args;      ///< sweep --slurm-args "ARGS": extra sbatch arguments
   std::string suite;           ///< bench --suite FILE
+  std::string scenario;        ///< bench --scenario CONFIG
   int reps = -1;               ///< bench --reps N (-1 = default)
   std::string osm, net;        ///< import --osm FILE.osm | --net FILE.net.xml
   std::string routes, period, end, seed, penetration;  ///< import's demand (parsed by import)

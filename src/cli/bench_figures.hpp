@@ -24,4 +24,13 @@ JsonObject spread_json(const Spread& s);
 /// multiple of the on-policy one, taken within each repetition. Printed unless `json`.
 JsonObject bench_offpolicy_figure(const std::string& work, bool json, int reps);
 
+/// --scenario CONFIG: the env step on that open network against bare SUMO on the same files
+/// (env::run_scenario_env_bench, 1000 steps, 7 interleaved blocks unless `reps` > 0). Printed
+/// unless `json`.
+JsonObject bench_scenario_figure(const std::string& config, const std::string& work, bool json,
+                                 int reps);
+struct Args;
+/// bench --scenario: that figure, printed (or as {"scenario": ...} with --json); returns 0.
+int bench_scenario_command(const Args& a, const std::string& work);
+
 }  // namespace cavg::cli

@@ -26,6 +26,7 @@ namespace cavg::cli {
 namespace {
 const char* kBenchUsage =
     "usage: cavg bench [--json] [--only env|nn|train|offpolicy|train-mpi] [--reps N] [--out DIR]\n"
+    "       cavg bench --scenario CONFIG [--reps N] [--json] [--out DIR]\n"
     "       cavg bench --suite FILE [--jobs N] [--out DIR]\n"
     "Every figure is the median, with min-max, of N repetitions (default 5; env: 7 interleaved\n"
     "env and bare-SUMO blocks); ratios are taken within each repetition.\n"
@@ -48,6 +49,8 @@ const char* kBenchUsage =
     "         one probe per (scenario, method) trains 3 episodes and evaluates 1 (idm: simulates\n"
     "         1), N probes at a time; each run of the suite is projected from its probe with its\n"
     "         own episodes, and the runs are scheduled on N workers in suite order\n"
+    "  --scenario CONFIG  the env step on that config's open network (a user's own, the merge)\n"
+    "         against bare SUMO stepping the same files, 7 interleaved blocks of 1000 steps\n"
     "Generated networks and probe runs go to --out DIR (default: a temporary directory).\n";
 
 // The merge training benchmark's config: MARL-CAVG on merge-v2 (experiments/merge-v2.yaml:
@@ -259,6 +262,8 @@ void check_bench_args(const Args& a) {
                      a.only + "'");
   if (!a.suite.empty() && !a.only.empty())
     throw UsageError("cavg bench: --suite and --only exclude each other");
+  if (!a.scenario.empty() && (!a.only.empty() || !a.suite.empty()))
+    throw UsageError("cavg bench: --scenario excludes --only and --suite");
   if (a.suite.empty() && a.jobs > 0) throw UsageError("cavg bench: --jobs needs --suite");
   if (a.reps == 0) throw UsageError("cavg bench: --reps must be at least 1");
 }
@@ -360,7 +365,7 @@ void bench_train_figures(const Args& a, const std::string& work, int reps, JsonO
 }  // namespace
 
 int cmd_bench(int argc, char** argv) {
-  const Args a = parse_args(argc, argv, "bench", {"json", "only", "out", "reps", "suite", "jobs"});
+  const Args a = parse_args(argc, argv, "bench", {"json", "only", "out", "reps", "suite", "jobs", "scenario"});
   if (print_help_if_asked(a, kBenchUsage)) return 0;
   check_bench_args(a);
   if (a.only == "train-mpi") return bench_train_group(a);
@@ -370,8 +375,8 @@ int cmd_bench(int argc, char** argv) {
                 .string()
           : a.out;
   make_dirs(work);
-  if (!a.suite.empty()) {
-    const int rc = bench_suite_command(a, work);
+  if (!a.suite.empty() || !a.scenario.empty()) {
+    const int rc = a.suite.empty() ? bench_scenario_command(a, work) : bench_suite_command(a, work);
     if (a.out.empty()) std::filesystem::remove_all(work);
     return rc;
   }

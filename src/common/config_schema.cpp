@@ -9,6 +9,23 @@ namespace cavg::config_detail {
 
 namespace {
 
+/// scenario.name: an entry of the scenario registry.
+void add_scenario_name_key(Schema& s) {
+  s.add_custom({"scenario.name", "scenario (an entry of the scenario registry)",
+                [](Config& c, const YAML::Node& n, const std::string& w) {
+                  const std::string v = scalar_as<std::string>(n, w, "scenario.name", "a string");
+                  if (!find_scenario_config(v)) {
+                    std::string allowed;
+                    for (const auto& name : scenario_config_names())
+                      allowed += (allowed.empty() ? "" : ", ") + name;
+                    throw ConfigError(w, "scenario.name",
+                                      "unknown value '" + v + "' (allowed: " + allowed + ")");
+                  }
+                  c.scenario.name = v;
+                },
+                [](const Config& c) { return c.scenario.name; }});
+}
+
 /// The keys of seed and scenario.*.
 void add_seed_and_scenario_keys(Schema& s) {
   s.add_custom({"seed", "run seed; episode seeds derive from it",
@@ -23,19 +40,7 @@ void add_seed_and_scenario_keys(Schema& s) {
                   c.seed = v;
                 },
                 [](const Config& c) { return std::to_string(c.seed); }});
-  s.add_custom({"scenario.name", "scenario (an entry of the scenario registry)",
-                [](Config& c, const YAML::Node& n, const std::string& w) {
-                  const std::string v = scalar_as<std::string>(n, w, "scenario.name", "a string");
-                  if (!find_scenario_config(v)) {
-                    std::string allowed;
-                    for (const auto& name : scenario_config_names())
-                      allowed += (allowed.empty() ? "" : ", ") + name;
-                    throw ConfigError(w, "scenario.name",
-                                      "unknown value '" + v + "' (allowed: " + allowed + ")");
-                  }
-                  c.scenario.name = v;
-                },
-                [](const Config& c) { return c.scenario.name; }});
+  add_scenario_name_key(s);
   s.add_custom(
       {"scenario.ring.length_m", "ring length L (m), or [min, max] drawn per reset",
        [](Config& c, const YAML::Node& n, const std::string& w) {
@@ -91,6 +96,10 @@ void add_seed_and_scenario_keys(Schema& s) {
                CAVG_REF(double, scenario.merge.highway_depart_speed_mps), 0, 70, "");
   s.add_double("scenario.merge.ramp_depart_speed_mps",
                CAVG_REF(double, scenario.merge.ramp_depart_speed_mps), 0, 70, "");
+}
+
+/// The keys of scenario.sumo.* (a user's own files).
+void add_user_scenario_keys(Schema& s) {
   s.add_string("scenario.sumo.config", CAVG_REF(std::string, scenario.sumo.config),
                "a .sumocfg (relative to the config file)");
   s.add_string("scenario.sumo.net", CAVG_REF(std::string, scenario.sumo.net),
@@ -292,6 +301,7 @@ const Schema& schema() {
   static const Schema s = [] {
     Schema s;
     add_seed_and_scenario_keys(s);
+    add_user_scenario_keys(s);
     add_traffic_keys(s);
     add_human_keys(s);
     add_env_keys(s);

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "cavg/common/config.hpp"
+#include "cavg/common/error.hpp"
 #include "cavg/env/sumo_env.hpp"
 #include "cavg/sim/libsumo_session.hpp"
 
@@ -92,7 +93,79 @@ double bare_block(const std::vector<std::string>& args, const scenario::Scenario
   return timed_us / steps;
 }
 
+// One env block on a compiled open network.
+double scenario_env_block(const Config& cfg, const scenario::CompiledScenario& sc, int steps,
+                          std::vector<std::string>& args, std::string& version) {
+  SumoMultiAgentEnv env(cfg, sc);
+  env.reset(1);
+  args = env.sumo_args();
+  version = env.sumo_version();
+  const Eigen::VectorXf actions = Eigen::VectorXf::Zero(env.dims().max_agents);
+  const auto t0 = Clock::now();
+  for (int k = 0; k < steps; ++k) env.step(actions);
+  return std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / steps;
+}
+
+// One bare block on an open network: the demand of its files, SUMO drives everyone.
+double scenario_bare_block(const std::vector<std::string>& args, int steps, int warmup_steps) {
+  sim::LibsumoSession s;
+  s.start(args);
+  for (int k = 0; k < warmup_steps + 1; ++k) s.step();
+  const auto t0 = Clock::now();
+  for (int k = 0; k < steps; ++k) s.step();
+  const double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+  s.close();
+  return us / steps;
+}
+
+// The spreads and medians of `res` from its per-repetition figures.
+void finish(EnvBenchResult& res, const std::vector<double>& ratios,
+            const std::vector<double>& per_s) {
+  res.env_us = spread_of(res.env_us_reps);
+  res.sumo_us = spread_of(res.sumo_us_reps);
+  res.ratios = spread_of(ratios);
+  res.steps_per_s = spread_of(per_s);
+  res.env_step_us = res.env_us.median;
+  res.sumo_step_us = res.sumo_us.median;
+  res.ratio = res.ratios.median;
+  res.env_steps_per_s = res.steps_per_s.median;
+}
+
 }  // namespace
+
+EnvBenchResult run_scenario_env_bench(const Config& cfg_in, const std::string& work_dir,
+                                      int steps, int reps) {
+  if (reps < 1 || steps < 1)
+    throw std::invalid_argument("run_scenario_env_bench: reps and steps must be >= 1");
+  Config cfg = cfg_in;
+  cfg.env.horizon = steps;
+  const scenario::CompiledScenario sc(cfg, work_dir);
+  if (sc.facts().closed)
+    throw ConfigError(cfg.source, "scenario.name",
+                      "'" + cfg.scenario.name + "' is a closed network: its figure is `cavg bench "
+                      "--only env`; --scenario takes an open one");
+  EnvBenchResult res;
+  res.steps = steps;
+  res.reps = reps;
+  std::vector<std::string> args;
+  std::vector<double> ratios, per_s;
+  for (int r = 0; r < reps; ++r) {
+    double env_us = 0.0, bare_us = 0.0;
+    if (r % 2 == 0 || args.empty()) {
+      env_us = scenario_env_block(cfg, sc, steps, args, res.sumo_version);
+      bare_us = scenario_bare_block(args, steps, cfg.env.warmup_steps);
+    } else {
+      bare_us = scenario_bare_block(args, steps, cfg.env.warmup_steps);
+      env_us = scenario_env_block(cfg, sc, steps, args, res.sumo_version);
+    }
+    res.env_us_reps.push_back(env_us);
+    res.sumo_us_reps.push_back(bare_us);
+    ratios.push_back(env_us / bare_us);
+    per_s.push_back(1e6 / env_us);
+  }
+  finish(res, ratios, per_s);
+  return res;
+}
 
 EnvBenchResult run_env_bench(const std::string& work_dir, int steps, int warmup_steps,
                              const std::string& netconvert, int reps) {
@@ -119,14 +192,7 @@ EnvBenchResult run_env_bench(const std::string& work_dir, int steps, int warmup_
     ratios.push_back(env_us / bare_us);
     per_s.push_back(1e6 / env_us);
   }
-  res.env_us = spread_of(res.env_us_reps);
-  res.sumo_us = spread_of(res.sumo_us_reps);
-  res.ratios = spread_of(ratios);
-  res.steps_per_s = spread_of(per_s);
-  res.env_step_us = res.env_us.median;
-  res.sumo_step_us = res.sumo_us.median;
-  res.ratio = res.ratios.median;
-  res.env_steps_per_s = res.steps_per_s.median;
+  finish(res, ratios, per_s);
   return res;
 }
 

@@ -3,6 +3,8 @@
 // YAML: config_input_test.cpp).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 
 #include "cavg/common/config.hpp"
@@ -184,13 +186,32 @@ TEST(Config, ResolvedYamlRoundTrips) {
   EXPECT_EQ(cavg::config_hash(a), cavg::config_hash(b));
   EXPECT_EQ(b.sumo.netconvert, "my netconvert");
   EXPECT_EQ(b.seed, 42u);
-  // Every schema key appears in the resolved text.
+  // Every schema key appears in the resolved text, except the keys of another scenario (the
+  // sumo scenario's own keys).
+  const auto& own = cavg::find_scenario_config("sumo")->own_keys;
   for (const auto& k : cavg::config_keys()) {
     const std::string leaf = k.substr(k.rfind('.') + 1);
-    EXPECT_NE(text.find(leaf + ":"), std::string::npos) << k;
+    const bool sumo_own = std::find(own.begin(), own.end(), k) != own.end();
+    const std::string lines = "\n" + text;
+    EXPECT_EQ(lines.find("\n" + leaf + ":") == std::string::npos &&
+                  lines.find(" " + leaf + ":") == std::string::npos,
+              sumo_own)
+        << k;
   }
   const Config c = parse_config(text, "resolved", {"seed=43"});
   EXPECT_NE(cavg::config_hash(a), cavg::config_hash(c));
+  // A user's scenario lists its own keys too, and round-trips (its paths made absolute once).
+  const Config u = parse_config(
+      "scenario: {name: sumo, sumo: {net: /n.net.xml, routes: [/r.rou.xml]}}\n"
+      "traffic: {cav_vtypes: [car, bus]}\nenv: {lookahead_m: 150}\n",
+      "t");
+  const std::string ut = cavg::to_yaml(u);
+  for (const auto& k : own) EXPECT_NE(ut.find(k.substr(k.rfind('.') + 1) + ":"), std::string::npos) << k;
+  const Config u2 = parse_config(ut, "resolved");
+  EXPECT_EQ(ut, cavg::to_yaml(u2));
+  EXPECT_EQ(u2.traffic.cav_vtypes, (std::vector<std::string>{"car", "bus"}));
+  EXPECT_EQ(u2.scenario.sumo.routes, (std::vector<std::string>{"/r.rou.xml"}));
+  EXPECT_EQ(u2.env.lookahead_m, 150.0);
 }
 
 TEST(Config, EveryInterfaceKeyTakesAnOverride) {

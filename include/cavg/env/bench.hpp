@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "cavg/common/config.hpp"
 #include "cavg/common/spread.hpp"
 
 namespace cavg::env {
@@ -35,5 +36,14 @@ struct EnvBenchResult {
 /// other libsumo session is alive in the process. std::invalid_argument if reps < 1 or steps < 1.
 EnvBenchResult run_env_bench(const std::string& work_dir, int steps = 3000, int warmup_steps = 300,
                              const std::string& netconvert = "netconvert", int reps = 7);
+
+/// The same interleaved comparison on the open network of `cfg` (`cavg bench --scenario`): the
+/// env of cfg (its method's CAV control with zero actions, its human model, observations,
+/// adjacency and reward) against bare libsumo stepping the same files with the same arguments,
+/// SUMO driving every vehicle. Both blocks run cfg's warm-up untimed, then `steps` timed steps.
+/// The network is compiled once into `work_dir`. std::invalid_argument if reps < 1 or steps < 1;
+/// ConfigError naming scenario.name for a closed network (its vehicles are inserted by the env).
+EnvBenchResult run_scenario_env_bench(const Config& cfg, const std::string& work_dir, int steps,
+                                      int reps);
 
 }  // namespace cavg::env

@@ -100,3 +100,23 @@ TEST(UserScenario, BadFilesAndVTypesAreOneLineErrors) {
   expect_bad("simulate --config " + repo("experiments/ring-v0.yaml") + " --set env.lookahead_m=50",
              out, "'env.lookahead_m': does not apply to scenario 'ring'");
 }
+
+TEST(UserScenario, BenchTimesTheEnvStepAgainstBareSumoOnTheScenario) {
+  const std::string cfg = grid("user_bench");
+  const std::string dir = fs::path(cfg).parent_path().string();
+  const CliResult r =
+      run_cavg("bench --scenario " + cfg + " --reps 2 --json --out " + dir + "/bench");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* key : {"\"scenario\": {", "\"env_step_us\"", "\"sumo_step_us\"", "\"ratio\"",
+                          "\"reps\": 2", "\"steps\": 1000"})
+    EXPECT_NE(r.out.find(key), std::string::npos) << key << "\n" << r.out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.out, m, std::regex("\"ratio\": ([0-9.e+-]+)")));
+  EXPECT_GT(std::stod(m[1]), 1.0) << "the env step does the bare step and more";
+  const CliResult u = run_cavg("bench --scenario " + cfg + " --only env");
+  EXPECT_EQ(u.code, 2);
+  EXPECT_NE(u.err.find("--scenario excludes --only"), std::string::npos) << u.err;
+  const CliResult c = run_cavg("bench --scenario " + repo("experiments/ring-v0.yaml") + " --reps 1");
+  EXPECT_EQ(c.code, 2);
+  EXPECT_NE(c.err.find("'scenario.name'"), std::string::npos) << c.err;
+}

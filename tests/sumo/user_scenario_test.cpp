@@ -2,6 +2,8 @@
 // along the route and the look-ahead, on the grid example written by the test.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <fstream>
 #include <set>
 
 #include "cavg/env/sumo_env.hpp"
@@ -53,6 +55,44 @@ TEST(UserScenario, CavDrawIsPerVehicleBySeedAndId) {
   EXPECT_GT(a.size(), n1 / 4u);
   EXPECT_LT(a.size(), 3u * n1 / 4u);
   EXPECT_DOUBLE_EQ(e.speed_limit_mps(), 13.89) << "v_max: the grid's highest lane speed";
+}
+
+// SUMO teleports a vehicle that waits longer than the .sumocfg's time-to-teleport (here in the
+// jams of four times the grid's demand, the .sumocfg's scale): it leaves (a
+// CAV with its terminal step), is counted, and enters again where SUMO puts it down.
+TEST(UserScenario, TeleportsAreCountedAndTeleportedCavsLeaveTheirSlots) {
+  const std::string dir = testing::scratch_dir();
+  scenario::write_grid_example(dir);
+  {
+    std::ofstream(dir + "/tp.sumocfg")
+        << "<configuration><input><net-file value=\"grid.net.xml\"/><route-files "
+           "value=\"grid.rou.xml\"/></input><processing><time-to-teleport value=\"2\"/>"
+           "<scale value=\"4\"/>"
+           "</processing></configuration>\n";
+    std::ofstream(dir + "/tp.yaml") << "scenario: {name: sumo, sumo: {config: tp.sumocfg}}\n"
+                                       "traffic: {cav_vtypes: [car], penetration: 0.5}\n"
+                                       "env: {warmup_steps: 300, horizon: 600}\n";
+  }
+  const Config cfg = load_config(dir + "/tp.yaml");
+  env::SumoMultiAgentEnv e(cfg, dir);
+  e.reset(4);
+  const Eigen::VectorXf act = Eigen::VectorXf::Zero(e.dims().max_agents);
+  int teleports = 0, terminated = 0;
+  for (;;) {
+    const env::EnvOutput& o = e.step(act);
+    teleports += o.info.teleports;
+    terminated += static_cast<int>(o.terminated.sum());
+    for (int s = 0; s < e.dims().max_agents; ++s)
+      if (o.terminated[s] > 0.5f) {
+        EXPECT_LT(o.alive[s], 0.5f);
+      }
+    if (o.done) break;
+  }
+  EXPECT_GT(teleports, 0) << "no vehicle waited 2 s at the grid's lights";
+  EXPECT_GT(terminated, 0);
+  const std::vector<std::string>& args = e.sumo_args();
+  EXPECT_EQ(std::find(args.begin(), args.end(), "--time-to-teleport"), args.end())
+      << "a user's network keeps its .sumocfg's teleports";
 }
 
 }  // namespace

@@ -225,6 +225,25 @@ TEST_P(Conformance, AgentsEnterAndLeaveByTheSlotContract) {
 INSTANTIATE_TEST_SUITE_P(Scenarios, Conformance, ::testing::ValuesIn(scenario_names()),
                          [](const auto& info) { return info.param; });
 
+// merge-v2 for 3000 steps (300 s) of control: about 43 CAVs pass through its 24 slots, at most
+// 13 at a time; with the slots reused every CAV in the network is under control at every step.
+TEST(Conformance, MergeOf3000StepsKeepsEveryCavUnderControl) {
+  const Config cfg = load_config(std::string(CAVG_SOURCE_DIR) + "/experiments/merge-v2.yaml",
+                                 {"env.horizon=3000"});
+  env::SumoMultiAgentEnv e(cfg, testing::scratch_dir());
+  const env::EnvOutput* o = &e.reset(1);
+  const Eigen::VectorXf act = Eigen::VectorXf::Zero(e.dims().max_agents);
+  int controlled = 0, steps = 0;
+  while (!o->done) {
+    o = &e.step(act);
+    ++steps;
+    ASSERT_EQ(static_cast<int>(o->alive.sum()), o->info.cavs) << "step " << o->step;
+    controlled = std::max(controlled, o->agent_uid.maxCoeff() + 1);
+  }
+  EXPECT_EQ(steps, 3000);
+  EXPECT_GT(controlled, e.dims().max_agents) << "the slots were reused";
+}
+
 TEST(Conformance, RingSlotsAndObservationsMatchLayout) {
   Config cfg = testing::ring_config(230, 17, 0.0);
   cfg.env.cav_relative_features = true;

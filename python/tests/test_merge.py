@@ -2,7 +2,7 @@
 parallel contract (support.check_contract): every leaving agent is reported once more with its
 last observation, the step's reward and terminated=True; no name revives; `agents` is empty only
 when the episode is over; an agent that left cannot act. With the env's slot reuse (an env that
-publishes agent_uid) every slot takes new CAVs."""
+publishes agent_uid) the slots take new CAVs once all have been used."""
 
 import os
 import unittest
@@ -42,7 +42,10 @@ class Merge(unittest.TestCase):
                          [f"cav_{k}" for k in range(len(names))])  # numbered in order of arrival
         if env.env.agent_uid is not None:  # the env reuses slots (issue "Any SUMO scenario")
             self.assertEqual(len(per_slot), 24)
-            self.assertTrue(all(len(v) >= 2 for v in per_slot.values()), per_slot)
+            # A vacated slot takes the next CAV once every slot has been used (the lowest free one
+            # first): each CAV beyond the 24th is a second or later occupant of some slot.
+            self.assertGreater(len(names), 24)
+            self.assertEqual(sum(len(v) - 1 for v in per_slot.values()), len(names) - 24, per_slot)
             self.assertGreater(len(left), 24)  # more CAVs left than there are slots
 
     def test_left_agent_cannot_act(self):

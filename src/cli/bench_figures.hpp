@@ -36,4 +36,13 @@ JsonObject bench_peak_figure(bool json, double& peak_gflops);
 /// GEMM, each also as a fraction of `peak` GFLOP/s. Printed unless `json`.
 JsonObject bench_nn_figure(bool json, int reps, double peak);
 
+/// --scenario CONFIG: the env step on that open network against bare SUMO on the same files
+/// (env::run_scenario_env_bench, 1000 steps, 7 interleaved blocks unless `reps` > 0). Printed
+/// unless `json`.
+JsonObject bench_scenario_figure(const std::string& config, const std::string& work, bool json,
+                                 int reps);
+struct Args;
+/// bench --scenario: that figure, printed (or as {"scenario": ...} with --json); returns 0.
+int bench_scenario_command(const Args& a, const std::string& work);
+
 }  // namespace cavg::cli

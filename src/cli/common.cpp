@@ -9,6 +9,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/nn/backend.hpp"
+#include "cavg/scenario/registry.hpp"
 
 namespace cavg::cli {
 
@@ -38,6 +39,7 @@ void use_nn_backend(const Config& cfg) {
 }
 
 void check_sumo_inputs(const Config& cfg) {
+  scenario::check_scenario_inputs(cfg, false);  // a user's scenario: its files
   if (find_executable(cfg.sumo.netconvert).empty())
     throw InputError("netconvert executable '" + cfg.sumo.netconvert +
                      "' not found (key sumo.netconvert in " + cfg.source +

@@ -1,5 +1,5 @@
 # An experiment: the figure-eight part of baselines_eight_merge.yaml with the discount 0.999 and
-# lambda 0.97 instead of 0.99 and 0.95 (README "Discount").
+# lambda 0.97 instead of 0.99 and 0.95 (docs/calibration.md, "Discount").
 #   cavg sweep --config experiments/paper/eight_gamma_baselines.yaml --out sweeps/eight_gamma_baselines --jobs 2
 name: paper-eight-gamma-baselines
 scenarios:

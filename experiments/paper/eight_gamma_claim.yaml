@@ -1,6 +1,6 @@
 # An experiment: the figure-eight part of claim.yaml (same scenario, overrides and run names) with
 # the discount 0.999 and lambda 0.97 (Flow's values for the eight) instead of 0.99 and 0.95. It
-# did not lift MARL-CAVG on the table seeds (README "Discount"), so the eight keeps 0.99.
+# did not lift MARL-CAVG on the table seeds (docs/calibration.md, "Discount"), so the eight keeps 0.99.
 #   cavg sweep --config experiments/paper/eight_gamma_claim.yaml --out sweeps/eight_gamma_claim --jobs 2
 name: paper-eight-gamma-claim
 scenarios:

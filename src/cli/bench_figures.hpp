@@ -6,6 +6,7 @@
 #include "cavg/common/config.hpp"
 #include "cavg/common/json.hpp"
 #include "cavg/common/spread.hpp"
+#include "cavg/env/bench.hpp"
 
 namespace cavg::cli {
 
@@ -16,6 +17,9 @@ Config ring_v2_bench_config(const std::string& method);
 
 /// {median, min, max, n} of a spread.
 JsonObject spread_json(const Spread& s);
+/// `j` with an env-against-bare-SUMO comparison's figures (steps, reps, the medians, the ratio,
+/// env steps/s and the three spreads), in that order.
+JsonObject env_bench_fields(JsonObject j, const env::EnvBenchResult& r);
 
 /// The off-policy training figure on ring-v2: per repetition, MARL-CAVG's on-policy training
 /// (2 updates of one 1000-step episode, updates included) and then MADDPG and DDPG with one

@@ -3,6 +3,7 @@
 
 #include "cavg/common/config.hpp"
 #include "cavg/common/spread.hpp"
+#include "cavg/env/bench.hpp"
 #include "cavg/env/sumo_env.hpp"
 #include "cavg/rl/bench.hpp"
 #include "cli/bench_figures.hpp"
@@ -26,6 +27,19 @@ JsonObject spread_json(const Spread& s) {
       .set("min", s.min)
       .set("max", s.max)
       .set("n", static_cast<long long>(s.n));
+}
+
+JsonObject env_bench_fields(JsonObject j, const env::EnvBenchResult& r) {
+  j.set("steps", r.steps)
+      .set("reps", r.reps)
+      .set("env_step_us", r.env_step_us)
+      .set("sumo_step_us", r.sumo_step_us)
+      .set("ratio", r.ratio)
+      .set("env_steps_per_s", r.env_steps_per_s)
+      .set("env_step_us_spread", spread_json(r.env_us))
+      .set("sumo_step_us_spread", spread_json(r.sumo_us))
+      .set("ratio_spread", spread_json(r.ratios));
+  return j;
 }
 
 JsonObject bench_offpolicy_figure(const std::string& work, bool json, int reps) {

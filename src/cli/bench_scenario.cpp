@@ -1,5 +1,6 @@
 // cavg bench --scenario CONFIG: the env step on a config's open network against bare SUMO.
 #include <cstdio>
+#include <utility>
 
 #include "cavg/common/config.hpp"
 #include "cavg/common/files.hpp"
@@ -22,19 +23,9 @@ JsonObject bench_scenario_figure(const std::string& config, const std::string& w
         cfg.scenario.name.c_str(), config.c_str(), r.reps, r.steps, cfg.env.warmup_steps,
         format_spread(r.env_us).c_str(), format_spread(r.sumo_us).c_str(),
         format_spread(r.ratios, "%.3f").c_str(), format_spread(r.steps_per_s, "%.0f").c_str());
-  return JsonObject()
-      .set("config", config)
-      .set("scenario", cfg.scenario.name)
-      .set("steps", r.steps)
-      .set("reps", r.reps)
-      .set("env_step_us", r.env_step_us)
-      .set("sumo_step_us", r.sumo_step_us)
-      .set("ratio", r.ratio)
-      .set("env_steps_per_s", r.env_steps_per_s)
-      .set("env_step_us_spread", spread_json(r.env_us))
-      .set("sumo_step_us_spread", spread_json(r.sumo_us))
-      .set("ratio_spread", spread_json(r.ratios))
-      .set("sumo_version", r.sumo_version);
+  JsonObject j;
+  j.set("config", config).set("scenario", cfg.scenario.name);
+  return env_bench_fields(std::move(j), r).set("sumo_version", r.sumo_version);
 }
 
 int bench_scenario_command(const Args& a, const std::string& work) {

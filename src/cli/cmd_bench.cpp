@@ -293,16 +293,7 @@ JsonObject bench_env_figure(const Args& a, const std::string& work) {
         "<= 1.25, >= 10000 steps/s)\n",
         r.reps, r.steps, format_spread(r.env_us).c_str(), format_spread(r.sumo_us).c_str(),
         format_spread(r.ratios, "%.3f").c_str(), format_spread(r.steps_per_s, "%.0f").c_str());
-  return JsonObject()
-      .set("steps", r.steps)
-      .set("reps", r.reps)
-      .set("env_step_us", r.env_step_us)
-      .set("sumo_step_us", r.sumo_step_us)
-      .set("ratio", r.ratio)
-      .set("env_steps_per_s", r.env_steps_per_s)
-      .set("env_step_us_spread", spread_json(r.env_us))
-      .set("sumo_step_us_spread", spread_json(r.sumo_us))
-      .set("ratio_spread", spread_json(r.ratios))
+  return env_bench_fields(JsonObject(), r)
       .set("env_steps_per_s_spread", spread_json(r.steps_per_s))
       .set("sumo_version", r.sumo_version);
 }

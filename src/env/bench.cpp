@@ -30,11 +30,10 @@ Config ring_v2_bench_config(int steps, int warmup_steps, const std::string& netc
   return cfg;
 }
 
-// One env block: a fresh env, reset (with its warm-up), `steps` timed steps of zero actions.
-// Returns microseconds per step; fills the SUMO arguments and version on the way.
-double env_block(const Config& cfg, const std::string& work_dir, int steps,
-                 std::vector<std::string>& args, std::string& version) {
-  SumoMultiAgentEnv env(cfg, work_dir);
+// Resets `env` (with its warm-up) and times `steps` steps of zero actions. Returns microseconds
+// per step; fills the SUMO arguments and version on the way.
+double timed_zero_steps(SumoMultiAgentEnv& env, int steps, std::vector<std::string>& args,
+                        std::string& version) {
   env.reset(1);
   args = env.sumo_args();
   version = env.sumo_version();
@@ -42,6 +41,12 @@ double env_block(const Config& cfg, const std::string& work_dir, int steps,
   const auto t0 = Clock::now();
   for (int k = 0; k < steps; ++k) env.step(actions);
   return std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / steps;
+}
+
+double env_block(const Config& cfg, const std::string& work_dir, int steps,
+                 std::vector<std::string>& args, std::string& version) {
+  SumoMultiAgentEnv env(cfg, work_dir);
+  return timed_zero_steps(env, steps, args, version);
 }
 
 // One bare-SUMO block on the env's network and initial vehicles: SUMO's IDM drives everyone,
@@ -97,13 +102,7 @@ double bare_block(const std::vector<std::string>& args, const scenario::Scenario
 double scenario_env_block(const Config& cfg, const scenario::CompiledScenario& sc, int steps,
                           std::vector<std::string>& args, std::string& version) {
   SumoMultiAgentEnv env(cfg, sc);
-  env.reset(1);
-  args = env.sumo_args();
-  version = env.sumo_version();
-  const Eigen::VectorXf actions = Eigen::VectorXf::Zero(env.dims().max_agents);
-  const auto t0 = Clock::now();
-  for (int k = 0; k < steps; ++k) env.step(actions);
-  return std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / steps;
+  return timed_zero_steps(env, steps, args, version);
 }
 
 // One bare block on an open network: the demand of its files, SUMO drives everyone.

@@ -174,26 +174,15 @@ long SumoMultiAgentEnv::arrived_total() const { return impl_->arrived_total_; }
 // The simulator's arguments of the current episode.
 // A user's network keeps the teleports of its .sumocfg (SUMO's default: after 300 s of waiting).
 std::vector<std::string> SumoMultiAgentEnv::Impl::start_args() const {
-  std::vector<std::string> args = {"sumo",
-          "-c",
-          net_->files.sumocfg,
-          "--step-length",
-          fmt(dt_s_),
-          "--seed",
-          std::to_string(sumo_seed_),
-          "--time-to-teleport",
-          "-1",
-          "--collision.check-junctions",
-          "true",
-          "--collision.action",
-          "warn",
-          "--collision.mingap-factor",
-          "0",
-          "--no-step-log",
-          "true",
-          "--no-warnings",
-          "true"};
-  if (facts_->teleports) args.erase(args.begin() + 7, args.begin() + 9);
+  std::vector<std::string> args = {"sumo", "-c", net_->files.sumocfg, "--step-length", fmt(dt_s_),
+                                   "--seed", std::to_string(sumo_seed_)};
+  if (!facts_->teleports) args.insert(args.end(), {"--time-to-teleport", "-1"});
+  // The benchmarks check junctions and keep colliding vehicles in place (a collision ends the
+  // episode); a user's network keeps SUMO's own collision handling.
+  if (facts_->collisions_end_episode)
+    args.insert(args.end(), {"--collision.check-junctions", "true", "--collision.action", "warn",
+                             "--collision.mingap-factor", "0"});
+  args.insert(args.end(), {"--no-step-log", "true", "--no-warnings", "true"});
   return args;
 }
 
@@ -237,7 +226,7 @@ void SumoMultiAgentEnv::Impl::reset(std::uint64_t seed) {
   }
   // Insertion step: vehicles added "now" enter at the end of it without moving.
   sim_->step();
-  if (sim_->colliding_number() > 0) collided_ = true;
+  if (sim_->colliding_number() > 0 && facts_->collisions_end_episode) collided_ = true;
   register_departed();
   read_state();
   if (spec.closed && active_.size() != spec.vehicles.size()) {
@@ -325,7 +314,7 @@ void SumoMultiAgentEnv::Impl::sim_step(const Eigen::Ref<const Eigen::VectorXf>* 
   sim_->step();
   const int colliding = sim_->colliding_number();
   if (colliding > 0) {
-    collided_ = true;
+    if (facts_->collisions_end_episode) collided_ = true;
     collisions_step_ += (colliding + 1) / 2;
   }
   if (!facts_->closed) {

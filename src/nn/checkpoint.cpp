@@ -179,6 +179,23 @@ std::vector<char> read_verified_file(const std::filesystem::path& file, const st
   return buf;
 }
 
+// One parameter's record header: its name and its shape.
+struct ParamHeader {
+  std::string name;
+  std::int32_t rows = 0, cols = 0;
+};
+
+ParamHeader read_param_header(Reader& r) {
+  const auto len = r.pod<std::uint32_t>();
+  if (len > 4096) r.fail("truncated or corrupt (bad name length)");
+  ParamHeader h;
+  h.name.assign(len, '\0');
+  r.raw(h.name.data(), len);
+  h.rows = r.pod<std::int32_t>();
+  h.cols = r.pod<std::int32_t>();
+  return h;
+}
+
 // The header after the magic and the parameter values, checked against `store` and
 // `architecture`.
 std::vector<Mat> read_parameters(Reader& r, const ParamStore& store,
@@ -198,12 +215,7 @@ std::vector<Mat> read_parameters(Reader& r, const ParamStore& store,
   std::vector<Mat> values(count);
   for (std::uint32_t i = 0; i < count; ++i) {
     const Param& p = store.at(i);
-    const auto len = r.pod<std::uint32_t>();
-    if (len > 4096) r.fail("truncated or corrupt (bad name length)");
-    std::string pname(len, '\0');
-    r.raw(pname.data(), len);
-    const auto rows = r.pod<std::int32_t>();
-    const auto cols = r.pod<std::int32_t>();
+    const auto [pname, rows, cols] = read_param_header(r);
     if (pname != p.name || rows != p.value.rows() || cols != p.value.cols()) {
       r.fail("architecture mismatch (parameter '" + pname + "' vs '" + p.name + "')");
     }
@@ -275,12 +287,7 @@ std::string read_checkpoint_blob(const std::filesystem::path& file) {
   const auto count = r.pod<std::uint32_t>();
   std::size_t floats = 0;
   for (std::uint32_t i = 0; i < count; ++i) {
-    const auto len = r.pod<std::uint32_t>();
-    if (len > 4096) r.fail("truncated or corrupt (bad name length)");
-    std::string pname(len, '\0');
-    r.raw(pname.data(), len);
-    const auto rows = r.pod<std::int32_t>();
-    const auto cols = r.pod<std::int32_t>();
+    const auto [pname, rows, cols] = read_param_header(r);
     if (rows < 0 || cols < 0) r.fail("truncated or corrupt (bad shape)");
     const std::size_t n = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
     std::vector<float> skip(n);

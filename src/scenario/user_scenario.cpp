@@ -55,6 +55,7 @@ void user_facts(const Config& cfg, ScenarioFacts& f) {
   f.merge_reward = cfg.scenario.sumo.merge_reward;
   f.lookahead_m = cfg.env.lookahead_m;
   f.teleports = true;
+  f.collisions_end_episode = false;
   f.cavs_change_lanes = true;
 }
 
@@ -113,7 +114,6 @@ GeneratedFiles copy_user_scenario(const Config& cfg, const UserFiles& files,
     x += "        <additional-files value=\"" + xml_attr(joined(additional)) + "\"/>\n";
   x += "    </input>\n    <processing>\n";
   x += "        <step-length value=\"" + std::to_string(cfg.env.sim_step_s) + "\"/>\n";
-  x += "        <collision.check-junctions value=\"true\"/>\n";
   for (size_t i = 0; i + 1 < files.options.size(); i += 2)
     x += "        <" + files.options[i].substr(2) + " value=\"" + xml_attr(files.options[i + 1]) +
          "\"/>\n";

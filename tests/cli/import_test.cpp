@@ -142,3 +142,22 @@ TEST(Import, BadInputIsOneLineNamingTheFileAndWritesNothingElse) {
   EXPECT_EQ(std::distance(fs::directory_iterator(root + "/full"), fs::directory_iterator()), 1);
   fs::remove_all(root);
 }
+
+TEST(Import, OsmScenarioTrainsAndEvaluatesAsItIs) {
+  const std::string root = fresh_dir("import_train");
+  const std::string osm = write_osm(root);
+  ASSERT_EQ(run_cavg("import --osm " + osm + " --out " + root + "/s --period 2 --end 400").code, 0);
+  const std::string sets =
+      " --set env.warmup_steps=300 --set env.horizon=300 --set eval.episodes=2";
+  const auto t = run_cavg("train --config " + root + "/s/train.yaml --out " + root +
+                          "/run --set train.episodes=5" + sets);
+  ASSERT_EQ(t.code, 0) << t.err;
+  EXPECT_EQ(lines(slurp(root + "/run/metrics.csv")), 6) << "header + 5 updates";
+  const std::string s = slurp(root + "/run/eval/summary.json");
+  for (const char* k : {"\"scenario\": \"sumo\"", "\"outflow_vph\"", "\"velocity_with_waiting_mps\"",
+                        "\"travel_time_mean_s\"", "\"teleports\"", "\"collisions\""})
+    EXPECT_NE(s.find(k), std::string::npos) << k << "\n" << s;
+  const auto e = run_cavg("eval --run " + root + "/run --out " + root + "/eval2 --episodes 1");
+  EXPECT_EQ(e.code, 0) << e.err;
+  fs::remove_all(root);
+}

@@ -57,6 +57,13 @@ TEST(UserScenario, GridTrainsEvaluatesAndSimulatesWithOpenNetworkFigures) {
     ASSERT_TRUE(std::regex_search(s, m, std::regex("\"travel_time_mean_s\": ([0-9.e+-]+)")));
     EXPECT_GT(std::stod(m[1]), 0.0) << s;
   }
+  // A user's network keeps SUMO's own collision handling (the .sumocfg's, else SUMO's default):
+  // none of the benchmarks' forced junction check and warn-and-hold action, under which a
+  // collision ends the episode.
+  const std::string sumo_args = slurp(dir + "/run/sumo.txt");
+  EXPECT_EQ(sumo_args.find("--collision.action"), std::string::npos) << sumo_args;
+  EXPECT_EQ(sumo_args.find("--collision.check-junctions"), std::string::npos) << sumo_args;
+  EXPECT_NE(sumo_args.find("--seed"), std::string::npos) << sumo_args;
   // The copies SUMO ran: the network, the routes and a .sumocfg naming them.
   EXPECT_TRUE(fs::exists(dir + "/run/network/sumo/grid.net.xml"));
   EXPECT_NE(slurp(dir + "/run/network/sumo/sumo.sumocfg").find("grid.rou.xml"), std::string::npos);

@@ -79,6 +79,10 @@ struct ScenarioFacts {
   /// fraction of its route driven (a user's network); 0 = the benchmarks' search and x.
   double lookahead_m = 0.0;
   bool teleports = false;          ///< SUMO may teleport (a user's network); else disabled
+  /// A collision ends the episode (the benchmarks, which check junctions and keep colliding
+  /// vehicles in place); else SUMO resolves it by its own rules (a user's network: the colliding
+  /// vehicles are teleported, a CAV among them leaves its slot) and it is only counted.
+  bool collisions_end_episode = true;
   bool cavs_change_lanes = false;  ///< SUMO changes the CAVs' lanes (else they keep theirs)
   bool ring_length_range = false;  ///< a ring whose length is drawn per episode
   long ring_length_min_m = 0, ring_length_max_m = 0;  ///< the integer lengths it may draw

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numeric>
+#include <string>
 
 #include "cavg/common/error.hpp"
 
@@ -138,6 +139,22 @@ void check_value_loss(double v, int update) {
   }
 }
 
+// Which inputs of a non-finite policy loss are non-finite, counted over the present samples
+// (for the error message: a NaN from the env, the acting pass or the current policy).
+std::string nonfinite_inputs(const PpoLossInputs& in) {
+  int lp = 0, old = 0, adv = 0, present = 0;
+  for (Eigen::Index i = 0; i < in.log_prob.size(); ++i) {
+    if (in.mask(i) < 0.5f) continue;
+    ++present;
+    lp += !std::isfinite(in.log_prob(i));
+    old += !std::isfinite(in.old_log_prob(i));
+    adv += !std::isfinite(in.advantages(i));
+  }
+  return "; of the minibatch's " + std::to_string(present) + " samples, " + std::to_string(lp) +
+         " have a non-finite log-probability under the current policy, " + std::to_string(old) +
+         " under the acting policy, " + std::to_string(adv) + " a non-finite advantage";
+}
+
 }  // namespace
 
 void PpoLearner::minibatch_step(int update_index, PpoStats& stats) {
@@ -150,6 +167,11 @@ void PpoLearner::minibatch_step(int update_index, PpoStats& stats) {
     loss = ppo_loss({eval_.log_prob, old_lp_, adv_, eval_.value, ret_, eval_.entropy, mask_},
                     settings_, grads_);
     stats.gemm_flops += policy_.gemm_flops(batch_);
+    if (!std::isfinite(loss.policy_loss))
+      throw RuntimeError("update " + std::to_string(update_index) + ": non-finite policy_loss (" +
+                         std::to_string(loss.policy_loss) + ")" +
+                         nonfinite_inputs({eval_.log_prob, old_lp_, adv_, eval_.value, ret_,
+                                           eval_.entropy, mask_}));
   }
   if (reducer_) {
     // Every worker backpropagates its own minibatch, then all average the gradients and the loss

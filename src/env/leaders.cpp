@@ -1,6 +1,7 @@
 // Leader search of SumoMultiAgentEnv: each vehicle's leader and bumper gap, by the order along
 // the lap on the ring and by the simulator's leader query elsewhere.
 #include <algorithm>
+#include <cmath>
 
 #include "env/sumo_env_impl.hpp"
 
@@ -9,6 +10,15 @@ namespace cavg::env {
 namespace {
 
 constexpr double kLeaderRangeM = 2000.0;
+/// Below this (m) a leader distance is no distance: a real one is negative only by an overlap of
+/// some vehicle lengths.
+constexpr double kNoDistanceM = -1e9;
+
+/// The simulator's leader distance `d` of a found leader, made a distance. SUMO's getLeader
+/// reports a leader on a conflicting path inside a junction (a foe the ego must let pass) at
+/// -DBL_MAX, its internal "brake now" marker: that leader is taken at distance 0 (bumper gap =
+/// the ego's minGap). Unchanged otherwise.
+double leader_distance(double d) { return d > kNoDistanceM && std::isfinite(d) ? d : 0.0; }
 
 }  // namespace
 
@@ -19,7 +29,7 @@ void SumoMultiAgentEnv::Impl::find_leaders() {
     const double range = facts_->lookahead_m;
     for (const int r : active_) {
       Veh& h = vehs_[r];
-      const double d = sim_->leader(ids_[r], range, str_buf_);
+      const double d = leader_distance(sim_->leader(ids_[r], range, str_buf_));
       h.leader = str_buf_.empty() ? -1 : index_.find(ids_, str_buf_);
       if (h.leader >= 0 && d + h.min_gap_m > range) h.leader = -1;
       h.gap = h.leader >= 0 ? d + h.min_gap_m : range;
@@ -29,7 +39,7 @@ void SumoMultiAgentEnv::Impl::find_leaders() {
   if (!net_->ordered_loop) {
     for (const int r : active_) {
       Veh& h = vehs_[r];
-      const double d = sim_->leader(ids_[r], kLeaderRangeM, str_buf_);
+      const double d = leader_distance(sim_->leader(ids_[r], kLeaderRangeM, str_buf_));
       h.leader = str_buf_.empty() ? -1 : index_.find(ids_, str_buf_);
       h.gap = h.leader >= 0 ? d + h.min_gap_m : net_->layout.total_length_m;
     }

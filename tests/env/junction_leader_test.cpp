@@ -4,16 +4,17 @@
 // (bumper gap = the ego's minGap) instead of writing a gap of -inf into the observations, which
 // made every policy output of the slot and of its graph neighbours NaN.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <limits>
 #include <string>
-#include <unistd.h>
 
+#include "../support/fake_traffic_sim.hpp"
 #include "cavg/common/config.hpp"
 #include "cavg/env/sumo_env.hpp"
 #include "cavg/scenario/scenario.hpp"
-#include "../support/fake_traffic_sim.hpp"
 
 namespace cavg::env {
 namespace {

@@ -130,6 +130,30 @@ void finish(EnvBenchResult& res, const std::vector<double>& ratios,
   res.env_steps_per_s = res.steps_per_s.median;
 }
 
+// `reps` repetitions of an env block and a bare-SUMO block, interleaved: the env first in even
+// repetitions (and while the SUMO arguments the bare block replays are not known yet), the bare
+// block first in odd ones, so that a drift of the machine's speed weighs on both.
+template <class EnvBlock, class BareBlock>
+void run_interleaved(EnvBenchResult& res, int reps, const std::vector<std::string>& args,
+                     EnvBlock env_block_fn, BareBlock bare_block_fn) {
+  std::vector<double> ratios, per_s;
+  for (int r = 0; r < reps; ++r) {
+    double env_us = 0.0, bare_us = 0.0;
+    if (r % 2 == 0 || args.empty()) {
+      env_us = env_block_fn();
+      bare_us = bare_block_fn();
+    } else {
+      bare_us = bare_block_fn();
+      env_us = env_block_fn();
+    }
+    res.env_us_reps.push_back(env_us);
+    res.sumo_us_reps.push_back(bare_us);
+    ratios.push_back(env_us / bare_us);
+    per_s.push_back(1e6 / env_us);
+  }
+  finish(res, ratios, per_s);
+}
+
 }  // namespace
 
 EnvBenchResult run_scenario_env_bench(const Config& cfg_in, const std::string& work_dir,
@@ -147,22 +171,10 @@ EnvBenchResult run_scenario_env_bench(const Config& cfg_in, const std::string& w
   res.steps = steps;
   res.reps = reps;
   std::vector<std::string> args;
-  std::vector<double> ratios, per_s;
-  for (int r = 0; r < reps; ++r) {
-    double env_us = 0.0, bare_us = 0.0;
-    if (r % 2 == 0 || args.empty()) {
-      env_us = scenario_env_block(cfg, sc, steps, args, res.sumo_version);
-      bare_us = scenario_bare_block(args, steps, cfg.env.warmup_steps);
-    } else {
-      bare_us = scenario_bare_block(args, steps, cfg.env.warmup_steps);
-      env_us = scenario_env_block(cfg, sc, steps, args, res.sumo_version);
-    }
-    res.env_us_reps.push_back(env_us);
-    res.sumo_us_reps.push_back(bare_us);
-    ratios.push_back(env_us / bare_us);
-    per_s.push_back(1e6 / env_us);
-  }
-  finish(res, ratios, per_s);
+  run_interleaved(
+      res, reps, args,
+      [&] { return scenario_env_block(cfg, sc, steps, args, res.sumo_version); },
+      [&] { return scenario_bare_block(args, steps, cfg.env.warmup_steps); });
   return res;
 }
 
@@ -176,22 +188,9 @@ EnvBenchResult run_env_bench(const std::string& work_dir, int steps, int warmup_
   res.steps = steps;
   res.reps = reps;
   std::vector<std::string> args;
-  std::vector<double> ratios, per_s;
-  for (int r = 0; r < reps; ++r) {
-    double env_us = 0.0, bare_us = 0.0;
-    if (r % 2 == 0) {
-      env_us = env_block(cfg, work_dir, steps, args, res.sumo_version);
-      bare_us = bare_block(args, spec, steps, warmup_steps);
-    } else {
-      bare_us = bare_block(args, spec, steps, warmup_steps);
-      env_us = env_block(cfg, work_dir, steps, args, res.sumo_version);
-    }
-    res.env_us_reps.push_back(env_us);
-    res.sumo_us_reps.push_back(bare_us);
-    ratios.push_back(env_us / bare_us);
-    per_s.push_back(1e6 / env_us);
-  }
-  finish(res, ratios, per_s);
+  run_interleaved(
+      res, reps, args, [&] { return env_block(cfg, work_dir, steps, args, res.sumo_version); },
+      [&] { return bare_block(args, spec, steps, warmup_steps); });
   return res;
 }
 

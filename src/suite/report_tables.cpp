@@ -48,10 +48,14 @@ const MetricDef kMetrics[] = {{"velocity_mps", "velocity (m/s)"},
                               {"collisions_per_episode", "collisions / episode"},
                               {"outflow_vph", "outflow (veh/h)"},
                               {"waiting_to_enter", "waiting to enter (veh)"},
-                              {"velocity_with_waiting", "velocity, waiting at 0 (m/s)"}};
+                              {"velocity_with_waiting", "velocity, waiting at 0 (m/s)"},
+                              {"travel_time", "travel time (s)"},
+                              {"teleports_per_episode", "teleports / episode"}};
 
-// The metrics shown only in the merge's tables (open networks), in column order.
-const char* const kMergeOnly[] = {"outflow_vph", "waiting_to_enter", "velocity_with_waiting"};
+// The throughput columns, shown only in the tables of open networks (the merge, a user's own
+// network), in column order: scenarios.md section 8's figures.
+const char* const kOpenNetworkOnly[] = {"outflow_vph", "waiting_to_enter", "velocity_with_waiting",
+                                        "travel_time", "teleports_per_episode"};
 
 const char* metric_title(const std::string& id) {
   for (const auto& m : kMetrics)
@@ -70,6 +74,11 @@ double metric(const std::map<std::string, double>& n, const std::string& id) {
   if (id == "outflow_vph") return num(n, "outflow_vph");
   if (id == "waiting_to_enter") return num(n, "waiting_to_enter_mean");  // absent before
   if (id == "velocity_with_waiting") return num(n, "velocity_with_waiting_mps");  // absent before
+  if (id == "travel_time") return num(n, "travel_time_mean_s");  // absent before
+  if (id == "teleports_per_episode") {
+    const double e = num(n, "episodes");
+    return e > 0 ? num(n, "teleports") / e : kNaN;  // absent before: NaN
+  }
   return kNaN;
 }
 
@@ -127,13 +136,13 @@ void main_tables(const Runs& runs, std::string& md, CsvOut& csv) {
     });
     const std::string scen = scenario_name(*rs.front());
     const ScenarioConfigEntry* entry = find_scenario_config(scen);
-    const bool merge = entry && entry->open;  // the open-network columns
+    const bool open = entry && entry->open;  // the throughput columns
     md += "## " + label + " (" + scen + ")\n\n";
     std::vector<std::string> head = {"method",        "n",         "velocity (m/s)",
                                      "paper velocity", "acc (m/s^2)", "paper acc (m/s^2)",
                                      "return",        "paper return", "collisions / episode"};
-    if (merge)
-      for (const char* id : kMergeOnly) head.push_back(metric_title(id));
+    if (open)
+      for (const char* id : kOpenNetworkOnly) head.push_back(metric_title(id));
     md += md_row(head) + md_rule(head.size());
     for (const std::string& method :
          unique_in_order(rs, [](const RunEntry* r) { return r->method; })) {
@@ -153,8 +162,8 @@ void main_tables(const Runs& runs, std::string& md, CsvOut& csv) {
           cell(st["return"]),
           p ? cell(p->ret, p->ret_std) : "-",
           cell(st["collisions_per_episode"])};
-      if (merge)
-        for (const char* id : kMergeOnly) row.push_back(cell(st[id]));
+      if (open)
+        for (const char* id : kOpenNetworkOnly) row.push_back(cell(st[id]));
       md += md_row(row);
       for (const auto& m : kMetrics) {
         double pm = kNaN, ps = kNaN;

@@ -36,6 +36,8 @@ struct FakeRun {
   double velocity = 0, acc = 0, ret = 0, outflow = 0, automation_on_s = 0;
   double waiting = -1;  // waiting_to_enter_mean; < 0: absent (summaries written before it)
   double velocity_waiting = -1;  // velocity_with_waiting_mps; < 0: absent (likewise)
+  double travel_time = -1;       // travel_time_mean_s; < 0: absent (likewise)
+  int teleports = -1;            // teleports; < 0: absent (likewise)
   int collisions = 0, episodes = 2;
   std::map<std::string, double> eval_returns;  // eval value -> return_mean
   std::string name() const {
@@ -57,6 +59,8 @@ std::string summary(const FakeRun& r, double ret) {
     << ",\n  \"outflow_vph\": " << r.outflow << ",\n  \"automation_on_s\": " << r.automation_on_s;
   if (r.waiting >= 0) s << ",\n  \"waiting_to_enter_mean\": " << r.waiting;
   if (r.velocity_waiting >= 0) s << ",\n  \"velocity_with_waiting_mps\": " << r.velocity_waiting;
+  if (r.travel_time >= 0) s << ",\n  \"travel_time_mean_s\": " << r.travel_time;
+  if (r.teleports >= 0) s << ",\n  \"teleports\": " << r.teleports;
   s
     << ",\n  \"sumo_version\": \"1.15.0\",\n  \"config_hash\": \"00\",\n"
     << "  \"episode_returns\": [1, 2],\n  \"episode_velocity_mps\": [3, 4]\n}\n";
@@ -364,4 +368,54 @@ TEST(Report, WritesTablesAndNonBlankPlots) {
 TEST(Report, MissingIndexIsAnInputError) {
   const std::string dir = tmpdir("missing");
   EXPECT_THROW(suite::load_sweep(dir), InputError);
+}
+
+// scenarios.md section 8: an open network's table has the throughput columns (outflow, waiting
+// vehicles, velocity counting the waiting, travel time, teleports) beside the paper's velocity;
+// a closed network's does not.
+TEST(Report, OpenNetworkTablesHaveTheThroughputColumns) {
+  const std::string dir = tmpdir("throughput");
+  std::vector<FakeRun> runs;
+  for (int i = 0; i < 2; ++i) {
+    FakeRun r;
+    r.scenario_label = "merge1";
+    r.scenario = "merge";
+    r.method = "marl_cavg";
+    r.seed = i + 1;
+    r.velocity = 6;
+    r.outflow = 1560 + 40 * i;
+    r.waiting = 20;
+    r.velocity_waiting = 5;
+    r.travel_time = 100 + 20 * i;  // mean 110, std sqrt(200)
+    r.teleports = 2 * i;           // 0 and 2 over 2 episodes: 0 and 1 per episode
+    runs.push_back(r);
+    FakeRun ring = r;
+    ring.scenario_label = "ring";
+    ring.scenario = "ring";
+    runs.push_back(ring);
+  }
+  fabricate(dir, runs);
+  const suite::Tables t = suite::build_tables(suite::load_sweep(dir));
+  auto rows = csv_rows(t.csv);
+  auto tt = rows.at("main|merge1|marl_cavg|||travel_time");
+  EXPECT_NEAR(d(tt[8]), 110.0, 1e-9);
+  EXPECT_NEAR(d(tt[9]), std::sqrt(200.0), 1e-9);
+  auto tp = rows.at("main|merge1|marl_cavg|||teleports_per_episode");
+  EXPECT_NEAR(d(tp[8]), 0.5, 1e-9);
+  const std::string& md = t.markdown;
+  const std::string head =
+      "| collisions / episode | outflow (veh/h) | waiting to enter (veh) | velocity, waiting at 0 "
+      "(m/s) | travel time (s) | teleports / episode |";
+  const auto merge_at = md.find("## merge1 (merge)");
+  const auto ring_at = md.find("## ring (ring)");
+  ASSERT_NE(merge_at, std::string::npos) << md;
+  ASSERT_NE(ring_at, std::string::npos) << md;
+  EXPECT_NE(md.find(head, merge_at), std::string::npos) << md;
+  EXPECT_NE(md.find("| 1580.000 ± 28.284 | 20.000 ± 0.000 | 5.000 ± 0.000 | 110.000 ± 14.142 | "
+                    "0.500 ± 0.707 |"),
+            std::string::npos)
+      << md;
+  // The ring's table (closed network) stops at the collisions.
+  const std::string ring_md = md.substr(ring_at, md.find("\n\n", md.find("|", ring_at)) - ring_at);
+  EXPECT_EQ(ring_md.find("travel time"), std::string::npos) << ring_md;
 }

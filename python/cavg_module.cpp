@@ -42,6 +42,8 @@ py::dict info_dict(const cavg::env::EnvOutput& o) {
   d["cav_accel_abs_mps2"] = o.info.cav_accel_abs_mps2;
   d["collisions"] = o.info.collisions;
   d["arrived"] = o.info.arrived;
+  d["arrived_travel_s"] = o.info.arrived_travel_s;
+  d["teleports"] = o.info.teleports;
   d["waiting"] = o.info.waiting;
   d["mean_time_headway_s"] = o.info.mean_time_headway_s;
   d["min_time_headway_s"] = o.info.min_time_headway_s;

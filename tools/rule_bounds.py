@@ -120,6 +120,7 @@ def run_episode(env, rule, seed):
     lo, hi = env.action_bounds
     t0, arrived0 = env.info()["time_s"], env.arrived_total  # the warm-up's excluded
     speeds, accels, ret, waiting, counted, state = [], [], 0.0, [], [], {}
+    arrived, travel_s = 0, 0.0  # the vehicles that left during control, and their travel times
     while not env.done:
         env.step(rule(env, Decoded(env), lo, hi, state))
         info = env.info()
@@ -127,6 +128,8 @@ def run_episode(env, rule, seed):
         accels.append(info["cav_accel_abs_mps2"])
         waiting.append(info["waiting"])
         counted.append(info["speed_with_waiting_mps"])  # summary.json's velocity_with_waiting_mps
+        arrived += info["arrived"]
+        travel_s += info["arrived_travel_s"]
         ret += env.reward
     seconds = info["time_s"] - t0
     last_30s = max(1, int(round(len(speeds) * 30.0 / seconds))) if seconds > 0 else 1
@@ -140,6 +143,7 @@ def run_episode(env, rule, seed):
         "outflow_vph": (env.arrived_total - arrived0) * 3600.0 / seconds if seconds > 0 else 0.0,
         "waiting_to_enter_mean": float(np.mean(waiting)),
         "velocity_with_waiting_mps": float(np.mean(counted)),
+        "travel_time_mean_s": travel_s / arrived if arrived > 0 else 0.0,  # as summary.json's
         "formed_step": state.get("formed_step"),
     }
 
@@ -201,7 +205,8 @@ def main(argv=None):
               f"return {r['return']:.0f}, collisions {r['collisions']}, "
               + (f"formed at step {r['formed_step']}" if args.rule == "eight-platoon" else
                  f"outflow {r['outflow_vph']:.0f} veh/h, waiting {r['waiting_to_enter_mean']:.1f}, "
-                 f"velocity with the waiting at 0 {r['velocity_with_waiting_mps']:.3f} m/s"))
+                 f"velocity with the waiting at 0 {r['velocity_with_waiting_mps']:.3f} m/s, "
+                 f"travel time {r['travel_time_mean_s']:.1f} s"))
     v = [r["velocity_mean_mps"] for r in results]
     print(f"{args.rule}: velocity {np.mean(v):.3f} +- {np.std(v, ddof=1) if len(v) > 1 else 0.0:.3f} "
           f"m/s over {len(v)} seeds")

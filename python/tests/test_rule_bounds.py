@@ -67,6 +67,21 @@ class RuleBoundsTest(unittest.TestCase):
         self.assertGreater(r["outflow_vph"], 1000.0)
         self.assertLess(r["outflow_vph"], 2100.0)
 
+    def test_travel_time_is_of_the_vehicles_that_left_during_control(self):
+        # summary.json's travel_time_mean_s: arrival - departure of the vehicles that left while
+        # the rule drove. No vehicle crosses the 700 m highway faster than its 30 m/s limit allows
+        # (23 s), and none that left had been in the network longer than warm-up plus control.
+        r = rule_bounds.run_episode(
+            self.env, rule_bounds.merge_meter(Args(cap=1.0, before=0.0, headway=1.0)), 904)
+        self.assertGreater(r["travel_time_mean_s"], 700.0 / 30.0)
+        self.assertLess(r["travel_time_mean_s"], 200.0 + 300.0)
+        self.env.reset(904)
+        self.env.step([0.0] * self.env.max_agents)
+        info = self.env.info()
+        self.assertIn("arrived_travel_s", info)
+        self.assertIn("teleports", info)
+        self.assertGreaterEqual(info["arrived_travel_s"], 0.0)
+
     def test_merge_flow_without_options_is_the_cavs_plain_idm(self):
         # merge-flow with no zone and no gap opening drives exactly merge-meter's uncapped IDM.
         plain = rule_bounds.run_episode(self.env, rule_bounds.merge_flow(Args(

@@ -29,6 +29,13 @@ const char* kUsage =
     "\n"
     "Every command takes --help; commands with --config also take --set key=value.\n";
 
+// The message without a leading "cavg <command>: " (the flag parser names the command itself), so
+// that the line names it once.
+const char* unprefixed(const char* what, const std::string& cmd) {
+  const std::string prefix = "cavg " + cmd + ": ";
+  return std::strncmp(what, prefix.c_str(), prefix.size()) == 0 ? what + prefix.size() : what;
+}
+
 // The error as one line: control characters (a newline inside a quoted key, binary data echoed from
 // a file) are written as escapes, so that stderr holds exactly one line per error.
 std::string one_line(const char* what) {
@@ -77,11 +84,11 @@ int run_main(int argc, char** argv) {
     return e.exit_code();
   } catch (const cavg::Error& e) {
     std::fprintf(stderr, "cavg %s: error: %s\n", one_line(cmd.c_str()).c_str(),
-                 one_line(e.what()).c_str());
+                 one_line(unprefixed(e.what(), cmd)).c_str());
     return e.exit_code();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cavg %s: error: %s\n", one_line(cmd.c_str()).c_str(),
-                 one_line(e.what()).c_str());
+                 one_line(unprefixed(e.what(), cmd)).c_str());
     return 1;
   }
 }

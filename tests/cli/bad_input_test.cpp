@@ -239,18 +239,23 @@ TEST(BadInput, NetgenVariantMustBeAPlainName) {
 // The flag parser's one-line errors (exit 2), whatever library parses the words.
 TEST(BadInput, FlagErrorsNameTheFlagOrWord) {
   const std::vector<std::pair<std::string, std::string>> cases = {
-      {"simulate --config", "cavg simulate: --config needs a value"},
-      {"simulate --dry-run=1", "cavg simulate: --dry-run takes no value"},
-      {"simulate --frobnicate 3", "cavg simulate: unknown option '--frobnicate' (see --help)"},
+      {"simulate --config", "cavg simulate: error: --config needs a value"},
+      {"simulate --dry-run=1", "cavg simulate: error: --dry-run takes no value"},
+      {"simulate --frobnicate 3",
+       "cavg simulate: error: unknown option '--frobnicate' (see --help)"},
       {"train --config x.yaml --set seed=1 seed=2", "unexpected argument 'seed=2' (see --help)"},
       {"sweep --config s.yaml --out d --jobs two", "--jobs: expected a non-negative integer, got 'two'"},
-      {"sweep --config s.yaml --out d --wait", "cavg sweep: --wait and --slurm-args need --slurm"},
+      {"sweep --config s.yaml --out d --wait",
+       "cavg sweep: error: --wait and --slurm-args need --slurm"},
   };
   for (const auto& [args, expected] : cases) {
     const CliResult r = run_cavg(args);
     EXPECT_EQ(r.code, 2) << args;
     EXPECT_EQ(count_lines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find(expected), std::string::npos) << args << ": " << r.err;
+    // The line names its command once ("cavg simulate: error: ...", not twice).
+    const std::string command = "cavg " + args.substr(0, args.find(' ')) + ":";
+    EXPECT_EQ(r.err.find(command, command.size()), std::string::npos) << r.err;
   }
   // --flag=value is the same as --flag value; a flag given twice keeps its last value.
   const std::string out = fresh_dir("flag_forms");

@@ -43,7 +43,7 @@ set +e
 err="$("$cavg" replay --config "$src/experiments/ring-v2.yaml" --screenshot-every 5 2>&1)"; rc=$?
 set -e
 [ "$rc" -eq 2 ] || { echo "expected exit 2, got $rc: $err"; exit 1; }
-[ "$err" = "cavg replay: error: cavg replay: --screenshot-every needs --screenshot-dir D" ] || { echo "unexpected: $err"; exit 1; }
+[ "$err" = "cavg replay: error: --screenshot-every needs --screenshot-dir D" ] || { echo "unexpected: $err"; exit 1; }
 set +e
 err="$(env -u DISPLAY "$cavg" replay --config "$src/experiments/ring-v2.yaml" 2>&1)"; rc=$?
 set -e

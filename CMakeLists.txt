@@ -78,7 +78,6 @@ add_library(cavg_options INTERFACE)
 target_compile_options(cavg_options INTERFACE -Wall -Wextra
   # GCC 12 false positives inside its AVX-512 intrinsics (through Eigen) and std::string.
   $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized -Wno-restrict>)
-target_include_directories(cavg_options INTERFACE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(cavg_options INTERFACE
   CAVG_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CAVG_VERSION="${PROJECT_VERSION}")
 if(CAVG_NATIVE)
@@ -95,9 +94,57 @@ if(CAVG_SANITIZE)
   target_link_options(cavg_options INTERFACE ${cavg_san})
 endif()
 
-# One static library per layer, made of every .cpp in src/<layer>/.
+# The include roots of a layer (the build enforces the layering): a layer's target sees its own
+# public headers, include/cavg/<layer>/ written "cavg/<layer>/x.hpp", PUBLIC (so every layer above
+# it sees them too, through the link), and its private ones, src/<layer>/ written "<layer>/x.hpp",
+# PRIVATE (its tests add them, cavg_layer_private_includes). Each root is a directory of the build
+# holding one link to the layer's folder, so that no root shows another layer's headers.
+# tools/check_layers.py (the ctest code.layers) checks the same graph, read from the
+# cavg_layer() lines below, on every include.
+function(cavg_layer_root layer kind target)
+  set(root ${PROJECT_BINARY_DIR}/layer_include/${layer}/${kind})
+  if(kind STREQUAL "public")
+    set(link ${root}/cavg/${layer})
+    set(dir ${PROJECT_SOURCE_DIR}/include/cavg/${layer})
+  else()
+    set(link ${root}/${layer})
+    set(dir ${PROJECT_SOURCE_DIR}/src/${layer})
+  endif()
+  if(NOT IS_DIRECTORY ${dir})  # a layer without public headers (cli)
+    set(${target} "" PARENT_SCOPE)
+    return()
+  endif()
+  if(NOT IS_SYMLINK ${link})
+    get_filename_component(parent ${link} DIRECTORY)
+    file(MAKE_DIRECTORY ${parent})
+    file(CREATE_LINK ${dir} ${link} SYMBOLIC)
+  endif()
+  set(${target} ${root} PARENT_SCOPE)
+endfunction()
+
+function(cavg_layer_includes target layer)
+  cavg_layer_root(${layer} public pub)
+  cavg_layer_root(${layer} private priv)
+  get_target_property(type ${target} TYPE)
+  if(type STREQUAL "INTERFACE_LIBRARY")
+    target_include_directories(${target} INTERFACE ${pub})
+  else()
+    target_include_directories(${target} PUBLIC ${pub} PRIVATE ${priv})
+  endif()
+endfunction()
+
+# A layer's tests (tests/<layer>/) and its binary (cavg: src/cli/main.cpp) also see its private
+# headers.
+function(cavg_layer_private_includes target layer)
+  cavg_layer_root(${layer} private priv)
+  target_include_directories(${target} PRIVATE ${priv})
+endfunction()
+
+# One static library per layer, made of every .cpp in src/<layer>/ (but a binary's main.cpp),
+# linking the layers it is built on (and only those: check_layers.py reads these lines).
 function(cavg_layer name)
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
+  list(FILTER srcs EXCLUDE REGEX "/main\\.cpp$")
   if(srcs)
     add_library(cavg_${name} STATIC ${srcs})
     target_link_libraries(cavg_${name} PUBLIC cavg_options ${ARGN})
@@ -105,6 +152,7 @@ function(cavg_layer name)
     add_library(cavg_${name} INTERFACE)
     target_link_libraries(cavg_${name} INTERFACE cavg_options ${ARGN})
   endif()
+  cavg_layer_includes(cavg_${name} ${name})
 endfunction()
 
 cavg_layer(common yaml-cpp spdlog::spdlog nlohmann_json::nlohmann_json)  # errors, config, files, csv, json
@@ -138,16 +186,15 @@ set_target_properties(libtraci_imported PROPERTIES
 add_library(cavg_sim_traci STATIC ${PROJECT_SOURCE_DIR}/src/sim/libsumo_session.cpp)
 target_compile_definitions(cavg_sim_traci PRIVATE CAVG_SUMO_BACKEND_TRACI=1)
 target_link_libraries(cavg_sim_traci PUBLIC cavg_common libtraci_imported)
+cavg_layer_includes(cavg_sim_traci sim)
 
 # The command line as a library (the cli tests call cavg::cli::run_main in forked children), and
-# the binary, whose main() only calls it.
-file(GLOB cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
-list(REMOVE_ITEM cli_srcs ${PROJECT_SOURCE_DIR}/src/cli/main.cpp)
-add_library(cavg_cli STATIC ${cli_srcs})
-target_link_libraries(cavg_cli PUBLIC cavg_rl cavg_run cavg_suite cavg_sim_traci CLI11::CLI11
-                      Threads::Threads)
+# the binary, whose main() only calls it. The cli is the top layer: it sees every layer.
+cavg_layer(cli cavg_rl cavg_run cavg_suite CLI11::CLI11 Threads::Threads)
+target_link_libraries(cavg_cli PUBLIC cavg_sim_traci)  # the replay's TraCI session (sim)
 add_executable(cavg ${PROJECT_SOURCE_DIR}/src/cli/main.cpp)
 target_link_libraries(cavg PRIVATE cavg_cli)
+cavg_layer_private_includes(cavg cli)
 
 if(CAVG_BUILD_TESTS)
   enable_testing()
@@ -191,6 +238,9 @@ if(CAVG_BUILD_TESTS)
           set(libs cavg_rl cavg_run)
         endif()
         target_link_libraries(test_${group} PRIVATE ${libs} GTest::gtest GTest::gtest_main)
+        if(TARGET cavg_${group})
+          cavg_layer_private_includes(test_${group} ${group})
+        endif()
         if(group STREQUAL "cli")
           target_compile_definitions(test_${group} PRIVATE CAVG_BINARY="$<TARGET_FILE:cavg>")
           add_dependencies(test_${group} cavg)

@@ -262,6 +262,13 @@ if(CAVG_BUILD_TESTS)
   add_test(NAME code.size COMMAND ${PROJECT_SOURCE_DIR}/tools/code_size.py
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(code.size PROPERTIES LABELS code)
+  # No include goes up the layers (tools/check_layers.py, which reads the cavg_layer() lines), and
+  # the checker fails on a fixture tree that breaks them (tests/code).
+  add_test(NAME code.layers COMMAND ${PROJECT_SOURCE_DIR}/tools/check_layers.py
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  add_test(NAME code.layers_selftest
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/code/check_layers_test.py)
+  set_tests_properties(code.layers code.layers_selftest PROPERTIES LABELS code)
 endif()
 
 # The Python module `cavg` (pybind11) and its tests; the sumo-gui replay test; the main job's

@@ -26,6 +26,7 @@
 #include "cavg/rl/ddpg.hpp"
 #include "cavg/rl/trainer.hpp"
 #include "cavg/run/episodes.hpp"
+#include "cavg/run/run_dir.hpp"
 #include "py_env.hpp"
 
 namespace py = pybind11;
@@ -59,13 +60,7 @@ py::dict info_dict(const cavg::env::EnvOutput& o) {
 class PyPolicy {
  public:
   PyPolicy(const std::string& run_dir, const PyEnv& env) : dims_(env.env().dims()) {
-    const std::string cfg_path = cavg::path_join(run_dir, "config.yaml");
-    if (!cavg::path_exists(cfg_path))
-      throw cavg::InputError(run_dir + ": not a run directory (no config.yaml)");
-    cavg::Config cfg = env.config();
-    const cavg::Config run_cfg = cavg::load_config(cfg_path);
-    cfg.method = run_cfg.method;
-    cfg.model = run_cfg.model;
+    const cavg::Config cfg = cavg::run::policy_config(run_dir, env.config());
     if (cfg.method.name == cavg::MethodName::kIdm)
       throw cavg::InputError(run_dir + ": method idm has no policy");
     method_ = cavg::to_string(cfg.method.name);

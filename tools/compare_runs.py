@@ -42,6 +42,8 @@ import subprocess
 import sys
 import tempfile
 
+import run_layout
+
 METHODS = ["idm", "ppo", "ddpg", "mappo", "maddpg", "marl_cavg"]
 SCENARIOS = {
     "ring": ("experiments/ring-v0.yaml", ["env.horizon=100", "env.warmup_steps=50"]),
@@ -160,9 +162,7 @@ def resume_check(binaries, method, scenario, work, extra_sets):
         log = os.path.join(d, "step%d.log" % i)
         if run([binary] + args, d, log) != 0:
             return "%s failed (see %s)" % (args[0] + (" --resume" if "--resume" in args else ""), log)
-    return differing_files(dirs["whole"], dirs["resumed"],
-                           ["run/metrics.csv", "run/checkpoints/latest.ckpt", "run/seeds.csv",
-                            "run/eval/summary.json", "run/eval/spacetime.csv"])
+    return differing_files(dirs["whole"], dirs["resumed"], training_files())
 
 
 def without_keys(text, keys):
@@ -198,13 +198,13 @@ def differing_files(a, b, files):
         if not os.path.exists(pa) or not os.path.exists(pb):
             differ.append(f + " (missing)")
             continue
-        if f.endswith("metrics.csv"):
+        if f.endswith(run_layout.name("metrics")):
             same = metrics_without_timing(pa) == metrics_without_timing(pb)
         elif f.endswith(".ckpt"):
             same = checkpoint_content(pa) == checkpoint_content(pb)
-        elif NEW_KEYS and f.endswith("config.yaml"):
+        elif NEW_KEYS and f.endswith(run_layout.name("config")):
             same = without_keys(read(pa), NEW_KEYS) == without_keys(read(pb), NEW_KEYS)
-        elif f.endswith("summary.json"):
+        elif f.endswith(run_layout.name("summary")):
             sa, sb = summary_without_identity(pa), summary_without_identity(pb)
             same = (masked_summary(sa) == masked_summary(sb)) if NEW_KEYS else sa == sb
         else:
@@ -214,15 +214,22 @@ def differing_files(a, b, files):
     return ", ".join(differ) if differ else None
 
 
+def training_files():
+    """The files of a training run "run" that are compared (run_layout names them)."""
+    p = run_layout.path
+    return [p("run", "metrics"), p("run", "latest_checkpoint"), p("run", "seeds"),
+            p("run", "eval", "summary"), p("run", "eval", "spacetime")]
+
+
 def compare(a, b, method):
     """Returns the files that differ between the job directories a and b, or None."""
-    files = ["run/config.yaml"]
+    p = run_layout.path
+    files = [p("run", "config")]
     if method == "idm":
-        files += ["run/summary.json", "run/spacetime.csv"]
+        files += [p("run", "summary"), p("run", "spacetime")]
     else:
-        files += ["run/metrics.csv", "run/checkpoints/latest.ckpt", "run/seeds.csv",
-                  "run/eval/summary.json", "run/eval/spacetime.csv"]
-    files += ["eval/summary.json", "eval/spacetime.csv"]
+        files += training_files()
+    files += [p("eval", "summary"), p("eval", "spacetime")]
     return differing_files(a, b, files)
 
 

@@ -25,6 +25,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import run_layout  # noqa: E402  (the names of a run directory's files)
 import plot_report  # noqa: E402  (check_png, save, PlotError, the matplotlib Agg set-up)
 from plot_report import PlotError, plt  # noqa: E402
 
@@ -128,11 +129,11 @@ def plot_learning(metrics, out, made):
 def run(run_dir, idm_dir, out):
     os.makedirs(out, exist_ok=True)
     made = []
-    metrics = read_csv(os.path.join(run_dir, "metrics.csv"), "training metrics")
-    st = read_csv(os.path.join(run_dir, "eval", "spacetime.csv"), "evaluation space-time")
-    idm = read_csv(os.path.join(idm_dir, "spacetime.csv"), "IDM space-time") if idm_dir else []
+    metrics = read_csv(run_layout.path(run_dir, "metrics"), "training metrics")
+    st = read_csv(run_layout.path(run_dir, "eval", "spacetime"), "evaluation space-time")
+    idm = read_csv(run_layout.path(idm_dir, "spacetime"), "IDM space-time") if idm_dir else []
     method = "policy"
-    summary = os.path.join(run_dir, "eval", "summary.json")
+    summary = run_layout.path(run_dir, "eval", "summary")
     if os.path.exists(summary):
         with open(summary) as fh:
             method = json.load(fh).get("method", method)
@@ -152,14 +153,14 @@ def run(run_dir, idm_dir, out):
 def selftest():
     d = tempfile.mkdtemp(prefix="plot-main-")
     run_dir, idm_dir = os.path.join(d, "run"), os.path.join(d, "idm")
-    os.makedirs(os.path.join(run_dir, "eval"))
+    os.makedirs(run_layout.path(run_dir, "eval"))
     os.makedirs(idm_dir)
-    with open(os.path.join(run_dir, "metrics.csv"), "w") as fh:
+    with open(run_layout.path(run_dir, "metrics"), "w") as fh:
         fh.write("update,episodes,return_mean,velocity_mean_mps\n")
         for k in range(1, 11):
             fh.write(f"{k},{k},{-100 + 5 * k},{3 + 0.1 * k}\n")
-    for path, wave in ((os.path.join(run_dir, "eval", "spacetime.csv"), 0.2),
-                       (os.path.join(idm_dir, "spacetime.csv"), 2.0)):
+    for path, wave in ((run_layout.path(run_dir, "eval", "spacetime"), 0.2),
+                       (run_layout.path(idm_dir, "spacetime"), 2.0)):
         with open(path, "w") as fh:
             fh.write("episode,time_s,vehicle_id,kind,edge,lane,position_m,x_m,y_m,speed_mps,"
                      "accel_mps2\n")
@@ -171,7 +172,7 @@ def selftest():
                     fh.write(f"0,{t},v{i},human,e,0,{x},0,0,{v},0\n")
     lines = run(run_dir, idm_dir, os.path.join(d, "plots"))
     assert len(lines) == 3 and all(os.path.exists(p) for p, _ in lines)
-    os.remove(os.path.join(run_dir, "metrics.csv"))
+    os.remove(run_layout.path(run_dir, "metrics"))
     try:
         run(run_dir, idm_dir, os.path.join(d, "plots2"))
         raise AssertionError("missing metrics.csv accepted")

@@ -21,8 +21,10 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/common/run_layout.hpp"
 #include "cavg/env/make_env.hpp"
 #include "cavg/rl/methods.hpp"
+#include "cavg/run/run_dir.hpp"
 #include "cavg/sim/traci_session.hpp"
 #include "cli/args.hpp"
 #include "cli/common.hpp"
@@ -172,17 +174,7 @@ std::string temp_dir() {
 Config replay_config(const Args& a, bool& policy_run) {
   Config cfg;
   if (!a.run.empty()) {
-    const std::string run_cfg_path = path_join(a.run, "config.yaml");
-    if (!path_exists(run_cfg_path))
-      throw InputError(a.run + ": not a run directory (no config.yaml)");
-    if (a.config.empty()) {
-      cfg = load_config(run_cfg_path, a.sets);
-    } else {
-      const Config run_cfg = load_config(run_cfg_path);
-      cfg = load_config(a.config, a.sets);
-      cfg.method = run_cfg.method;
-      cfg.model = run_cfg.model;
-    }
+    cfg = run::eval_config(a.run, a.config, a.sets);
     policy_run = cfg.method.name != MethodName::kIdm;
     if (policy_run && !path_exists(rl::checkpoint_path(a.run)))
       throw InputError(rl::checkpoint_path(a.run) + ": missing; is " + a.run + " a trained run?");
@@ -243,7 +235,7 @@ int cmd_replay(int argc, char** argv) {
   const std::string work = a.out.empty() ? temp_dir() : a.out;
   make_dirs(work);
   const std::string net_dir =
-      cfg.sumo.network_dir.empty() ? path_join(work, "network") : cfg.sumo.network_dir;
+      cfg.sumo.network_dir.empty() ? RunLayout(work).network() : cfg.sumo.network_dir;
   const std::unique_ptr<env::MultiAgentEnv> env_ptr = env::make_sumo_env(cfg, net_dir, session);
   env::MultiAgentEnv& env = *env_ptr;
 

@@ -7,6 +7,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/identity.hpp"
+#include "cavg/common/run_layout.hpp"
 #include "cavg/run/run_dir.hpp"
 #include "cli/args.hpp"
 #include "cli/common.hpp"
@@ -53,7 +54,7 @@ int cmd_simulate(int argc, char** argv) {
   plan.stop_requested = [] { return stop_requested(); };
   std::unique_ptr<run::SpacetimeWriter> st;
   if (cfg.eval.spacetime_every > 0)
-    st = std::make_unique<run::SpacetimeWriter>(dir.file("spacetime.csv"),
+    st = std::make_unique<run::SpacetimeWriter>(RunLayout(dir.path()).spacetime(),
                                                 cfg.eval.spacetime_every);
   spdlog::info("simulate: {} episodes of {} steps on {} (IDM)", plan.episodes, cfg.env.horizon,
                cfg.scenario.name);
@@ -67,7 +68,7 @@ int cmd_simulate(int argc, char** argv) {
   const run::Summary s =
       write_eval_outputs(a.out, cfg, "idm", eps, *env, st.get(), {id.run_id, ""});
   dir.write_config(cfg);
-  id.summary_hash = file_hash(dir.file("summary.json"));
+  id.summary_hash = file_hash(RunLayout(dir.path()).summary());
   write_identity(a.out, id);
   print_summary("idm", s, a.out);
   return 0;

@@ -11,6 +11,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/identity.hpp"
+#include "cavg/common/run_layout.hpp"
 #include "cavg/rl/methods.hpp"
 #include "cavg/rl/parallel.hpp"
 #include "cavg/rl/trainer.hpp"
@@ -111,7 +112,7 @@ run::Summary evaluate(const std::string& run_dir, const Config& cfg, env::MultiA
   make_dirs(out_dir);
   std::unique_ptr<run::SpacetimeWriter> st;
   if (cfg.eval.spacetime_every > 0)
-    st = std::make_unique<run::SpacetimeWriter>(path_join(out_dir, "spacetime.csv"),
+    st = std::make_unique<run::SpacetimeWriter>(RunLayout(out_dir).spacetime(),
                                                 cfg.eval.spacetime_every);
   const auto eps = run::run_episodes(env, plan, policy, st.get());
   return write_eval_outputs(out_dir, cfg, to_string(cfg.method.name), eps, env, st.get(), ids);
@@ -125,15 +126,14 @@ namespace {
 // Returns the exit code.
 int finish_training(const std::string& out, const Config& cfg, env::MultiAgentEnv& env,
                     const rl::TrainResult& r, Progress& progress, RunIdentity& ident) {
-  write_file_atomic(path_join(out, "sumo.txt"),
-                    run::sumo_record(env.sim_version(), env.sim_args()));
+  write_sumo_record(out, env);
   if (r.stopped) {
     progress.end();
     std::printf("stopped after update %d/%d; checkpoint %s\nresume with: cavg train --resume %s\n",
                 r.updates, r.total_updates, r.checkpoint.c_str(), out.c_str());
     return stop_exit_code();
   }
-  const std::string eval_dir = path_join(out, "eval");
+  const std::string eval_dir = RunLayout(out).eval().dir();
   run::Summary s;
   try {
     // The final evaluation's directory is claimed like any other results directory, so that a
@@ -141,7 +141,7 @@ int finish_training(const std::string& out, const Config& cfg, env::MultiAgentEn
     const run::RunDir eval_claim = run::RunDir::claim(eval_dir, run::DirUse::kResults, "--out");
     s = evaluate(out, cfg, env, eval_dir, {ident.run_id, ident.run_id});
     // The run records the summary it wrote, so that one replaced by hand is seen.
-    ident.summary_hash = file_hash(path_join(eval_dir, "summary.json"));
+    ident.summary_hash = file_hash(RunLayout(eval_dir).summary());
     write_identity(out, ident);
   } catch (const Stopped&) {
     // The training is complete and checkpointed; only the final evaluation is missing, and a
@@ -154,7 +154,7 @@ int finish_training(const std::string& out, const Config& cfg, env::MultiAgentEn
   }
   std::printf("trained %d updates (%d episodes, %lld env steps); metrics: %s\n", r.updates,
               r.episodes, static_cast<long long>(r.env_steps),
-              path_join(out, "metrics.csv").c_str());
+              RunLayout(out).metrics().c_str());
   print_summary("eval", s, eval_dir);
   return 0;
 }
@@ -209,7 +209,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
     run::RunDir::check(out, use, flag);  // the run's config.yaml is read next
     id = verify_run(out, true);          // config.yaml unedited, the checkpoint the run's own
   }
-  const std::string cfg_path = resume ? path_join(out, "config.yaml") : a.config;
+  const std::string cfg_path = resume ? RunLayout(out).config() : a.config;
   Config cfg = load_config(cfg_path, a.sets);
   if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
   const rl::TrainingMethod& method = rl::training_method(cfg);  // ConfigError for idm
@@ -296,8 +296,7 @@ int cmd_eval(int argc, char** argv) {
   if (a.run.empty()) throw UsageError("cavg eval: --run DIR is required");
   if (a.out.empty()) throw UsageError("cavg eval: --out DIR2 is required");
   if (a.episodes == 0) throw UsageError("--episodes: must be at least 1 (got 0)");
-  const std::string run_cfg_path = path_join(a.run, "config.yaml");
-  if (!path_exists(run_cfg_path))
+  if (!path_exists(RunLayout(a.run).config()))
     throw InputError(a.run + ": not a run directory (no config.yaml)");
   // config.yaml unedited and the checkpoint the run's own, before either is read.
   const std::optional<RunIdentity> run_id = verify_run(a.run, true);
@@ -306,15 +305,7 @@ int cmd_eval(int argc, char** argv) {
         "eval: {} has no {} (a run written before run ids): its config.yaml and "
         "checkpoint are not checked against an identity",
         a.run, kIdentityFile);
-  Config cfg;
-  if (a.config.empty()) {
-    cfg = load_config(run_cfg_path, a.sets);
-  } else {
-    const Config run_cfg = load_config(run_cfg_path);
-    cfg = load_config(a.config, a.sets);
-    cfg.method = run_cfg.method;  // the policy is the run's
-    cfg.model = run_cfg.model;
-  }
+  Config cfg = run::eval_config(a.run, a.config, a.sets);  // the policy is the run's
   if (a.episodes > 0) cfg.eval.episodes = a.episodes;
   if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
   if (cfg.method.name != MethodName::kIdm && !path_exists(rl::checkpoint_path(a.run)))
@@ -334,7 +325,7 @@ int cmd_eval(int argc, char** argv) {
     throw Stopped(std::string(st.what()) + "; no results written", stop_exit_code());
   }
   dir.write_config(cfg);
-  out_id.summary_hash = file_hash(dir.file("summary.json"));
+  out_id.summary_hash = file_hash(RunLayout(a.out).summary());
   write_identity(a.out, out_id);
   print_summary("eval", s, a.out);
   return 0;

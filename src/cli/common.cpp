@@ -8,6 +8,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/common/run_layout.hpp"
 #include "cavg/nn/backend.hpp"
 #include "cavg/scenario/registry.hpp"
 
@@ -61,7 +62,7 @@ std::unique_ptr<env::MultiAgentEnv> make_env(const Config& cfg, const std::strin
   check_sumo_inputs(cfg);
   make_dirs(out_dir);
   const std::string net_dir =
-      cfg.sumo.network_dir.empty() ? path_join(out_dir, "network") : cfg.sumo.network_dir;
+      cfg.sumo.network_dir.empty() ? RunLayout(out_dir).network() : cfg.sumo.network_dir;
   if (rank > 0) return env::make_sumo_env(cfg, path_join(net_dir, "rank" + std::to_string(rank)));
   return env::make_sumo_env(cfg, net_dir);
 }
@@ -74,11 +75,14 @@ run::Summary write_eval_outputs(const std::string& dir, const Config& cfg,
   make_dirs(dir);
   if (st) st->commit();
   const run::Summary s = run::summarize(eps);
-  write_file_atomic(path_join(dir, "sumo.txt"),
-                    run::sumo_record(env.sim_version(), env.sim_args()));
-  write_file_atomic(path_join(dir, "summary.json"),
+  write_sumo_record(dir, env);
+  write_file_atomic(RunLayout(dir).summary(),
                     run::summary_json(s, cfg, method, env.sim_version(), ids));
   return s;
+}
+
+void write_sumo_record(const std::string& dir, const env::MultiAgentEnv& env) {
+  write_file_atomic(RunLayout(dir).sumo(), run::sumo_record(env.sim_version(), env.sim_args()));
 }
 
 void print_summary(const std::string& what, const run::Summary& s, const std::string& dir) {

@@ -27,7 +27,7 @@ void use_nn_backend(const Config& cfg);
 
 /// Checks what a SUMO run needs before anything is written (netconvert present -> else
 /// InputError naming it), creates `out_dir` and builds the env; generated networks go to
-/// cfg.sumo.network_dir or <out_dir>/network; data-parallel worker `rank` > 0 uses the
+/// cfg.sumo.network_dir or the run layout's <out_dir>/network; data-parallel worker `rank` > 0 uses the
 /// subdirectory rank<r> of it, so that the workers' generated files never collide.
 std::unique_ptr<env::MultiAgentEnv> make_env(const Config& cfg, const std::string& out_dir,
                                                  int rank = 0);
@@ -39,6 +39,10 @@ run::Summary write_eval_outputs(const std::string& dir, const Config& cfg,
                                 const std::vector<run::EpisodeMetrics>& eps,
                                 const env::MultiAgentEnv& env, run::SpacetimeWriter* st,
                                 const run::SummaryIds& ids);
+
+/// <dir>/sumo.txt, the SUMO version and command line of `env` (its one writer: a training run's
+/// and every results directory's).
+void write_sumo_record(const std::string& dir, const env::MultiAgentEnv& env);
 
 /// Prints a one-line summary of an evaluation.
 void print_summary(const std::string& what, const run::Summary& s, const std::string& dir);

@@ -2,6 +2,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/common/run_layout.hpp"
 #include "cavg/rl/trainer.hpp"
 
 namespace cavg::cli {
@@ -49,7 +50,7 @@ RunIdentity resume_identity(const std::string& dir, const std::optional<RunIdent
   if (id) {
     out = *id;
   } else {
-    out = make_identity(file_hash(path_join(dir, "config.yaml")));
+    out = make_identity(file_hash(RunLayout(dir).config()));
     const std::string ckpt = rl::checkpoint_path(dir);
     if (path_exists(ckpt)) out.legacy_checkpoint = file_hash(ckpt);
   }

@@ -116,7 +116,7 @@ RunIdentity make_identity(const std::string& config_hash) {
 }
 
 void check_config_unedited(const std::string& dir, const RunIdentity& id) {
-  const std::string cfg = path_join(dir, "config.yaml");
+  const std::string cfg = RunLayout(dir).config();
   const std::string h = file_hash(cfg);
   if (id.has_hash(h)) return;
   throw InputError(cfg + ": edited since the run wrote it (its hash is " + h + ", " +

@@ -9,6 +9,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/env/sumo_env.hpp"
 #include "cavg/sim/libsumo_session.hpp"
+#include "env/initial_vehicles.hpp"
 
 namespace cavg::env {
 
@@ -55,17 +56,7 @@ double bare_block(const std::vector<std::string>& args, const scenario::Scenario
                   int steps, int warmup_steps) {
   sim::LibsumoSession s;
   s.start(args);
-  for (const auto& v : spec.vehicles) {
-    sim::VehicleInsert ins;
-    ins.id = v.id;
-    ins.route_id = v.route_id;
-    ins.type_id = v.cav ? "cav" : "human";
-    ins.depart_lane = std::to_string(v.lane);
-    char buf[32];
-    std::snprintf(buf, sizeof(buf), "%.6f", v.pos_m);
-    ins.depart_pos = buf;
-    s.add_vehicle(ins);
-  }
+  insert_initial_vehicles(s, spec);
   // The routes go twice round the ring; without re-routing the vehicles would leave the network
   // after about two laps and the bare step would be timed on an emptying ring. Every
   // kRerouteEvery steps (untimed) each vehicle on a normal edge gets the loop route starting at

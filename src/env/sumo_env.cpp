@@ -8,6 +8,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/sim/libsumo_session.hpp"
+#include "env/initial_vehicles.hpp"
 #include "env/sumo_env_impl.hpp"
 
 namespace cavg::env {
@@ -212,18 +213,7 @@ void SumoMultiAgentEnv::Impl::reset(std::uint64_t seed) {
   out_.collided = false;
 
   const scenario::ScenarioSpec& spec = net_->spec;
-  if (spec.closed) {
-    for (const auto& v : spec.vehicles) {
-      sim::VehicleInsert ins;
-      ins.id = v.id;
-      ins.route_id = v.route_id;
-      ins.type_id = v.cav ? "cav" : "human";
-      ins.depart_lane = std::to_string(v.lane);
-      ins.depart_pos = fmt(v.pos_m);
-      ins.depart_speed = fmt(v.speed_mps);
-      sim_->add_vehicle(ins);
-    }
-  }
+  if (spec.closed) insert_initial_vehicles(*sim_, spec);
   // Insertion step: vehicles added "now" enter at the end of it without moving.
   sim_->step();
   if (sim_->colliding_number() > 0 && facts_->collisions_end_episode) collided_ = true;

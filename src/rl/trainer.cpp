@@ -4,6 +4,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/common/run_layout.hpp"
 #include "cavg/common/seeds.hpp"
 #include "cavg/nn/checkpoint.hpp"
 #include "run_files.hpp"
@@ -92,7 +93,7 @@ class PpoAlgorithm final : public TrainingAlgorithm {
 std::string metrics_header() { return metrics_header_with(ppo_metrics_columns()); }
 
 std::string checkpoint_path(const std::string& run_dir) {
-  return path_join(path_join(run_dir, "checkpoints"), "latest.ckpt");
+  return RunLayout(run_dir).latest_checkpoint();
 }
 
 TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions& options) {

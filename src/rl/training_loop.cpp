@@ -8,6 +8,7 @@
 #include "cavg/common/csv.hpp"
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/common/run_layout.hpp"
 #include "run_files.hpp"
 
 namespace cavg::rl {
@@ -251,8 +252,8 @@ class TrainingRun {
         options_(options),
         group_(group),
         writer_(group.rank() == 0),  // only worker 0 touches out_dir
-        metrics_file_(path_join(options.out_dir, "metrics.csv")),
-        seeds_file_(path_join(options.out_dir, "seeds.csv")),
+        metrics_file_(RunLayout(options.out_dir).metrics()),
+        seeds_file_(RunLayout(options.out_dir).seeds()),
         ckpt_file_(checkpoint_path(options.out_dir)),
         per_update_(algo.episodes_per_update()) {}
 
@@ -305,7 +306,7 @@ class TrainingRun {
     seeds_text_ =
         regenerated_seeds_csv(cfg_.seed, start_.update, per_update_, cfg_.train.episodes, ranks);
     if (writer_) {
-      make_dirs(path_join(options_.out_dir, "checkpoints"));
+      make_dirs(RunLayout(options_.out_dir).checkpoints());
       // On a resume the rows after the checkpoint are dropped.
       write_file_atomic(metrics_file_, metrics_text_);
       write_file_atomic(seeds_file_, seeds_text_);

@@ -120,15 +120,46 @@ const char* to_string(DirState s) {
 
 DirState inspect_run_dir(const std::string& dir) {
   if (!is_directory(dir)) return DirState::kMissing;
-  if (exists(dir, "checkpoints/latest.ckpt")) return DirState::kTrain;
-  if (exists(dir, "metrics.csv") || exists(dir, "seeds.csv") || exists(dir, "checkpoints"))
+  if (exists(dir, run_files::kLatestCheckpoint.name)) return DirState::kTrain;
+  if (exists(dir, run_files::kMetrics.name) || exists(dir, run_files::kSeeds.name) ||
+      exists(dir, run_files::kCheckpoints.name))
     return DirState::kTrainNoCheckpoint;
-  if (exists(dir, "summary.json") || exists(dir, "spacetime.csv") || exists(dir, "sumo.txt"))
+  if (exists(dir, run_files::kSummary.name) || exists(dir, run_files::kSpacetime.name) ||
+      exists(dir, run_files::kSumo.name))
     return DirState::kResults;
   // train writes config.yaml before anything else; simulate and eval write it last, after
   // summary.json. A lone config.yaml is a training run stopped before its first update.
-  if (exists(dir, "config.yaml")) return DirState::kTrainNoCheckpoint;
+  if (exists(dir, run_files::kConfig.name)) return DirState::kTrainNoCheckpoint;
   return DirState::kEmpty;
+}
+
+namespace {
+
+// <run_dir>/config.yaml, which must exist.
+std::string run_config_path(const std::string& run_dir) {
+  const std::string path = RunLayout(run_dir).config();
+  if (!path_exists(path)) throw InputError(run_dir + ": not a run directory (no config.yaml)");
+  return path;
+}
+
+Config with_policy_of(const Config& run_cfg, Config cfg) {
+  cfg.method = run_cfg.method;
+  cfg.model = run_cfg.model;
+  return cfg;
+}
+
+}  // namespace
+
+Config policy_config(const std::string& run_dir, Config cfg) {
+  return with_policy_of(load_config(run_config_path(run_dir)), std::move(cfg));
+}
+
+Config eval_config(const std::string& run_dir, const std::string& config,
+                   const std::vector<std::string>& sets) {
+  const std::string path = run_config_path(run_dir);
+  if (config.empty()) return load_config(path, sets);
+  const Config run_cfg = load_config(path);  // the run's first, as before
+  return with_policy_of(run_cfg, load_config(config, sets));
 }
 
 bool key_may_change_on_resume(const std::string& key) {
@@ -173,7 +204,7 @@ TrainStart apply_rule(const std::string& dir, DirState state, DirUse use,
       return TrainStart::kFresh;
     case DirUse::kResume:
       if (state == DirState::kTrain) return TrainStart::kFromCheckpoint;
-      if (state == DirState::kTrainNoCheckpoint && exists(dir, "config.yaml"))
+      if (state == DirState::kTrainNoCheckpoint && exists(dir, run_files::kConfig.name))
         return TrainStart::kFromUpdateZero;
       if (state == DirState::kTrainNoCheckpoint)
         throw InputError(self + ": not a run directory (no config.yaml): start it again with "
@@ -243,7 +274,8 @@ void RunDir::check_results_place(const std::string& dir, const std::string& flag
   for (fs::path p = out; !p.empty() && p != p.parent_path(); p = p.parent_path()) {
     const fs::path parent = p.parent_path();
     const std::string entry = p.filename().string();
-    if (entry == "eval" || entry == "checkpoints" || entry == "network") {
+    if (entry == run_files::kEval.name || entry == run_files::kCheckpoints.name ||
+        entry == run_files::kNetwork.name) {
       const DirState st = inspect_run_dir(parent.string());
       if (st != DirState::kMissing && st != DirState::kEmpty)
         throw InputError(flag + " " + dir + ": is inside " + (parent / entry).string() +
@@ -286,8 +318,8 @@ RunDir RunDir::claim(const std::string& dir, DirUse use, const std::string& flag
   rd.start_ = apply_rule(dir, state, use, flag);
   remove_partials(dir);
   if (use != DirUse::kResults) {
-    remove_partials(path_join(dir, "checkpoints"));
-    remove_partials(path_join(dir, "eval"));
+    remove_partials(RunLayout(dir).checkpoints());
+    remove_partials(RunLayout(dir).eval().dir());
   }
   return rd;
 }
@@ -326,7 +358,7 @@ void RunDir::release() {
 std::string RunDir::file(const std::string& name) const { return path_join(path_, name); }
 
 void RunDir::write_config(const Config& cfg) const {
-  write_file_atomic(file("config.yaml"), to_yaml(cfg));
+  write_file_atomic(RunLayout(path_).config(), to_yaml(cfg));
 }
 
 void RunDir::check_resume_changes(const Config& stored, const Config& requested) {

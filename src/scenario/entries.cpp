@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "cavg/common/error.hpp"
+#include "cavg/scenario/equilibrium.hpp"
 #include "cavg/scenario/registry.hpp"
 
 namespace cavg::scenario {
@@ -37,16 +38,9 @@ CompiledNetwork ring_compile(const Config& cfg, long key, const std::string& wor
 
 // All-human uniform-flow equilibrium (scenarios.md section 2), for the ring's lower length.
 std::vector<std::pair<std::string, double>> ring_summary(const Config& cfg) {
-  const auto& h = cfg.human;
-  const double s_gap = cfg.scenario.ring.length_min_m / cfg.traffic.vehicles - 5.0;
-  double lo = 0, hi = h.v0_mps;
-  for (int it = 0; it < 200; ++it) {
-    const double v = 0.5 * (lo + hi);
-    const double need = (h.s0_m + v * h.time_headway_s) /
-                        std::sqrt(std::max(1e-12, 1 - std::pow(v / h.v0_mps, h.delta)));
-    (need < s_gap ? lo : hi) = v;
-  }
-  return {{"equilibrium_speed_mps", s_gap > h.s0_m ? 0.5 * (lo + hi) : 0.0}};
+  return {{"equilibrium_speed_mps",
+           idm_equilibrium_speed(cfg.human, cfg.scenario.ring.length_min_m, cfg.traffic.vehicles,
+                                 5.0)}};
 }
 
 void eight_facts(const Config& cfg, ScenarioFacts& f) {

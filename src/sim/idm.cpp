@@ -38,20 +38,6 @@ double idm_noise_std(const IdmParams& p, double dt_s) {
                                                   : p.noise_std_mps2;
 }
 
-double idm_equilibrium_speed(const IdmParams& p, double length_m, int n, double veh_length_m) {
-  const double s = length_m / n - veh_length_m;
-  if (s <= p.s0_m) return 0.0;
-  // f(v) = (s0 + v T) / sqrt(1 - (v/v0)^delta) - s is increasing on [0, v0).
-  double lo = 0.0, hi = p.v0_mps * (1.0 - 1e-12);
-  for (int it = 0; it < 200; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    const double f =
-        (p.s0_m + mid * p.time_headway_s) / std::sqrt(1.0 - std::pow(mid / p.v0_mps, p.delta)) - s;
-    (f > 0.0 ? hi : lo) = mid;
-  }
-  return 0.5 * (lo + hi);
-}
-
 std::uint64_t stream_seed(std::uint64_t episode_seed, EpisodeStream stream) {
   return mix64(mix64(episode_seed) ^ static_cast<std::uint64_t>(stream));
 }

@@ -23,6 +23,7 @@
 #include "cavg/common/identity.hpp"
 #include "cavg/common/json.hpp"
 #include "cavg/common/process.hpp"
+#include "cavg/common/run_layout.hpp"
 #include "suite/report_util.hpp"
 
 namespace fs = std::filesystem;
@@ -62,7 +63,8 @@ double to_double(const std::string& s) {
 }
 
 std::string spacetime_path(const RunEntry& r) {
-  return path_join(r.dir, r.method == "idm" ? "spacetime.csv" : "eval/spacetime.csv");
+  const RunLayout run(r.dir);
+  return r.method == "idm" ? run.spacetime() : run.eval().spacetime();
 }
 
 }  // namespace
@@ -133,7 +135,7 @@ SweepData load_sweep(const std::string& sweep_dir) {
       check_summary(r, r.summary_path, r.numbers, r.strings, true);
       r.complete = true;
       for (const auto& v : r.eval_values) {
-        const std::string p = path_join(path_join(r.dir, "eval_" + v), "summary.json");
+        const std::string p = RunLayout(path_join(r.dir, "eval_" + v)).summary();
         if (!path_exists(p)) continue;
         std::map<std::string, std::string> strings;
         read_json_scalars(read_text_file(p), p, r.evals[v], strings);
@@ -152,7 +154,7 @@ std::string learning_curves_csv(const SweepData& sweep) {
   std::map<std::string, std::map<double, std::vector<double>>> groups;
   for (const auto& r : sweep.runs) {
     if (!r.complete) continue;
-    const std::string mpath = path_join(r.dir, "metrics.csv");
+    const std::string mpath = RunLayout(r.dir).metrics();
     if (!path_exists(mpath)) continue;
     const std::string text = read_text_file(mpath);
     if (!text.empty() && text.back() != '\n')

@@ -6,6 +6,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/identity.hpp"
+#include "cavg/common/run_layout.hpp"
 #include "suite/report_util.hpp"
 
 namespace cavg::suite::report_detail {
@@ -40,7 +41,7 @@ void check_summary(const RunEntry& r, const std::string& path,
 
 // The number of updates run `r` recorded in its config.yaml (0 when it has none).
 long recorded_updates(const RunEntry& r) {
-  const std::string p = path_join(r.dir, "config.yaml");
+  const std::string p = RunLayout(r.dir).config();
   if (!path_exists(p)) return 0;
   const Config c = load_config(p);
   return (c.train.episodes + c.train.episodes_per_update - 1) / c.train.episodes_per_update;

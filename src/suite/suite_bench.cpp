@@ -14,6 +14,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/process.hpp"
+#include "cavg/common/run_layout.hpp"
 
 namespace cavg::suite {
 
@@ -97,7 +98,7 @@ void finish_probe(Probe& p, int probe_episodes) {
     return;
   }
   r.eval_episode_s = p.steps[1].wall_s;
-  const auto rows = episodes_and_wall(path_join(p.dir, "metrics.csv"));
+  const auto rows = episodes_and_wall(RunLayout(p.dir).metrics());
   if (rows.size() < 2 || rows.back().first <= rows.front().first)
     throw RuntimeError("bench --suite: probe " + r.run + ": metrics.csv has fewer than 2 updates in " +
                        std::to_string(probe_episodes) +

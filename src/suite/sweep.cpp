@@ -45,6 +45,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/process.hpp"
+#include "cavg/common/run_layout.hpp"
 #include "suite/index.hpp"
 #include "suite/suite_checks.hpp"
 
@@ -320,7 +321,8 @@ std::vector<RunSpec> expand_suite(const Suite& suite, bool validate) {
 }
 
 std::string summary_relpath(const RunSpec& run) {
-  return run.method == "idm" ? "summary.json" : "eval/summary.json";
+  const RunLayout in_run("");  // relative to the run directory
+  return run.method == "idm" ? in_run.summary() : in_run.eval().summary();
 }
 
 std::vector<RunStep> run_steps(const Suite& suite, const RunSpec& run,
@@ -351,7 +353,7 @@ std::vector<RunStep> run_steps(const Suite& suite, const RunSpec& run,
     else
       e.argv = {"eval", "--run", dir, "--out", edir};
     add_sets(e.argv, merge_overrides(sets));
-    e.output = path_join(edir, "summary.json");
+    e.output = RunLayout(edir).summary();
     e.remove_before = edir;
     steps.push_back(e);
   }

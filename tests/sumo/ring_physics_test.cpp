@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "cavg/env/sumo_env.hpp"
+#include "cavg/scenario/equilibrium.hpp"
 #include "cavg/sim/idm.hpp"
 #include "sumo_test_util.hpp"
 
@@ -37,12 +38,12 @@ RingStats run_ring(double length_m, double noise, int steps, std::uint64_t seed)
 }
 
 TEST(RingPhysics, AnalyticEquilibriumMatchesSpecTable) {
-  const sim::IdmParams p = sim::IdmParams::from(HumanConfig{});
-  EXPECT_NEAR(sim::idm_equilibrium_speed(p, 230, 22, 5), 3.45, 0.01);
-  EXPECT_NEAR(sim::idm_equilibrium_speed(p, 220, 22, 5), 3.00, 0.01);
-  EXPECT_NEAR(sim::idm_equilibrium_speed(p, 270, 22, 5), 5.27, 0.01);
-  EXPECT_NEAR(sim::idm_equilibrium_speed(p, 400, 22, 5), 11.06, 0.01);
-  EXPECT_NEAR(sim::idm_equilibrium_speed(p, 500, 22, 5), 15.14, 0.01);
+  const HumanConfig p;
+  EXPECT_NEAR(scenario::idm_equilibrium_speed(p, 230, 22, 5), 3.45, 0.01);
+  EXPECT_NEAR(scenario::idm_equilibrium_speed(p, 220, 22, 5), 3.00, 0.01);
+  EXPECT_NEAR(scenario::idm_equilibrium_speed(p, 270, 22, 5), 5.27, 0.01);
+  EXPECT_NEAR(scenario::idm_equilibrium_speed(p, 400, 22, 5), 11.06, 0.01);
+  EXPECT_NEAR(scenario::idm_equilibrium_speed(p, 500, 22, 5), 15.14, 0.01);
 }
 
 TEST(RingPhysics, NoiselessRing400SettlesAtEquilibrium) {

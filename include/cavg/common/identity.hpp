@@ -21,6 +21,8 @@
 #include <string>
 #include <vector>
 
+#include "cavg/common/run_layout.hpp"
+
 namespace cavg {
 
 struct RunIdentity {
@@ -34,7 +36,7 @@ struct RunIdentity {
 };
 
 /// The identity file inside a run directory.
-inline constexpr const char* kIdentityFile = "run.json";
+inline constexpr const char* kIdentityFile = run_files::kIdentity.name;
 
 /// 128 random bits as 32 hex digits (getrandom(2)).
 std::string new_run_id();

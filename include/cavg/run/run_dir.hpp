@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "cavg/common/config.hpp"
+#include "cavg/common/run_layout.hpp"
 
 namespace cavg::run {
 
@@ -58,9 +59,20 @@ enum class TrainStart {
 };
 
 /// The lock file inside every claimed directory.
-constexpr const char* kLockFile = ".cavg.lock";
+constexpr const char* kLockFile = run_files::kLock.name;
 /// The record of resumes inside a training run directory.
-constexpr const char* kResumeLog = "resume.log";
+constexpr const char* kResumeLog = run_files::kResumeLog.name;
+
+/// The config a trained run's policy runs under elsewhere: `cfg` (another scenario, env or eval
+/// settings) with the run's method and model keys, which define the policy and its networks, read
+/// from <run_dir>/config.yaml. InputError "<run_dir>: not a run directory (no config.yaml)" when
+/// it holds none. Used by eval --config, replay --config and the Python module's Policy.
+Config policy_config(const std::string& run_dir, Config cfg);
+
+/// The config of evaluating run `run_dir` (eval, replay): its own config.yaml with `sets`, or,
+/// when `config` is given, that file with `sets` under the run's policy (policy_config()).
+Config eval_config(const std::string& run_dir, const std::string& config,
+                   const std::vector<std::string>& sets);
 
 /// Keys a resume may change (they do not change the training already done): train.episodes,
 /// train.checkpoint_every, eval.*, sumo.*.

@@ -37,10 +37,8 @@ inline double next_speed(double v_mps, double a_mps2, double dt_s) {
   return v > 0.0 ? v : 0.0;
 }
 
-/// Analytic uniform-flow equilibrium speed of `n` vehicles of length `veh_length_m` on a closed
-/// lane of length `length_m` (solves s = (s0 + v T) / sqrt(1 - (v/v0)^delta), s = L/n - length, by
-/// bisection). Returns 0 if the spacing is below s0.
-double idm_equilibrium_speed(const IdmParams& p, double length_m, int n, double veh_length_m);
+// The uniform-flow equilibrium speed: scenario::idm_equilibrium_speed() (the scenario layer's
+// ring summary reads it, below sim).
 
 /// Random streams of one episode, all derived from the episode seed with cavg::mix64 (splitmix64):
 ///   stream_seed(seed, s) = mix64(mix64(seed) ^ s)

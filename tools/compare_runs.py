@@ -144,18 +144,19 @@ def summary_without_identity(path):
 def resume_check(binaries, method, scenario, work, extra_sets):
     """Returns the files in which CAVG_B's resume of CAVG_A's run differs from CAVG_A's whole run."""
     cfg, scen_sets = SCENARIOS[scenario]
-    base = []
+    cfg = os.path.join(REPO, cfg)
+    # The whole run's 3 updates replace TRAIN_SETS' train.episodes=2 (a key is given once).
+    base, whole = [], []
     for s in scen_sets + TRAIN_SETS + ["method.name=" + method] + extra_sets:
         base += ["--set", s]
-    cfg = os.path.join(REPO, cfg)
+        whole += ["--set", "train.episodes=3" if s == "train.episodes=2" else s]
     dirs = {}
     for name in ("whole", "resumed"):
         d = os.path.join(work, "resume", scenario + "_" + method, name)
         shutil.rmtree(d, ignore_errors=True)
         os.makedirs(d)
         dirs[name] = d
-    steps = [(binaries[0], dirs["whole"], ["train", "--config", cfg, "--out", "run"] + base +
-              ["--set", "train.episodes=3"]),
+    steps = [(binaries[0], dirs["whole"], ["train", "--config", cfg, "--out", "run"] + whole),
              (binaries[0], dirs["resumed"], ["train", "--config", cfg, "--out", "run"] + base),
              (binaries[1], dirs["resumed"], ["train", "--resume", "run", "--set", "train.episodes=3"])]
     for i, (binary, d, args) in enumerate(steps):

@@ -5,15 +5,11 @@
 
 namespace cavg::env {
 
-namespace {
-
-std::string fixed6(double v) {
+std::string sumo_number(double v) {
   char buf[64];
   std::snprintf(buf, sizeof(buf), "%.6f", v);
   return buf;
 }
-
-}  // namespace
 
 void insert_initial_vehicles(sim::TrafficSim& sim, const scenario::ScenarioSpec& spec) {
   for (const auto& v : spec.vehicles) {
@@ -22,8 +18,8 @@ void insert_initial_vehicles(sim::TrafficSim& sim, const scenario::ScenarioSpec&
     ins.route_id = v.route_id;
     ins.type_id = v.cav ? "cav" : "human";
     ins.depart_lane = std::to_string(v.lane);
-    ins.depart_pos = fixed6(v.pos_m);
-    ins.depart_speed = fixed6(v.speed_mps);
+    ins.depart_pos = sumo_number(v.pos_m);
+    ins.depart_speed = sumo_number(v.speed_mps);
     sim.add_vehicle(ins);
   }
 }

@@ -18,12 +18,6 @@ namespace cavg::env {
 
 namespace {
 
-std::string fmt(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.6f", v);
-  return buf;
-}
-
 void check_max_agents(const Config& cfg) {
   if (cfg.traffic.max_agents < 1) throw ConfigError(cfg.source, "traffic.max_agents", "must be >= 1");
 }
@@ -175,7 +169,7 @@ long SumoMultiAgentEnv::arrived_total() const { return impl_->arrived_total_; }
 // The simulator's arguments of the current episode.
 // A user's network keeps the teleports of its .sumocfg (SUMO's default: after 300 s of waiting).
 std::vector<std::string> SumoMultiAgentEnv::Impl::start_args() const {
-  std::vector<std::string> args = {"sumo", "-c", net_->files.sumocfg, "--step-length", fmt(dt_s_),
+  std::vector<std::string> args = {"sumo", "-c", net_->files.sumocfg, "--step-length", sumo_number(dt_s_),
                                    "--seed", std::to_string(sumo_seed_)};
   if (!facts_->teleports) args.insert(args.end(), {"--time-to-teleport", "-1"});
   // The benchmarks check junctions and keep colliding vehicles in place (a collision ends the

@@ -8,12 +8,12 @@
 
 #include <cerrno>
 #include <cstring>
-#include <ctime>
 #include <filesystem>
 #include <fstream>
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/common/utc_time.hpp"
 
 namespace fs = std::filesystem;
 
@@ -52,15 +52,6 @@ void remove_partials(const std::string& dir) {
       fs::remove(e.path(), rm);
     }
   }
-}
-
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
 }
 
 std::string read_pid(int fd) {
@@ -375,7 +366,7 @@ void RunDir::check_resume_changes(const Config& stored, const Config& requested)
 void RunDir::record_resume(const Config& stored, const Config& requested,
                            const std::string& from) const {
   const std::vector<ConfigChange> changes = config_diff(stored, requested);
-  std::string line = utc_now() + " resume from " + from + ":";
+  std::string line = utc_now("%Y-%m-%dT%H:%M:%SZ") + " resume from " + from + ":";
   if (changes.empty()) line += " no changes";
   for (std::size_t i = 0; i < changes.size(); ++i)
     line += std::string(i ? "," : "") + " " + changes[i].key + ": " + changes[i].before + " -> " +

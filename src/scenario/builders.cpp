@@ -175,15 +175,8 @@ ScenarioSpec build_figure_eight(const Config& cfg) {
   NodeSpec center{"center", 0.0, 0.0, "priority", (2.9 + 3.3 * lanes) / 2.0};
   spec.nodes = {center, {"right", r, 0.0}, {"top", 0.0, r}, {"left", -r, 0.0}, {"bottom", 0.0, -r}};
   auto straight = [&](const char* id, const char* from, const char* to, int priority) {
-    EdgeSpec e;
-    e.id = id;
-    e.from = from;
-    e.to = to;
-    e.lanes = lanes;
-    e.speed_mps = fc.speed_limit_mps;
-    e.priority = priority;
-    e.length_m = r;
-    return e;
+    return EdgeSpec{.id = id, .from = from, .to = to, .lanes = lanes,
+                    .speed_mps = fc.speed_limit_mps, .priority = priority, .length_m = r, .shape = {}};
   };
   const double ring_len_m = 3.0 * kPi * r / 2.0;
   // upper_ring: circle about (r, r), clockwise from top (angle pi) to right (angle -pi/2);
@@ -242,15 +235,9 @@ ScenarioSpec build_merge(const Config& cfg) {
   // Highway edges priority 1, ramp edges 2: the ramp connection is major (see the header).
   auto edge = [&](const char* id, const char* from, const char* to, double len_m, int lanes,
                   int priority) {
-    EdgeSpec e;
-    e.id = id;
-    e.from = from;
-    e.to = to;
-    e.lanes = lanes;
-    e.speed_mps = m.speed_limit_mps;
-    e.priority = priority;
-    e.length_m = len_m;
-    return e;
+    return EdgeSpec{.id = id, .from = from, .to = to, .lanes = lanes,
+                    .speed_mps = m.speed_limit_mps, .priority = priority, .length_m = len_m,
+                    .shape = {}};
   };
   spec.edges = {
       edge("inflow_highway", "inflow_highway", "left", m.inflow_length_m, m.highway_lanes, 1),

@@ -4,12 +4,12 @@
 
 #include <chrono>
 #include <cstdio>
-#include <ctime>
 #include <filesystem>
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/process.hpp"
+#include "cavg/common/utc_time.hpp"
 #include "suite/index.hpp"
 
 namespace fs = std::filesystem;
@@ -20,12 +20,7 @@ namespace {
 
 // A directory name unique to this submission: UTC time and pid.
 std::string submission_stamp() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[64];
-  std::strftime(buf, sizeof buf, "%Y%m%dT%H%M%SZ", &tm);
-  return std::string(buf) + "-" + std::to_string(getpid());
+  return utc_now("%Y%m%dT%H%M%SZ") + "-" + std::to_string(getpid());
 }
 
 }  // namespace

@@ -8,17 +8,21 @@
 namespace cavg::env {
 
 RewardParams RewardParams::from(const Config& cfg) {
-  RewardParams p;
   scenario::ScenarioFacts facts;
   scenario::scenario_entry(cfg).facts(cfg, facts);
+  return from(cfg.env, facts);
+}
+
+RewardParams RewardParams::from(const EnvConfig& env, const scenario::ScenarioFacts& facts) {
+  RewardParams p;
   p.merge = facts.merge_reward;
-  p.w_v = cfg.env.w_v;
-  p.w_a = cfg.env.w_a;
-  p.w_h = cfg.env.w_h;
-  p.target_speed_mps = cfg.env.target_speed_mps;
-  p.accel_threshold_mps2 = cfg.env.accel_threshold_mps2;
-  p.t_min_s = cfg.env.t_min_s;
-  p.waiting_at_zero = cfg.env.reward_waiting_at_zero;
+  p.w_v = env.w_v;
+  p.w_a = env.w_a;
+  p.w_h = env.w_h;
+  p.target_speed_mps = env.target_speed_mps;
+  p.accel_threshold_mps2 = env.accel_threshold_mps2;
+  p.t_min_s = env.t_min_s;
+  p.waiting_at_zero = env.reward_waiting_at_zero;
   return p;
 }
 

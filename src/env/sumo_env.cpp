@@ -18,42 +18,55 @@ namespace cavg::env {
 
 namespace {
 
-void check_max_agents(const Config& cfg) {
-  if (cfg.traffic.max_agents < 1) throw ConfigError(cfg.source, "traffic.max_agents", "must be >= 1");
+void check_max_agents(const EnvSettings& s) {
+  if (s.traffic.max_agents < 1) throw ConfigError(s.source, "traffic.max_agents", "must be >= 1");
 }
 
 }  // namespace
 
+EnvSettings EnvSettings::from(const Config& cfg) {
+  EnvSettings s;
+  s.env = cfg.env;
+  s.traffic = cfg.traffic;
+  s.graph = cfg.graph;
+  s.human = cfg.human;
+  s.cav_control = cfg.method.name != MethodName::kIdm;
+  s.source = cfg.source;
+  return s;
+}
+
 SumoMultiAgentEnv::SumoMultiAgentEnv(const Config& cfg, const scenario::CompiledScenario& scenario) {
   auto session = std::make_unique<sim::LibsumoSession>();
-  impl_ = std::make_unique<Impl>(cfg, scenario, *session);
+  impl_ = std::make_unique<Impl>(EnvSettings::from(cfg), scenario, *session);
   impl_->owned_sim_ = std::move(session);
 }
 
 SumoMultiAgentEnv::SumoMultiAgentEnv(const Config& cfg, const scenario::CompiledScenario& scenario,
                                      sim::TrafficSim& sim)
-    : impl_(std::make_unique<Impl>(cfg, scenario, sim)) {}
+    : impl_(std::make_unique<Impl>(EnvSettings::from(cfg), scenario, sim)) {}
 
 SumoMultiAgentEnv::SumoMultiAgentEnv(const Config& cfg, const std::string& work_dir) {
   auto session = std::make_unique<sim::LibsumoSession>();
-  check_max_agents(cfg);
+  const EnvSettings settings = EnvSettings::from(cfg);
+  check_max_agents(settings);
   auto scenario = std::make_unique<const scenario::CompiledScenario>(cfg, work_dir);
-  impl_ = std::make_unique<Impl>(cfg, *scenario, *session);
+  impl_ = std::make_unique<Impl>(settings, *scenario, *session);
   impl_->owned_sim_ = std::move(session);
   impl_->owned_scenario_ = std::move(scenario);
 }
 
 SumoMultiAgentEnv::SumoMultiAgentEnv(const Config& cfg, const std::string& work_dir,
                                      sim::TrafficSim& sim) {
-  check_max_agents(cfg);
+  const EnvSettings settings = EnvSettings::from(cfg);
+  check_max_agents(settings);
   auto scenario = std::make_unique<const scenario::CompiledScenario>(cfg, work_dir);
-  impl_ = std::make_unique<Impl>(cfg, *scenario, sim);
+  impl_ = std::make_unique<Impl>(settings, *scenario, sim);
   impl_->owned_scenario_ = std::move(scenario);
 }
 
 SumoMultiAgentEnv::~SumoMultiAgentEnv() = default;
 
-SumoMultiAgentEnv::Impl::Impl(const Config& cfg, const scenario::CompiledScenario& scenario,
+SumoMultiAgentEnv::Impl::Impl(const EnvSettings& cfg, const scenario::CompiledScenario& scenario,
                               sim::TrafficSim& sim)
     : cfg_(cfg),
       scenario_(&scenario),
@@ -77,11 +90,21 @@ SumoMultiAgentEnv::Impl::Impl(const Config& cfg, const scenario::CompiledScenari
     residual_idm_.time_headway_s = cfg.env.residual_time_headway_s;
   if (cfg.env.residual_a_max_mps2 > 0.0) residual_idm_.a_max_mps2 = cfg.env.residual_a_max_mps2;
   graph_params_ = GraphParams::from(cfg.graph, cfg.env.target_speed_mps);
-  reward_params_ = RewardParams::from(cfg);
+  reward_params_ = RewardParams::from(cfg.env, *facts_);
   sumo_humans_ = cfg.human.controller == HumanController::kSumo;
   idm_residual_ = cfg.env.action_mode == ActionMode::kIdmResidual;
-  cav_control_ = cfg.method.name != MethodName::kIdm;
+  cav_control_ = cfg.cav_control;
+  allocate_buffers();
 
+  const double a_abs_max = std::max(std::abs(cfg.env.action_min_mps2),
+                                    std::abs(cfg.env.action_max_mps2));
+  collision_penalty_ = cfg.env.collision_penalty < 0.0
+                           ? default_collision_penalty(reward_params_, cfg.env.horizon,
+                                                       facts_->max_speed_mps, a_abs_max)
+                           : -cfg.env.collision_penalty;
+}
+
+void SumoMultiAgentEnv::Impl::allocate_buffers() {
   const int a = dims_.max_agents, k = dims_.neighbor_slots();
   out_.obs = RowMatXf::Zero(a, dims_.obs_dim);
   out_.central_obs = RowMatXf::Zero(1, dims_.central_obs_dim());
@@ -117,13 +140,6 @@ SumoMultiAgentEnv::Impl::Impl(const Config& cfg, const scenario::CompiledScenari
     r.id.reserve(48);
     r.edge.reserve(48);
   }
-
-  const double a_abs_max = std::max(std::abs(cfg.env.action_min_mps2),
-                                    std::abs(cfg.env.action_max_mps2));
-  collision_penalty_ = cfg.env.collision_penalty < 0.0
-                           ? default_collision_penalty(reward_params_, cfg.env.horizon,
-                                                       facts_->max_speed_mps, a_abs_max)
-                           : -cfg.env.collision_penalty;
 }
 
 SumoMultiAgentEnv::Impl::~Impl() {

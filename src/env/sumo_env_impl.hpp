@@ -53,8 +53,11 @@ struct SumoMultiAgentEnv::Impl {
 
   /// `scenario` (compiled from `cfg`) and `sim` must outlive the Impl, unless they are handed
   /// to owned_scenario_ and owned_sim_ (an owned simulator is closed by the destructor).
-  Impl(const Config& cfg, const scenario::CompiledScenario& scenario, sim::TrafficSim& sim);
+  Impl(const EnvSettings& settings, const scenario::CompiledScenario& scenario,
+       sim::TrafficSim& sim);
   ~Impl();
+  /// The output's and the vehicle table's buffers, sized once (no allocation per step).
+  void allocate_buffers();
 
   // episode driver (sumo_env.cpp)
   std::vector<std::string> start_args() const;
@@ -90,7 +93,7 @@ struct SumoMultiAgentEnv::Impl {
   void write_agent(int slot, int rec, double L, AgentStats& st);
   void write_cav_relative(int rec, double L, Eigen::Ref<Eigen::RowVectorXf> o);
 
-  Config cfg_;
+  EnvSettings cfg_;  ///< the config's sections the env reads (EnvSettings::from)
   std::unique_ptr<const scenario::CompiledScenario> owned_scenario_;
   const scenario::CompiledScenario* scenario_ = nullptr;
   const scenario::ScenarioFacts* facts_ = nullptr;

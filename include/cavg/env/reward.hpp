@@ -3,6 +3,10 @@
 
 #include "cavg/common/config.hpp"
 
+namespace cavg::scenario {
+struct ScenarioFacts;  // cavg/scenario/compiled.hpp
+}
+
 namespace cavg::env {
 
 struct RewardParams {
@@ -14,6 +18,8 @@ struct RewardParams {
   double t_min_s = 1.0;
   bool waiting_at_zero = false;  ///< merge: v_bar with the waiting vehicles at 0 m/s
   static RewardParams from(const Config& cfg);
+  /// The same from the env's section and the scenario's facts (its merge_reward).
+  static RewardParams from(const EnvConfig& env, const scenario::ScenarioFacts& facts);
 };
 
 /// Ring / figure eight: -w_v (v_T - v_bar) + w_a (a_hat - a_bar).

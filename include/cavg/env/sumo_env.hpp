@@ -54,6 +54,21 @@
 
 namespace cavg::env {
 
+/// What the env reads of a config: its sections, and the one fact of the method it needs. The
+/// constructors below narrow the Config to these at once and keep nothing else of it.
+struct EnvSettings {
+  EnvConfig env;
+  TrafficConfig traffic;
+  GraphConfig graph;
+  HumanConfig human;
+  /// The CAVs follow the actions; false for method idm (the baseline), whose CAVs drive by the
+  /// IDM like the humans.
+  bool cav_control = true;
+  std::string source;  ///< the config file, named in errors
+
+  static EnvSettings from(const Config& cfg);
+};
+
 class SumoMultiAgentEnv final : public MultiAgentEnv {
  public:
   /// The env of `scenario` (compiled from the same `cfg`) on its own LibsumoSession (so at most

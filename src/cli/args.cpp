@@ -79,6 +79,28 @@ std::string flag_name(const std::string& word) {
 
 }  // namespace
 
+namespace {
+
+// After CLI11 refused the command line: UsageError for the word it stopped at, a flag missing
+// its value or a switch given one (returns when there is none).
+void throw_misused_flag(int argc, char** argv, const std::string& who) {
+  for (int i = 2; i < argc; ++i) {
+    const std::string w = argv[i];
+    if (w.rfind("--", 0) != 0) continue;
+    const std::string name = flag_name(w);
+    const auto it = std::find_if(flags().begin(), flags().end(),
+                                 [&](const FlagSpec& f) { return name == f.name; });
+    if (it == flags().end()) continue;
+    if (it->kind == Kind::kSwitch && w.find('=') != std::string::npos)
+      throw UsageError(who + "--" + name + " takes no value");
+    if (it->kind != Kind::kSwitch && w.find('=') == std::string::npos &&
+        (i + 1 >= argc || std::string(argv[i + 1]).rfind("--", 0) == 0))
+      throw UsageError(who + "--" + name + " needs a value");
+  }
+}
+
+}  // namespace
+
 Args parse_args(int argc, char** argv, const std::string& command,
                 const std::vector<std::string>& allowed) {
   Args a;
@@ -116,20 +138,7 @@ Args parse_args(int argc, char** argv, const std::string& command,
   try {
     app.parse(argc - 1, argv + 1);
   } catch (const CLI::ParseError& e) {
-    // The word CLI11 stopped at: a flag missing its value, or a switch given one.
-    for (int i = 2; i < argc; ++i) {
-      const std::string w = argv[i];
-      if (w.rfind("--", 0) != 0) continue;
-      const std::string name = flag_name(w);
-      const auto it = std::find_if(flags().begin(), flags().end(),
-                                   [&](const FlagSpec& f) { return name == f.name; });
-      if (it == flags().end()) continue;
-      if (it->kind == Kind::kSwitch && w.find('=') != std::string::npos)
-        throw UsageError(who + "--" + name + " takes no value");
-      if (it->kind != Kind::kSwitch && w.find('=') == std::string::npos &&
-          (i + 1 >= argc || std::string(argv[i + 1]).rfind("--", 0) == 0))
-        throw UsageError(who + "--" + name + " needs a value");
-    }
+    throw_misused_flag(argc, argv, who);
     throw UsageError(who + e.what());
   }
   const std::vector<std::string> extras = app.remaining();

@@ -73,6 +73,14 @@ Config merge_train_bench_config() {
 // Runs the training benchmark of one scenario `reps` times, prints its line (unless json) and
 // returns its JSON object (medians of the per-env-step breakdown in microseconds, and the spread
 // of the throughput). `r` gets the repetition of median throughput.
+// The index of the median of `v` (the upper one of an even count).
+std::size_t median_index(const std::vector<double>& v) {
+  std::vector<std::size_t> order(v.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return v[a] < v[b]; });
+  return order[order.size() / 2];
+}
+
 JsonObject bench_train_scenario(const Config& cfg, const std::string& name, const std::string& work,
                                 bool json, int reps, double peak, rl::TrainBenchResult& r) {
   std::vector<rl::TrainBenchResult> all;
@@ -92,11 +100,7 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name, cons
   }
   const Spread thr = spread_of(per_s), upd = spread_of(update_us), gemm_ratio = spread_of(ratio),
                gemm_rate = spread_of(plain);
-  std::vector<std::size_t> order(all.size());
-  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-  std::sort(order.begin(), order.end(),
-            [&](std::size_t a, std::size_t b) { return per_s[a] < per_s[b]; });
-  r = all[order[order.size() / 2]];
+  r = all[median_index(per_s)];
   const double per = r.env_steps > 0 ? 1e6 / r.env_steps : 0;
   const double other_s = std::max(0.0, r.total_s - r.sim_s - r.inference_s - r.update_s);
   const char* largest = rl::largest_cost(r);

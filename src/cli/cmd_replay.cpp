@@ -17,6 +17,7 @@
 #include <charconv>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <vector>
 
 #include "cavg/common/error.hpp"
@@ -207,6 +208,46 @@ void check_replay_inputs(const ReplayFlags& f, const Config& cfg) {
   if (!f.screenshot_dir.empty()) make_dirs(f.screenshot_dir);
 }
 
+// sumo-gui started, playing at once and quitting at the end, CAVs red and humans blue.
+sim::GuiOptions gui_options(const ReplayFlags& f) {
+  sim::GuiOptions gui;
+  gui.binary = f.gui_binary;
+  gui.extra_args = {"--start", "true", "--quit-on-end", "true", "--window-size",
+                    std::to_string(f.width) + "," + std::to_string(f.height), "--delay",
+                    std::to_string(f.delay_ms)};
+  gui.type_colors = {{"cav", 230, 25, 25, 255}, {"human", 40, 110, 255, 255}};
+  return gui;
+}
+
+// Every --screenshot-every steps, a screenshot requested into `shots` (its path).
+std::function<void(int, int, const env::EnvOutput&)> screenshot_taker(
+    const ReplayFlags& f, sim::TraciSession& session, std::vector<std::string>& shots) {
+  return [&f, &session, &shots](int ep, int step, const env::EnvOutput& out) {
+    const bool take = step % f.screenshot_every == 0;
+    if (take) {
+      char name[64];
+      std::snprintf(name, sizeof(name), "ep%d_step%05d.png", ep, step);
+      shots.push_back(path_join(f.screenshot_dir, name));
+      session.screenshot(shots.back());
+    }
+    // sumo-gui writes a requested screenshot during the next simulation step; after the
+    // episode's last step give it that step (the next reset reloads SUMO anyway).
+    if (out.done && take) session.step();
+  };
+}
+
+// How many of the requested screenshots sumo-gui wrote; RuntimeError when some are missing.
+void check_screenshots(const std::vector<std::string>& shots, const ReplayFlags& f) {
+  if (shots.empty()) return;
+  int written = 0;
+  for (const std::string& p : shots) written += path_exists(p) ? 1 : 0;
+  std::printf("screenshots: %d of %zu written to %s\n", written, shots.size(),
+              f.screenshot_dir.c_str());
+  if (written < static_cast<int>(shots.size()))
+    throw RuntimeError("cavg replay: sumo-gui wrote " + std::to_string(written) + " of " +
+                       std::to_string(shots.size()) + " screenshots");
+}
+
 }  // namespace
 
 int cmd_replay(int argc, char** argv) {
@@ -225,13 +266,7 @@ int cmd_replay(int argc, char** argv) {
   const Config cfg = replay_config(a, policy_run);
   check_replay_inputs(f, cfg);
 
-  sim::GuiOptions gui;
-  gui.binary = f.gui_binary;
-  gui.extra_args = {"--start", "true", "--quit-on-end", "true", "--window-size",
-                    std::to_string(f.width) + "," + std::to_string(f.height), "--delay",
-                    std::to_string(f.delay_ms)};
-  gui.type_colors = {{"cav", 230, 25, 25, 255}, {"human", 40, 110, 255, 255}};
-  sim::TraciSession session(gui);
+  sim::TraciSession session(gui_options(f));
   const std::string work = a.out.empty() ? temp_dir() : a.out;
   make_dirs(work);
   const std::string net_dir =
@@ -248,20 +283,7 @@ int cmd_replay(int argc, char** argv) {
   run::PolicyFn policy;
   if (policy_run) policy = rl::training_method(cfg).load(a.run, cfg, env.dims());
   std::vector<std::string> shots;
-  if (f.screenshot_every > 0) {
-    plan.on_step = [&](int ep, int step, const env::EnvOutput& out) {
-      const bool take = step % f.screenshot_every == 0;
-      if (take) {
-        char name[64];
-        std::snprintf(name, sizeof(name), "ep%d_step%05d.png", ep, step);
-        shots.push_back(path_join(f.screenshot_dir, name));
-        session.screenshot(shots.back());
-      }
-      // sumo-gui writes a requested screenshot during the next simulation step; after the
-      // episode's last step give it that step (the next reset reloads SUMO anyway).
-      if (out.done && take) session.step();
-    };
-  }
+  if (f.screenshot_every > 0) plan.on_step = screenshot_taker(f, session, shots);
   char switch_note[64] = "";
   if (plan.automation_on_s > 0 && policy_run)
     std::snprintf(switch_note, sizeof(switch_note), ", automation on at %g s", plan.automation_on_s);
@@ -276,15 +298,7 @@ int cmd_replay(int argc, char** argv) {
       "collisions %d\n",
       policy_run ? to_string(cfg.method.name) : "idm", s.episodes, s.velocity_mean_mps,
       s.accel_abs_mean_mps2, s.return_mean, s.collisions);
-  int written = 0;
-  for (const std::string& p : shots) written += path_exists(p) ? 1 : 0;
-  if (!shots.empty()) {
-    std::printf("screenshots: %d of %zu written to %s\n", written, shots.size(),
-                f.screenshot_dir.c_str());
-    if (written < static_cast<int>(shots.size()))
-      throw RuntimeError("cavg replay: sumo-gui wrote " + std::to_string(written) + " of " +
-                         std::to_string(shots.size()) + " screenshots");
-  }
+  check_screenshots(shots, f);
   return 0;
 }
 

@@ -190,23 +190,72 @@ void begin_run(const run::RunDir& dir, run::TrainStart start, const Config& cfg,
   }
 }
 
+// The run directory of `cavg train` (--out DIR, or --resume DIR), the flag that named it and
+// its use; UsageError for a missing or contradictory flag.
+struct TrainTarget {
+  bool resume = false;
+  std::string out, flag;
+  run::DirUse use = run::DirUse::kTrain;
+};
+
+TrainTarget train_target(const Args& a) {
+  TrainTarget t;
+  t.resume = !a.resume.empty();
+  if (t.resume && (!a.config.empty() || !a.out.empty()))
+    throw UsageError("cavg train: --resume DIR takes neither --config nor --out");
+  if (!t.resume && a.config.empty()) throw UsageError("cavg train: --config F is required");
+  if (!t.resume && a.out.empty()) throw UsageError("cavg train: --out DIR is required");
+  t.out = t.resume ? a.resume : a.out;
+  t.flag = t.resume ? "--resume" : "--out";
+  t.use = t.resume ? run::DirUse::kResume : run::DirUse::kTrain;
+  return t;
+}
+
+// Rank 0's progress callback: the bar starts at the first update this session runs.
+std::function<void(int, int, double)> progress_callback(Progress& progress) {
+  return [&progress, first = true](int done, int total, double ret) mutable {
+    if (first) progress.begin_at(done - 1);
+    first = false;
+    progress.update(done, total, ret);
+  };
+}
+
+// The options of every rank's training: where, from where, how it stops, the identity its
+// checkpoints carry.
+rl::TrainOptions train_options(const std::string& out, run::TrainStart start,
+                               const RunIdentity& ident) {
+  rl::TrainOptions opt;
+  opt.out_dir = out;
+  opt.resume = start == run::TrainStart::kFromCheckpoint;
+  opt.stop_requested = [] { return stop_requested(); };
+  opt.run_id = ident.run_id;
+  opt.config_hash = ident.config_hash;
+  return opt;
+}
+
+// Rank 0 claims the run directory into `dir` (and holds its lock for the whole run); every rank
+// learns from it where training starts. An error on rank 0 aborts the group.
+run::TrainStart claim_run_dir(const TrainTarget& t, rl::ParallelSession& group,
+                              std::optional<run::RunDir>& dir) {
+  const bool rank0 = group.rank() == 0;
+  if (rank0) dir.emplace(run::RunDir::claim(t.out, t.use, t.flag));
+  const std::string start_text = group.reducer().all_gather(
+      rank0 ? std::to_string(static_cast<int>(dir->train_start())) : std::string())[0];
+  return static_cast<run::TrainStart>(std::stoi(start_text));
+}
+
 int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   const int rank = group.rank();
   const bool rank0 = rank == 0;
   const Args a = parse_args(argc, argv, "train",
                             {"config", "out", "set", "resume", "spacetime-every", "dry-run"});
   if (print_help_if_asked(a, kTrainUsage)) return 0;
-  const bool resume = !a.resume.empty();
-  if (resume && (!a.config.empty() || !a.out.empty()))
-    throw UsageError("cavg train: --resume DIR takes neither --config nor --out");
-  if (!resume && a.config.empty()) throw UsageError("cavg train: --config F is required");
-  if (!resume && a.out.empty()) throw UsageError("cavg train: --out DIR is required");
-  const std::string out = resume ? a.resume : a.out;
-  const std::string flag = resume ? "--resume" : "--out";
-  const run::DirUse use = resume ? run::DirUse::kResume : run::DirUse::kTrain;
+  const TrainTarget t = train_target(a);
+  const bool resume = t.resume;
+  const std::string& out = t.out;
   std::optional<RunIdentity> id;
   if (resume) {
-    run::RunDir::check(out, use, flag);  // the run's config.yaml is read next
+    run::RunDir::check(out, t.use, t.flag);  // the run's config.yaml is read next
     id = verify_run(out, true);          // config.yaml unedited, the checkpoint the run's own
   }
   const std::string cfg_path = resume ? RunLayout(out).config() : a.config;
@@ -220,30 +269,20 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   if (resume) run::RunDir::check_resume_changes(stored, cfg);
   check_sumo_inputs(cfg);
   use_nn_backend(cfg);
-  if (a.dry_run) return dry_run(cfg, out, use, flag);
+  if (a.dry_run) return dry_run(cfg, out, t.use, t.flag);
 
-  // Rank 0 owns the run directory (and holds its lock for the whole run); the other ranks learn
-  // where training starts from it. An error on rank 0 aborts the group.
   std::optional<run::RunDir> dir;
-  if (rank0) dir.emplace(run::RunDir::claim(out, use, flag));
-  const std::string start_text = group.reducer().all_gather(
-      rank0 ? std::to_string(static_cast<int>(dir->train_start())) : std::string())[0];
-  const auto start = static_cast<run::TrainStart>(std::stoi(start_text));
+  const run::TrainStart start = claim_run_dir(t, group, dir);
 
   auto env = make_env(cfg, out, rank);
   install_stop_handlers();
   Progress progress;
-  rl::TrainOptions opt;
-  opt.out_dir = out;
-  opt.resume = start == run::TrainStart::kFromCheckpoint;
-  opt.stop_requested = [] { return stop_requested(); };
   // The identity every checkpoint of this session carries; a fresh run's is new, a resume's the
   // run's own (a legacy run is adopted, a --set change adds the new config's hash).
   bool id_changed = false;
   RunIdentity ident =
       resume ? resume_identity(out, id, cfg, id_changed) : make_identity(config_hash(cfg));
-  opt.run_id = ident.run_id;
-  opt.config_hash = ident.config_hash;
+  rl::TrainOptions opt = train_options(out, start, ident);
   // A resume's record, once its inputs are validated: run.json, then resume.log and config.yaml.
   const std::function<void(const std::string&)> record = [&](const std::string& from) {
     if (id_changed) write_identity(out, ident);
@@ -256,12 +295,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
       record("update " + std::to_string(update) + " of checkpoints/latest.ckpt");
     };
   if (group.size() > 1) opt.reducer = &group.reducer();
-  bool first = true;
-  if (rank0) opt.progress = [&](int done, int total, double ret) {
-    if (first) progress.begin_at(done - 1);
-    first = false;
-    progress.update(done, total, ret);
-  };
+  if (rank0) opt.progress = progress_callback(progress);
   if (rank0) begin_run(*dir, start, cfg, ident, record, group.size());
   const rl::TrainResult r = method.train(cfg, *env, opt);
   if (!rank0) return r.stopped ? stop_exit_code() : 0;  // rank 0 writes the results, evaluates

@@ -138,25 +138,10 @@ void resolve_scenario_paths(Config& c) {
 
 // Every key-level error (unknown keys, wrong types, out-of-range values, bad overrides) is
 // collected and reported together; the cross-key checks of validate() run once those pass.
-Config parse_root(const YAML::Node& root, const std::string& source,
-                  const std::vector<std::string>& overrides) {
-  std::vector<ConfigError> errors;
-  std::vector<std::pair<std::string, YAML::Node>> flat;
-  if (root.IsDefined() && !root.IsNull()) {
-    if (!root.IsMap()) throw ConfigError(source, "", "top level must be a mapping");
-    flatten(root, "", source, flat, errors);
-  }
-  // One spelling per key: `env.horizon: 1` beside `env: {horizon: 2}` is a duplicate.
-  for (std::size_t i = 0; i < flat.size(); ++i)
-    for (std::size_t j = 0; j < i; ++j)
-      if (flat[i].first == flat[j].first)
-        errors.emplace_back(where_of(source, flat[i].second), flat[i].first,
-                            "duplicate key (also given at " + where_of(source, flat[j].second) +
-                                ", spelt another way: dotted or nested)");
-  if (flat.empty() && errors.empty() && overrides.empty())
-    throw ConfigError(source, "",
-                      "empty config (no key): a run states at least its scenario, "
-                      "e.g. scenario: {name: ring}");
+// The --set key=value overrides as (key, YAML value); each malformed, unknown, repeated or
+// unparsable one is an error in `errors` instead.
+std::vector<std::pair<std::string, YAML::Node>> parse_overrides(
+    const std::vector<std::string>& overrides, std::vector<ConfigError>& errors) {
   std::vector<std::pair<std::string, YAML::Node>> over;
   std::set<std::string> over_keys;
   for (const auto& o : overrides) {
@@ -181,6 +166,29 @@ Config parse_root(const YAML::Node& root, const std::string& source,
                                             "': " + e.what());
     }
   }
+  return over;
+}
+
+Config parse_root(const YAML::Node& root, const std::string& source,
+                  const std::vector<std::string>& overrides) {
+  std::vector<ConfigError> errors;
+  std::vector<std::pair<std::string, YAML::Node>> flat;
+  if (root.IsDefined() && !root.IsNull()) {
+    if (!root.IsMap()) throw ConfigError(source, "", "top level must be a mapping");
+    flatten(root, "", source, flat, errors);
+  }
+  // One spelling per key: `env.horizon: 1` beside `env: {horizon: 2}` is a duplicate.
+  for (std::size_t i = 0; i < flat.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (flat[i].first == flat[j].first)
+        errors.emplace_back(where_of(source, flat[i].second), flat[i].first,
+                            "duplicate key (also given at " + where_of(source, flat[j].second) +
+                                ", spelt another way: dotted or nested)");
+  if (flat.empty() && errors.empty() && overrides.empty())
+    throw ConfigError(source, "",
+                      "empty config (no key): a run states at least its scenario, "
+                      "e.g. scenario: {name: ring}");
+  const std::vector<std::pair<std::string, YAML::Node>> over = parse_overrides(overrides, errors);
 
   Config cfg;
   cfg.source = source;

@@ -26,21 +26,8 @@ void add_scenario_name_key(Schema& s) {
                 [](const Config& c) { return c.scenario.name; }});
 }
 
-/// The keys of seed and scenario.*.
-void add_seed_and_scenario_keys(Schema& s) {
-  s.add_custom({"seed", "run seed; episode seeds derive from it",
-                [](Config& c, const YAML::Node& n, const std::string& w) {
-                  const std::string text = n.IsScalar() ? n.Scalar() : std::string();
-                  std::uint64_t v = 0;
-                  auto res = std::from_chars(text.data(), text.data() + text.size(), v);
-                  if (!n.IsScalar() || res.ec != std::errc() ||
-                      res.ptr != text.data() + text.size())
-                    throw ConfigError(w, "seed",
-                                      "expected a non-negative integer, got '" + text + "'");
-                  c.seed = v;
-                },
-                [](const Config& c) { return std::to_string(c.seed); }});
-  add_scenario_name_key(s);
+/// scenario.ring.length_m: a length, or a [min, max] range drawn per reset.
+void add_ring_length_key(Schema& s) {
   s.add_custom(
       {"scenario.ring.length_m", "ring length L (m), or [min, max] drawn per reset",
        [](Config& c, const YAML::Node& n, const std::string& w) {
@@ -64,6 +51,24 @@ void add_seed_and_scenario_keys(Schema& s) {
          if (!r.length_is_range()) return format_double(r.length_min_m);
          return "[" + format_double(r.length_min_m) + ", " + format_double(r.length_max_m) + "]";
        }});
+}
+
+/// The keys of seed and scenario.*.
+void add_seed_and_scenario_keys(Schema& s) {
+  s.add_custom({"seed", "run seed; episode seeds derive from it",
+                [](Config& c, const YAML::Node& n, const std::string& w) {
+                  const std::string text = n.IsScalar() ? n.Scalar() : std::string();
+                  std::uint64_t v = 0;
+                  auto res = std::from_chars(text.data(), text.data() + text.size(), v);
+                  if (!n.IsScalar() || res.ec != std::errc() ||
+                      res.ptr != text.data() + text.size())
+                    throw ConfigError(w, "seed",
+                                      "expected a non-negative integer, got '" + text + "'");
+                  c.seed = v;
+                },
+                [](const Config& c) { return std::to_string(c.seed); }});
+  add_scenario_name_key(s);
+  add_ring_length_key(s);
   s.add_int("scenario.ring.lanes", CAVG_REF(int, scenario.ring.lanes), 1, 4, "ring lanes");
   s.add_double("scenario.ring.speed_limit_mps", CAVG_REF(double, scenario.ring.speed_limit_mps),
                1, 70, "ring speed limit");

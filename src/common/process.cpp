@@ -95,6 +95,41 @@ std::string describe_wait_status(int status) {
   return "";
 }
 
+namespace {
+
+// The child of run_captured(): stdin from /dev/null, stdout and stderr into `out_fd`, in
+// `workdir`, then exec. Only async-signal-safe calls until exec. Its own process group, so that
+// a timeout ends whatever it started too.
+[[noreturn]] void exec_captured_child(int out_fd, const std::string& workdir,
+                                      std::vector<char*>& argv) {
+  setpgid(0, 0);
+  const int null_fd = open("/dev/null", O_RDONLY);
+  if (null_fd >= 0) dup2(null_fd, 0);
+  dup2(out_fd, 1);
+  dup2(out_fd, 2);
+  if (!workdir.empty() && chdir(workdir.c_str()) != 0) _exit(126);
+  execvp(argv[0], argv.data());
+  _exit(127);
+}
+
+// Reads `fd` into `out` until the writer closes it (true) or ms_left() reaches 0 (false).
+template <typename MsLeft>
+bool read_captured_output(int fd, const MsLeft& ms_left, std::string& out) {
+  char buf[4096];
+  for (;;) {
+    const long long left = ms_left();
+    if (left <= 0) return false;
+    pollfd pfd{fd, POLLIN, 0};
+    const int pr = poll(&pfd, 1, static_cast<int>(std::min<long long>(left, 1000)));
+    if (pr <= 0) continue;  // timeout of this poll, or EINTR
+    const ssize_t n = read(fd, buf, sizeof buf);
+    if (n > 0) out.append(buf, static_cast<std::size_t>(n));
+    else if (n == 0 || errno != EINTR) return true;  // the child closed its output (it exited)
+  }
+}
+
+}  // namespace
+
 CapturedRun run_captured(const std::string& exe, const std::vector<std::string>& args,
                          const std::string& workdir, double timeout_s) {
   using Clock = std::chrono::steady_clock;
@@ -112,18 +147,7 @@ CapturedRun run_captured(const std::string& exe, const std::vector<std::string>&
     close(fds[1]);
     throw RuntimeError(std::string("fork failed: ") + std::strerror(errno));
   }
-  if (pid == 0) {
-    // Child: only async-signal-safe calls until exec. Its own process group, so that a timeout
-    // ends whatever it started too.
-    setpgid(0, 0);
-    const int null_fd = open("/dev/null", O_RDONLY);
-    if (null_fd >= 0) dup2(null_fd, 0);
-    dup2(fds[1], 1);
-    dup2(fds[1], 2);
-    if (!workdir.empty() && chdir(workdir.c_str()) != 0) _exit(126);
-    execvp(argv[0], argv.data());
-    _exit(127);
-  }
+  if (pid == 0) exec_captured_child(fds[1], workdir, argv);
   close(fds[1]);
   setpgid(pid, pid);  // also from here: the group exists before any kill below
   const bool limited = timeout_s > 0.0;
@@ -134,20 +158,7 @@ CapturedRun run_captured(const std::string& exe, const std::vector<std::string>&
     if (!limited) return 1000;
     return std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
   };
-  char buf[4096];
-  for (;;) {
-    const long long left = ms_left();
-    if (left <= 0) {
-      r.timed_out = true;
-      break;
-    }
-    pollfd pfd{fds[0], POLLIN, 0};
-    const int pr = poll(&pfd, 1, static_cast<int>(std::min<long long>(left, 1000)));
-    if (pr <= 0) continue;  // timeout of this poll, or EINTR
-    const ssize_t n = read(fds[0], buf, sizeof buf);
-    if (n > 0) r.output.append(buf, static_cast<std::size_t>(n));
-    else if (n == 0 || errno != EINTR) break;  // the child closed its output (normally: exited)
-  }
+  r.timed_out = !read_captured_output(fds[0], ms_left, r.output);
   close(fds[0]);
   // The output ended; the child should be exiting, but it may hold on: wait until the deadline.
   while (!r.timed_out) {

@@ -263,6 +263,19 @@ void SumoMultiAgentEnv::Impl::step(const Eigen::Ref<const Eigen::VectorXf>& acti
   if (collided_) out_.reward += static_cast<float>(collision_penalty_);
 }
 
+void SumoMultiAgentEnv::Impl::command_speed(int r, double a_mps2) {
+  Veh& h = vehs_[r];
+  // setSpeed is persistent: a command equal to the one in force is not sent again.
+  const double v_next = sim::next_speed(h.v, a_mps2, dt_s_);
+  if (!h.speed_held || v_next != h.speed_cmd) {
+    sim_->set_speed(ids_[r], v_next);
+    h.speed_held = true;
+    h.speed_cmd = v_next;
+  }
+  h.a_cmd = a_mps2;
+  h.commanded = true;
+}
+
 void SumoMultiAgentEnv::Impl::sim_step(const Eigen::Ref<const Eigen::VectorXf>* actions) {
   const bool policy = actions != nullptr && controlling_ && cav_control_;
   const double noise_std = sim::idm_noise_std(idm_, dt_s_);
@@ -301,15 +314,7 @@ void SumoMultiAgentEnv::Impl::sim_step(const Eigen::Ref<const Eigen::VectorXf>* 
       a = a_idm;
       if (noise_std > 0.0) a += noise_std * normal_(noise_rng_);
     }
-    // setSpeed is persistent: a command equal to the one in force is not sent again.
-    const double v_next = sim::next_speed(h.v, a, dt_s_);
-    if (!h.speed_held || v_next != h.speed_cmd) {
-      sim_->set_speed(ids_[r], v_next);
-      h.speed_held = true;
-      h.speed_cmd = v_next;
-    }
-    h.a_cmd = a;
-    h.commanded = true;
+    command_speed(r, a);
   }
   sim_->step();
   const int colliding = sim_->colliding_number();

@@ -65,6 +65,9 @@ struct SumoMultiAgentEnv::Impl {
   void step(const Eigen::Ref<const Eigen::VectorXf>& actions);
   /// One SUMO step; `actions` null = everyone human (warm-up).
   void sim_step(const Eigen::Ref<const Eigen::VectorXf>* actions);
+  /// Vehicle record r commanded to the next speed of acceleration `a_mps2` (setSpeed persists:
+  /// a command equal to the one in force is not sent again).
+  void command_speed(int r, double a_mps2);
 
   // vehicle table (vehicle_table.cpp)
   void clear_vehicles();

@@ -42,16 +42,14 @@ const Mat& CavgTrunk::forward(const Eigen::Ref<const Mat>& obs,
                               const Eigen::Ref<const MatI>& nbr_idx,
                               const Eigen::Ref<const Mat>& nbr_w) {
   const Eigen::Index n = obs.rows(), kk = nbr_idx.cols();
-  if (nbr_idx.rows() != n || nbr_w.rows() != n || nbr_w.cols() != kk) {
+  if (nbr_idx.rows() != n || nbr_w.rows() != n || nbr_w.cols() != kk)
     throw std::invalid_argument("CavgTrunk::forward: obs and graph inputs have different rows");
-  }
   // Absent rows (dead agent slots, padding frames) output zeros and pass no gradient, so the
   // layers run on the present rows only, packed into a compact batch with remapped indices.
   compact_ = false;
   rows_.clear();
-  for (Eigen::Index i = 0; i < n; ++i) {
+  for (Eigen::Index i = 0; i < n; ++i)
     if (nbr_idx(i, 0) >= 0) rows_.push_back(static_cast<int>(i));
-  }
   const Eigen::Index np = static_cast<Eigen::Index>(rows_.size());
   // Packing and scattering cost a pass over the batch; measured on the 4096-row bench batch with
   // 5 % absent rows it was slower than running them, so it is done only when at least a quarter

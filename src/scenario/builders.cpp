@@ -209,6 +209,36 @@ ScenarioSpec build_figure_eight(const Config& cfg) {
   return spec;
 }
 
+namespace {
+
+// The merge's inflows: humans and CAVs on the highway (traffic.penetration of them CAVs) and
+// humans on the ramp, each a flow of its own when its rate is positive.
+void add_merge_flows(ScenarioSpec& spec, const Config& cfg) {
+  const MergeConfig& m = cfg.scenario.merge;
+  const double pr = cfg.traffic.penetration;
+  auto flow = [](const char* id, const char* type, const char* route, double vph, double v0) {
+    FlowSpec f;
+    f.id = id;
+    f.type_id = type;
+    f.route_id = route;
+    f.vehs_per_hour = vph;
+    f.depart_lane = "free";
+    f.depart_speed_mps = v0;
+    return f;
+  };
+  const double human_vph = (1.0 - pr) * m.inflow_vph, cav_vph = pr * m.inflow_vph;
+  if (human_vph > 0.0)
+    spec.flows.push_back(
+        flow("flow_human", "human", "highway", human_vph, m.highway_depart_speed_mps));
+  if (cav_vph > 0.0)
+    spec.flows.push_back(flow("flow_cav", "cav", "highway", cav_vph, m.highway_depart_speed_mps));
+  if (m.ramp_inflow_vph > 0.0)
+    spec.flows.push_back(
+        flow("flow_ramp", "human", "ramp", m.ramp_inflow_vph, m.ramp_depart_speed_mps));
+}
+
+}  // namespace
+
 ScenarioSpec build_merge(const Config& cfg) {
   const MergeConfig& m = cfg.scenario.merge;
   require(m.inflow_vph >= 0.0, cfg, "scenario.merge.inflow_vph", "must be >= 0");
@@ -250,27 +280,7 @@ ScenarioSpec build_merge(const Config& cfg) {
                  {"ramp", {"inflow_merge", "bottom", "center"}}};
   spec.nominal_length_m = m.inflow_length_m + pre + m.postmerge_length_m;
   spec.vtypes = make_vtypes(cfg, m.speed_limit_mps);
-
-  const double pr = cfg.traffic.penetration;
-  auto flow = [](const char* id, const char* type, const char* route, double vph, double v0) {
-    FlowSpec f;
-    f.id = id;
-    f.type_id = type;
-    f.route_id = route;
-    f.vehs_per_hour = vph;
-    f.depart_lane = "free";
-    f.depart_speed_mps = v0;
-    return f;
-  };
-  const double human_vph = (1.0 - pr) * m.inflow_vph, cav_vph = pr * m.inflow_vph;
-  if (human_vph > 0.0)
-    spec.flows.push_back(
-        flow("flow_human", "human", "highway", human_vph, m.highway_depart_speed_mps));
-  if (cav_vph > 0.0)
-    spec.flows.push_back(flow("flow_cav", "cav", "highway", cav_vph, m.highway_depart_speed_mps));
-  if (m.ramp_inflow_vph > 0.0)
-    spec.flows.push_back(
-        flow("flow_ramp", "human", "ramp", m.ramp_inflow_vph, m.ramp_depart_speed_mps));
+  add_merge_flows(spec, cfg);
   return spec;
 }
 

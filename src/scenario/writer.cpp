@@ -193,6 +193,33 @@ std::string strip_timestamp(std::string text) {
   return text;
 }
 
+// The errors of a netconvert run on `nod_xml`: not started (InputError), timed out, failed or no
+// network written (RuntimeError), each naming the key it concerns.
+void check_netconvert_run(const CapturedRun& run, const WriteOptions& options,
+                          const std::string& exe, const std::string& nod_xml, bool net_written) {
+  const std::string& output = run.output;
+  const int rc = run.timed_out ? -2 : WIFEXITED(run.status) ? WEXITSTATUS(run.status) : -1;
+  // The key the failure concerns, with the config file it came from when known.
+  auto key_in = [&](const char* key) {
+    return std::string("key ") + key +
+           (options.config_source.empty() ? std::string() : " in " + options.config_source);
+  };
+  if (rc == 127)
+    throw InputError("netconvert executable '" + options.netconvert + "' (" + exe +
+                     ") could not be started (" + key_in("sumo.netconvert") + ")");
+  if (rc == -2) {
+    char secs[32];
+    std::snprintf(secs, sizeof secs, "%g", options.netconvert_timeout_s);
+    throw RuntimeError("netconvert '" + options.netconvert + "' did not finish within " + secs +
+                       " s for " + nod_xml + " and was stopped (" +
+                       key_in("sumo.netconvert_timeout_s") + ")");
+  }
+  if (rc != 0 || !net_written)
+    throw RuntimeError("netconvert failed (exit " + std::to_string(rc) + ") for " + nod_xml +
+                       " ('" + options.netconvert + "', " + key_in("sumo.netconvert") +
+                       "): " + output);
+}
+
 }  // namespace
 
 GeneratedFiles write_scenario(const ScenarioSpec& spec, const WriteOptions& options) {
@@ -236,27 +263,7 @@ GeneratedFiles write_scenario(const ScenarioSpec& spec, const WriteOptions& opti
 
   fs::remove(net_dir / net, ec);
   const CapturedRun run = run_captured(exe, argv, net_dir.string(), options.netconvert_timeout_s);
-  const std::string& output = run.output;
-  const int rc = run.timed_out ? -2 : WIFEXITED(run.status) ? WEXITSTATUS(run.status) : -1;
-  // The key the failure concerns, with the config file it came from when known.
-  auto key_in = [&](const char* key) {
-    return std::string("key ") + key +
-           (options.config_source.empty() ? std::string() : " in " + options.config_source);
-  };
-  if (rc == 127)
-    throw InputError("netconvert executable '" + options.netconvert + "' (" + exe +
-                     ") could not be started (" + key_in("sumo.netconvert") + ")");
-  if (rc == -2) {
-    char secs[32];
-    std::snprintf(secs, sizeof secs, "%g", options.netconvert_timeout_s);
-    throw RuntimeError("netconvert '" + options.netconvert + "' did not finish within " + secs +
-                       " s for " + files.nod_xml + " and was stopped (" +
-                       key_in("sumo.netconvert_timeout_s") + ")");
-  }
-  if (rc != 0 || !fs::exists(net_dir / net))
-    throw RuntimeError("netconvert failed (exit " + std::to_string(rc) + ") for " +
-                       files.nod_xml + " ('" + options.netconvert + "', " +
-                       key_in("sumo.netconvert") + "): " + output);
+  check_netconvert_run(run, options, exe, files.nod_xml, fs::exists(net_dir / net));
   write_file(files.net_xml, strip_timestamp(read_file(files.net_xml)));
 
   const fs::path abs_net = fs::weakly_canonical(fs::absolute(net_dir));

@@ -6,6 +6,38 @@
 namespace cavg::nn {
 namespace {
 
+// The batch of the present rows (slot 0 >= 0) of graph `g`, `obs` and the output gradient `r`,
+// packed in order with the neighbour indices remapped; pos[i] is row i's packed row (-1 absent).
+struct Packed {
+  Mat obs, w, r;
+  MatI idx;
+};
+
+Packed pack_present_rows(const test::GraphBatch& g, const Mat& obs, const Mat& r,
+                         std::vector<int>& pos) {
+  const int n = static_cast<int>(obs.rows()), kk = static_cast<int>(g.idx.cols());
+  std::vector<int> rows;
+  pos.assign(n, -1);
+  for (int i = 0; i < n; ++i) {
+    if (g.idx(i, 0) >= 0) {
+      pos[i] = static_cast<int>(rows.size());
+      rows.push_back(i);
+    }
+  }
+  const int np = static_cast<int>(rows.size());
+  Packed p{Mat(np, obs.cols()), Mat(np, kk), Mat(np, r.cols()), MatI(np, kk)};
+  for (int c = 0; c < np; ++c) {
+    p.obs.row(c) = obs.row(rows[c]);
+    p.r.row(c) = r.row(rows[c]);
+    for (int k = 0; k < kk; ++k) {
+      const int j = g.idx(rows[c], k);
+      p.idx(c, k) = j >= 0 ? pos[j] : -1;
+      p.w(c, k) = p.idx(c, k) >= 0 ? g.w(rows[c], k) : 0.0f;
+    }
+  }
+  return p;
+}
+
 TEST(CavgTrunkCompaction, PresentRowsAloneGiveTheSameOutputsAndGradients) {
   for (int n : {40, 1300}) {  // a frame-sized batch and a minibatch (padded to 128 rows)
     SCOPED_TRACE("n=" + std::to_string(n));
@@ -26,35 +58,18 @@ TEST(CavgTrunkCompaction, PresentRowsAloneGiveTheSameOutputsAndGradients) {
     const Mat obs = test::random_mat(n, 6, 1.0f, data);
     const Mat r = test::random_mat(n, trunk.out_dim(), 1.0f, data);
     // The packed batch of the present rows.
-    std::vector<int> pos(n, -1), rows;
-    for (int i = 0; i < n; ++i) {
-      if (g.idx(i, 0) >= 0) {
-        pos[i] = static_cast<int>(rows.size());
-        rows.push_back(i);
-      }
-    }
-    const int np = static_cast<int>(rows.size());
-    ASSERT_GT(np, 0);
-    ASSERT_LT(np, n);
-    Mat pobs(np, 6), pw(np, 5), pr(np, trunk.out_dim());
-    MatI pidx(np, 5);
-    for (int c = 0; c < np; ++c) {
-      pobs.row(c) = obs.row(rows[c]);
-      pr.row(c) = r.row(rows[c]);
-      for (int k = 0; k < 5; ++k) {
-        const int j = g.idx(rows[c], k);
-        pidx(c, k) = j >= 0 ? pos[j] : -1;
-        pw(c, k) = pidx(c, k) >= 0 ? g.w(rows[c], k) : 0.0f;
-      }
-    }
+    std::vector<int> pos;
+    const Packed p = pack_present_rows(g, obs, r, pos);
+    ASSERT_GT(p.obs.rows(), 0);
+    ASSERT_LT(p.obs.rows(), n);
     store.zero_grad();
     const Mat out = trunk.forward(obs, g.idx, g.w);
     trunk.backward(r);
     std::vector<Mat> grads;
-    for (std::size_t p = 0; p < store.size(); ++p) grads.push_back(store.at(p).grad);
+    for (std::size_t k = 0; k < store.size(); ++k) grads.push_back(store.at(k).grad);
     store.zero_grad();
-    const Mat packed = trunk.forward(pobs, pidx, pw);
-    trunk.backward(pr);
+    const Mat packed = trunk.forward(p.obs, p.idx, p.w);
+    trunk.backward(p.r);
     for (int i = 0; i < n; ++i) {
       if (pos[i] < 0) {
         EXPECT_TRUE(out.row(i).isZero(0.0f)) << i;
@@ -62,11 +77,11 @@ TEST(CavgTrunkCompaction, PresentRowsAloneGiveTheSameOutputsAndGradients) {
         EXPECT_LE((out.row(i) - packed.row(pos[i])).cwiseAbs().maxCoeff(), 1e-5f) << i;
       }
     }
-    for (std::size_t p = 0; p < store.size(); ++p) {
-      const Mat& a = grads[p];
-      const Mat& b = store.at(p).grad;
+    for (std::size_t k = 0; k < store.size(); ++k) {
+      const Mat& a = grads[k];
+      const Mat& b = store.at(k).grad;
       EXPECT_LE((a - b).cwiseAbs().maxCoeff(), 1e-4f * (1.0f + b.cwiseAbs().maxCoeff()))
-          << store.at(p).name;
+          << store.at(k).name;
     }
   }
 }

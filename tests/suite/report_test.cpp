@@ -221,8 +221,13 @@ TEST(Report, MainTableHandComputedMeansAndStdsBesideThePaper) {
   auto vw = rows.at("main|merge1|mappo|||velocity_with_waiting");
   EXPECT_NEAR(d(vw[8]), 4.0, 1e-9);
   EXPECT_EQ(vw[10], "1");
+}
 
-  // Markdown: the same cells, the counts, and the stated readings.
+TEST(Report, MainTableMarkdownShowsTheSameCells) {
+  const std::string dir = tmpdir("main_md");
+  fabricate(dir, main_table_runs());
+  const suite::Tables t = suite::build_tables(suite::load_sweep(dir));
+  // Markdown: the cells of the test above, the counts, and the stated readings.
   const std::string& md = t.markdown;
   EXPECT_NE(md.find("| marl_cavg | 3 | 3.500 ± 0.500 | 3.391 ± 0.092 | 0.4000 ± 0.2000 | "
                     "0.0835 ± 0.0171 | 300.000 ± 264.575 | 2593.990 ± 51.820 | 0.500 ± 0.500 |"),
@@ -295,6 +300,37 @@ TEST(Report, LearningCurvesAverageAcrossSeedsPerEpisode) {
             "ring,,mappo,2,3,2.82842712,2\n");
 }
 
+namespace {
+
+// Seeds 1 and 2 of ring__marl_cavg in `sweep`: a metrics.csv of 10 updates and an evaluation
+// spacetime.csv of 2 episodes of 200 steps x 22 vehicles, the wave fading after t = 10 s.
+void write_curves_and_spacetime(const std::string& sweep) {
+  const std::string head =
+      "update,episodes,env_steps,wall_s,return_mean,velocity_mean_mps,accel_abs_mean_mps2,"
+      "collisions\n";
+  for (int s = 1; s <= 2; ++s) {
+    std::string m = head;
+    for (int u = 1; u <= 10; ++u)
+      m += std::to_string(u) + "," + std::to_string(u) + ",100,1," + std::to_string(u * s) +
+           ",3,0.1,0\n";
+    write(sweep + "/ring__marl_cavg__s" + std::to_string(s) + "/metrics.csv", m);
+    std::string st = "episode,time_s,vehicle_id,kind,edge,lane,position_m,x_m,y_m,speed_mps,"
+                     "accel_mps2\n";
+    for (int ep = 0; ep < 2; ++ep)
+      for (int k = 0; k < 200; ++k)
+        for (int v = 0; v < 22; ++v) {
+          const double t = 0.1 * k;
+          const double speed = t < 10 ? 2 + std::sin(t + v) : 3.0 + 0.05 * std::sin(t);
+          st += std::to_string(ep) + "," + std::to_string(t) + ",veh" + std::to_string(v) +
+                ",human,bottom,0," + std::to_string(std::fmod(10.45 * v + 3 * t, 230.0)) +
+                ",0,0," + std::to_string(speed) + ",0\n";
+        }
+    write(sweep + "/ring__marl_cavg__s" + std::to_string(s) + "/eval/spacetime.csv", st);
+  }
+}
+
+}  // namespace
+
 TEST(Report, WritesTablesAndNonBlankPlots) {
   const std::string dir = tmpdir("plots");
   const std::string out = dir + "/report";
@@ -311,28 +347,7 @@ TEST(Report, WritesTablesAndNonBlankPlots) {
     runs.push_back(r);
   }
   fabricate(dir + "/sweep", runs);
-  const std::string head =
-      "update,episodes,env_steps,wall_s,return_mean,velocity_mean_mps,accel_abs_mean_mps2,"
-      "collisions\n";
-  for (int s = 1; s <= 2; ++s) {
-    std::string m = head;
-    for (int u = 1; u <= 10; ++u)
-      m += std::to_string(u) + "," + std::to_string(u) + ",100,1," + std::to_string(u * s) +
-           ",3,0.1,0\n";
-    write(dir + "/sweep/ring__marl_cavg__s" + std::to_string(s) + "/metrics.csv", m);
-    std::string st = "episode,time_s,vehicle_id,kind,edge,lane,position_m,x_m,y_m,speed_mps,"
-                     "accel_mps2\n";
-    for (int ep = 0; ep < 2; ++ep)
-      for (int k = 0; k < 200; ++k)
-        for (int v = 0; v < 22; ++v) {
-          const double t = 0.1 * k;
-          const double speed = t < 10 ? 2 + std::sin(t + v) : 3.0 + 0.05 * std::sin(t);
-          st += std::to_string(ep) + "," + std::to_string(t) + ",veh" + std::to_string(v) +
-                ",human,bottom,0," + std::to_string(std::fmod(10.45 * v + 3 * t, 230.0)) +
-                ",0,0," + std::to_string(speed) + ",0\n";
-        }
-    write(dir + "/sweep/ring__marl_cavg__s" + std::to_string(s) + "/eval/spacetime.csv", st);
-  }
+  write_curves_and_spacetime(dir + "/sweep");
   suite::ReportOptions opt;
   opt.plot_script = std::string(CAVG_SOURCE_DIR) + "/tools/plot_report.py";
   suite::write_report(dir + "/sweep", out, opt);

@@ -14,16 +14,14 @@ RewardParams RewardParams::from(const Config& cfg) {
 }
 
 RewardParams RewardParams::from(const EnvConfig& env, const scenario::ScenarioFacts& facts) {
-  RewardParams p;
-  p.merge = facts.merge_reward;
-  p.w_v = env.w_v;
-  p.w_a = env.w_a;
-  p.w_h = env.w_h;
-  p.target_speed_mps = env.target_speed_mps;
-  p.accel_threshold_mps2 = env.accel_threshold_mps2;
-  p.t_min_s = env.t_min_s;
-  p.waiting_at_zero = env.reward_waiting_at_zero;
-  return p;
+  return {.merge = facts.merge_reward,
+          .w_v = env.w_v,
+          .w_a = env.w_a,
+          .w_h = env.w_h,
+          .target_speed_mps = env.target_speed_mps,
+          .accel_threshold_mps2 = env.accel_threshold_mps2,
+          .t_min_s = env.t_min_s,
+          .waiting_at_zero = env.reward_waiting_at_zero};
 }
 
 double closed_reward(const RewardParams& p, double v_bar_mps, double a_bar_mps2) {

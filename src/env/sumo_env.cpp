@@ -25,14 +25,12 @@ void check_max_agents(const EnvSettings& s) {
 }  // namespace
 
 EnvSettings EnvSettings::from(const Config& cfg) {
-  EnvSettings s;
-  s.env = cfg.env;
-  s.traffic = cfg.traffic;
-  s.graph = cfg.graph;
-  s.human = cfg.human;
-  s.cav_control = cfg.method.name != MethodName::kIdm;
-  s.source = cfg.source;
-  return s;
+  return {.env = cfg.env,
+          .traffic = cfg.traffic,
+          .graph = cfg.graph,
+          .human = cfg.human,
+          .cav_control = cfg.method.name != MethodName::kIdm,
+          .source = cfg.source};
 }
 
 SumoMultiAgentEnv::SumoMultiAgentEnv(const Config& cfg, const scenario::CompiledScenario& scenario) {

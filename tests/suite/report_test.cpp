@@ -1,4 +1,4 @@
-// Report arithmetic on fabricated sweep directories, and the plots (non-blank PNGs).
+// Report arithmetic on fabricated sweep directories: means, sample stds, the tables and curves.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,101 +12,12 @@
 #include "cavg/common/files.hpp"
 #include "cavg/suite/report.hpp"
 #include "cavg/suite/sweep.hpp"
+#include "report_fixture.hpp"
 
 namespace fs = std::filesystem;
 using namespace cavg;
 
-namespace {
-
-std::string tmpdir(const std::string& name) {
-  const auto d = fs::temp_directory_path() / ("cavg_test_report_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
-}
-
-void write(const std::string& path, const std::string& text) {
-  fs::create_directories(fs::path(path).parent_path());
-  std::ofstream(path) << text;
-}
-
-struct FakeRun {
-  std::string scenario_label, scenario, method, sweep_key, sweep_value, status = "complete";
-  int seed = 1;
-  double velocity = 0, acc = 0, ret = 0, outflow = 0, automation_on_s = 0;
-  double waiting = -1;  // waiting_to_enter_mean; < 0: absent (summaries written before it)
-  double velocity_waiting = -1;  // velocity_with_waiting_mps; < 0: absent (likewise)
-  double travel_time = -1;       // travel_time_mean_s; < 0: absent (likewise)
-  int teleports = -1;            // teleports; < 0: absent (likewise)
-  int collisions = 0, episodes = 2;
-  std::map<std::string, double> eval_returns;  // eval value -> return_mean
-  std::string name() const {
-    return scenario_label + "__" + method +
-           (sweep_key.empty() ? "" : "__" + sweep_key.substr(sweep_key.rfind('.') + 1) + "-" +
-                                         sweep_value) +
-           "__s" + std::to_string(seed);
-  }
-};
-
-std::string summary(const FakeRun& r, double ret) {
-  std::ostringstream s;
-  s.precision(17);
-  s << "{\n  \"scenario\": \"" << r.scenario << "\",\n  \"method\": \"" << r.method
-    << "\",\n  \"seed\": " << r.seed << ",\n  \"episodes\": " << r.episodes
-    << ",\n  \"velocity_mean_mps\": " << r.velocity << ",\n  \"velocity_std_mps\": 0.1"
-    << ",\n  \"accel_abs_mean_mps2\": " << r.acc << ",\n  \"return_mean\": " << ret
-    << ",\n  \"return_std\": 1.0,\n  \"collisions\": " << r.collisions
-    << ",\n  \"outflow_vph\": " << r.outflow << ",\n  \"automation_on_s\": " << r.automation_on_s;
-  if (r.waiting >= 0) s << ",\n  \"waiting_to_enter_mean\": " << r.waiting;
-  if (r.velocity_waiting >= 0) s << ",\n  \"velocity_with_waiting_mps\": " << r.velocity_waiting;
-  if (r.travel_time >= 0) s << ",\n  \"travel_time_mean_s\": " << r.travel_time;
-  if (r.teleports >= 0) s << ",\n  \"teleports\": " << r.teleports;
-  s
-    << ",\n  \"sumo_version\": \"1.15.0\",\n  \"config_hash\": \"00\",\n"
-    << "  \"episode_returns\": [1, 2],\n  \"episode_velocity_mps\": [3, 4]\n}\n";
-  return s.str();
-}
-
-// Writes the run directories and index.csv (the format of suite::index_csv).
-void fabricate(const std::string& dir, const std::vector<FakeRun>& runs,
-               const std::string& eval_key = "", const std::string& eval_values = "") {
-  std::string index = std::string(suite::kIndexHeader) + "\n";
-  for (const auto& r : runs) {
-    const std::string rel = r.name() + (r.method == "idm" ? "/summary.json" : "/eval/summary.json");
-    if (r.status == "complete") write(dir + "/" + rel, summary(r, r.ret));
-    for (const auto& [v, ret] : r.eval_returns)
-      write(dir + "/" + r.name() + "/eval_" + v + "/summary.json", summary(r, ret));
-    index += r.name() + "," + r.scenario_label + "," + r.method + "," + r.sweep_key + "," +
-             r.sweep_value + "," + std::to_string(r.seed) + "," + r.status + ",1.0," + rel + "," +
-             (r.eval_returns.empty() ? "" : eval_key) + "," +
-             (r.eval_returns.empty() ? "" : eval_values) + ",\n";
-  }
-  write(dir + "/index.csv", index);
-}
-
-// tables.csv rows keyed by "table|scenario|method|sweep_value|eval_value|metric".
-std::map<std::string, std::vector<std::string>> csv_rows(const std::string& csv) {
-  std::map<std::string, std::vector<std::string>> out;
-  std::stringstream ss(csv);
-  std::string line;
-  std::getline(ss, line);
-  EXPECT_EQ(line,
-            "table,scenario,method,sweep_key,sweep_value,eval_key,eval_value,metric,mean,std,n,"
-            "paper_mean,paper_std");
-  while (std::getline(ss, line)) {
-    std::vector<std::string> f;
-    std::stringstream ls(line);
-    for (std::string x; std::getline(ls, x, ',');) f.push_back(x);
-    if (line.back() == ',') f.push_back("");
-    EXPECT_EQ(f.size(), 13u) << line;
-    out[f[0] + "|" + f[1] + "|" + f[2] + "|" + f[4] + "|" + f[6] + "|" + f[7]] = f;
-  }
-  return out;
-}
-
-double d(const std::string& s) { return s.empty() ? NAN : std::stod(s); }
-
-}  // namespace
+using namespace report_fixture;
 
 TEST(Report, MeanAndSampleStd) {
   // {1, 2, 6}: mean 3, squared deviations 4 + 1 + 9 = 14, sample variance 14 / 2 = 7.
@@ -300,86 +211,6 @@ TEST(Report, LearningCurvesAverageAcrossSeedsPerEpisode) {
             "ring,,mappo,2,3,2.82842712,2\n");
 }
 
-namespace {
-
-// Seeds 1 and 2 of ring__marl_cavg in `sweep`: a metrics.csv of 10 updates and an evaluation
-// spacetime.csv of 2 episodes of 200 steps x 22 vehicles, the wave fading after t = 10 s.
-void write_curves_and_spacetime(const std::string& sweep) {
-  const std::string head =
-      "update,episodes,env_steps,wall_s,return_mean,velocity_mean_mps,accel_abs_mean_mps2,"
-      "collisions\n";
-  for (int s = 1; s <= 2; ++s) {
-    std::string m = head;
-    for (int u = 1; u <= 10; ++u)
-      m += std::to_string(u) + "," + std::to_string(u) + ",100,1," + std::to_string(u * s) +
-           ",3,0.1,0\n";
-    write(sweep + "/ring__marl_cavg__s" + std::to_string(s) + "/metrics.csv", m);
-    std::string st = "episode,time_s,vehicle_id,kind,edge,lane,position_m,x_m,y_m,speed_mps,"
-                     "accel_mps2\n";
-    for (int ep = 0; ep < 2; ++ep)
-      for (int k = 0; k < 200; ++k)
-        for (int v = 0; v < 22; ++v) {
-          const double t = 0.1 * k;
-          const double speed = t < 10 ? 2 + std::sin(t + v) : 3.0 + 0.05 * std::sin(t);
-          st += std::to_string(ep) + "," + std::to_string(t) + ",veh" + std::to_string(v) +
-                ",human,bottom,0," + std::to_string(std::fmod(10.45 * v + 3 * t, 230.0)) +
-                ",0,0," + std::to_string(speed) + ",0\n";
-        }
-    write(sweep + "/ring__marl_cavg__s" + std::to_string(s) + "/eval/spacetime.csv", st);
-  }
-}
-
-}  // namespace
-
-TEST(Report, WritesTablesAndNonBlankPlots) {
-  const std::string dir = tmpdir("plots");
-  const std::string out = dir + "/report";
-  std::vector<FakeRun> runs;
-  for (int s = 1; s <= 2; ++s) {
-    FakeRun r;
-    r.scenario_label = "ring";
-    r.scenario = "ring";
-    r.method = "marl_cavg";
-    r.seed = s;
-    r.ret = 10 * s;
-    r.velocity = 3;
-    r.automation_on_s = 10;
-    runs.push_back(r);
-  }
-  fabricate(dir + "/sweep", runs);
-  write_curves_and_spacetime(dir + "/sweep");
-  suite::ReportOptions opt;
-  opt.plot_script = std::string(CAVG_SOURCE_DIR) + "/tools/plot_report.py";
-  suite::write_report(dir + "/sweep", out, opt);
-  EXPECT_TRUE(fs::exists(out + "/tables.md"));
-  EXPECT_TRUE(fs::exists(out + "/tables.csv"));
-  // Only episode 0 of the lowest seed goes into the automation plots: 200 steps x 22 vehicles.
-  std::ifstream st(out + "/data/spacetime.csv");
-  int lines = 0;
-  for (std::string l; std::getline(st, l);) ++lines;
-  EXPECT_EQ(lines, 1 + 200 * 22);
-  const std::string python =
-      fs::exists("/usr/bin/python3") ? std::string("/usr/bin/python3") : std::string("python3");
-  for (const char* png : {"curve_ring.png", "velocity_ring.png", "spacetime_ring_marl_cavg.png"}) {
-    const std::string p = out + "/" + png;
-    ASSERT_TRUE(fs::exists(p)) << p;
-    EXPECT_GT(fs::file_size(p), 5000u) << p;
-    // Independent check: the PNG read back has more than one colour, and a good share of
-    // non-white pixels (a plot with data, not only a frame).
-    const std::string cmd =
-        python + " -c \"import sys, matplotlib; matplotlib.use('Agg'); "
-                 "import matplotlib.image as m; im = m.imread(sys.argv[1])[..., :3]; "
-                 "flat = im.reshape(-1, 3); "
-                 "colours = len({tuple(p) for p in (flat * 255).astype(int)[::7]}); "
-                 "ink = (flat.min(axis=1) < 0.9).mean(); "
-                 "sys.exit(0 if colours > 10 and ink > 0.01 else 1)\" " + p;
-    EXPECT_EQ(std::system(cmd.c_str()), 0) << p;
-  }
-  // The script's own self-test also proves it rejects blank images and empty data.
-  const std::string self = python + " " + CAVG_SOURCE_DIR + "/tools/plot_report.py --selftest";
-  EXPECT_EQ(std::system(self.c_str()), 0);
-}
-
 TEST(Report, MissingIndexIsAnInputError) {
   const std::string dir = tmpdir("missing");
   EXPECT_THROW(suite::load_sweep(dir), InputError);
@@ -388,49 +219,3 @@ TEST(Report, MissingIndexIsAnInputError) {
 // scenarios.md section 8: an open network's table has the throughput columns (outflow, waiting
 // vehicles, velocity counting the waiting, travel time, teleports) beside the paper's velocity;
 // a closed network's does not.
-TEST(Report, OpenNetworkTablesHaveTheThroughputColumns) {
-  const std::string dir = tmpdir("throughput");
-  std::vector<FakeRun> runs;
-  for (int i = 0; i < 2; ++i) {
-    FakeRun r;
-    r.scenario_label = "merge1";
-    r.scenario = "merge";
-    r.method = "marl_cavg";
-    r.seed = i + 1;
-    r.velocity = 6;
-    r.outflow = 1560 + 40 * i;
-    r.waiting = 20;
-    r.velocity_waiting = 5;
-    r.travel_time = 100 + 20 * i;  // mean 110, std sqrt(200)
-    r.teleports = 2 * i;           // 0 and 2 over 2 episodes: 0 and 1 per episode
-    runs.push_back(r);
-    FakeRun ring = r;
-    ring.scenario_label = "ring";
-    ring.scenario = "ring";
-    runs.push_back(ring);
-  }
-  fabricate(dir, runs);
-  const suite::Tables t = suite::build_tables(suite::load_sweep(dir));
-  auto rows = csv_rows(t.csv);
-  auto tt = rows.at("main|merge1|marl_cavg|||travel_time");
-  EXPECT_NEAR(d(tt[8]), 110.0, 1e-9);
-  EXPECT_NEAR(d(tt[9]), std::sqrt(200.0), 1e-9);
-  auto tp = rows.at("main|merge1|marl_cavg|||teleports_per_episode");
-  EXPECT_NEAR(d(tp[8]), 0.5, 1e-9);
-  const std::string& md = t.markdown;
-  const std::string head =
-      "| collisions / episode | outflow (veh/h) | waiting to enter (veh) | velocity, waiting at 0 "
-      "(m/s) | travel time (s) | teleports / episode |";
-  const auto merge_at = md.find("## merge1 (merge)");
-  const auto ring_at = md.find("## ring (ring)");
-  ASSERT_NE(merge_at, std::string::npos) << md;
-  ASSERT_NE(ring_at, std::string::npos) << md;
-  EXPECT_NE(md.find(head, merge_at), std::string::npos) << md;
-  EXPECT_NE(md.find("| 1580.000 ± 28.284 | 20.000 ± 0.000 | 5.000 ± 0.000 | 110.000 ± 14.142 | "
-                    "0.500 ± 0.707 |"),
-            std::string::npos)
-      << md;
-  // The ring's table (closed network) stops at the collisions.
-  const std::string ring_md = md.substr(ring_at, md.find("\n\n", md.find("|", ring_at)) - ring_at);
-  EXPECT_EQ(ring_md.find("travel time"), std::string::npos) << ring_md;
-}

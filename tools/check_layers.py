@@ -9,7 +9,8 @@ CMakeLists.txt (the same lines that make the libraries and their links); a layer
 every layer below it, transitively. Checked: every `#include "..."` and `#include <...>` of the
 .cpp and .hpp files under
   - src/<layer>/ and include/cavg/<layer>/: the layer's own files;
-  - tests/<layer>/: a layer's tests, which see what the layer sees and its private headers;
+  - tests/<layer>/ and tests/<layer>_<part>/ (e.g. rl_offpolicy): a layer's tests, which see
+    what the layer sees and its private headers;
   - python/ and every other folder of tests/: above every layer (they see every public header,
     but no layer's private ones).
 An include names a layer's public header as "cavg/<layer>/...", a private one (src/<layer>/) as
@@ -73,8 +74,8 @@ def owner(rel, layers):
         return parts[1], "private"
     if parts[:2] == ["include", "cavg"] and len(parts) > 3:
         return parts[2], "public"
-    if parts[0] == "tests" and len(parts) > 2 and parts[1] in layers:
-        return parts[1], "test"
+    if parts[0] == "tests" and len(parts) > 2 and parts[1].split("_")[0] in layers:
+        return parts[1].split("_")[0], "test"
     return TOP, "top"
 
 

@@ -82,6 +82,12 @@ class CheckLayersTest(unittest.TestCase):
         self.write("tests/low/low_test.cpp", '#include "cavg/high/high.hpp"\n')
         self.assert_fails("tests/low/low_test.cpp:1:", "low includes high")
 
+    def test_a_layers_other_test_folder_is_the_layers(self):
+        self.write("tests/low_extra/x_test.cpp", '#include "low/detail.hpp"\n')
+        self.assertEqual(self.check()[0], 0)
+        self.write("tests/low_extra/x_test.cpp", '#include "cavg/mid/mid.hpp"\n')
+        self.assert_fails("tests/low_extra/x_test.cpp:1:", "low includes mid")
+
     def test_the_top_sees_no_private_header(self):
         self.write("python/module.cpp", '#include "mid/part.hpp"\n')
         self.assert_fails("python/module.cpp:1:", "the private header of mid")

@@ -23,8 +23,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/env/sumo_env.hpp"
-#include "cavg/rl/ddpg.hpp"
-#include "cavg/rl/trainer.hpp"
+#include "cavg/rl/methods.hpp"
 #include "cavg/run/episodes.hpp"
 #include "cavg/run/run_dir.hpp"
 #include "py_env.hpp"
@@ -61,12 +60,10 @@ class PyPolicy {
  public:
   PyPolicy(const std::string& run_dir, const PyEnv& env) : dims_(env.env().dims()) {
     const cavg::Config cfg = cavg::run::policy_config(run_dir, env.config());
-    if (cfg.method.name == cavg::MethodName::kIdm)
-      throw cavg::InputError(run_dir + ": method idm has no policy");
-    method_ = cavg::to_string(cfg.method.name);
-    fn_ = cavg::rl::is_off_policy_method(cfg.method.name)
-              ? cavg::rl::load_off_policy(run_dir, cfg, dims_)
-              : cavg::rl::load_policy(run_dir, cfg, dims_);
+    if (!cavg::method_config(cfg).trains)
+      throw cavg::InputError(run_dir + ": method " + cfg.method.name + " has no policy");
+    method_ = cfg.method.name;
+    fn_ = cavg::rl::training_method(cfg).load(run_dir, cfg, dims_);
     scratch_.obs = cavg::env::RowMatXf::Zero(dims_.max_agents, dims_.obs_dim);
     scratch_.central_obs = cavg::env::RowMatXf::Zero(1, dims_.central_obs_dim());
     scratch_.alive = Eigen::VectorXf::Zero(dims_.max_agents);

@@ -4,10 +4,12 @@
 usage: tools/compare_runs.py CAVG_A CAVG_B [--work DIR] [--methods m1,m2] [--scenarios s1,s2]
                              [--keep] [--set key=value ...] [--set-b key=value ...]
 
-For every method (idm, ppo, ddpg, mappo, maddpg, marl_cavg) on ring, figure eight and merge, both
-executables run the same short job in directories of the same relative name:
+For every method of the registry (`cavg methods --json` of CAVG_B, else of CAVG_A: idm, ppo, ddpg,
+mappo, maddpg, marl_cavg) on ring, figure eight and merge, both executables run the same short job
+in directories of the same relative name:
   - a learning method: `cavg train` (2 updates of one episode) and then `cavg eval` of the run;
-  - idm: `cavg simulate` and then `cavg eval` of the simulated directory.
+  - a method that does not train (idm): `cavg simulate` and then `cavg eval` of the simulated
+    directory.
 Compared, byte for byte unless said otherwise:
   - metrics.csv without its timing columns (wall_s, env_steps_per_s and any other *_per_s);
   - checkpoints/latest.ckpt: every parameter, the Adam state and the caller blob, with the
@@ -34,6 +36,7 @@ masked, so that everything else is still compared byte for byte.
 import argparse
 import csv
 import io
+import json
 import os
 import re
 import shutil
@@ -44,7 +47,7 @@ import tempfile
 
 import run_layout
 
-METHODS = ["idm", "ppo", "ddpg", "mappo", "maddpg", "marl_cavg"]
+TRAINS = {}  # method name -> whether it trains, from the registry (`cavg methods --json`)
 SCENARIOS = {
     "ring": ("experiments/ring-v0.yaml", ["env.horizon=100", "env.warmup_steps=50"]),
     "eight": ("experiments/eight-v0.yaml", ["env.horizon=100", "env.warmup_steps=0"]),
@@ -68,6 +71,18 @@ def run(cmd, cwd, log):
     return p.returncode
 
 
+def registered_methods(binaries):
+    """{name: trains} of `cavg methods --json`, asked of CAVG_B first (a build before the command
+    has none); exits when neither executable lists its methods."""
+    for binary in reversed(binaries):
+        try:
+            p = subprocess.run([binary, "methods", "--json"], capture_output=True, check=True)
+            return {m["name"]: m["trains"] for m in json.loads(p.stdout)["methods"]}
+        except (OSError, subprocess.CalledProcessError, ValueError, KeyError):
+            continue
+    sys.exit("compare_runs.py: neither executable lists its methods (cavg methods --json)")
+
+
 def job(binary, method, scenario, cwd, extra_sets):
     """Runs one (method, scenario) job of `binary` in `cwd`; returns the list of failures."""
     cfg, scen_sets = SCENARIOS[scenario]
@@ -75,7 +90,7 @@ def job(binary, method, scenario, cwd, extra_sets):
     for s in scen_sets + TRAIN_SETS + ["method.name=" + method] + extra_sets:
         sets += ["--set", s]
     cfg = os.path.join(REPO, cfg)
-    if method == "idm":
+    if not TRAINS[method]:
         first = [binary, "simulate", "--config", cfg, "--out", "run", "--episodes", "1"] + sets
     else:
         first = [binary, "train", "--config", cfg, "--out", "run"] + sets
@@ -226,7 +241,7 @@ def compare(a, b, method):
     """Returns the files that differ between the job directories a and b, or None."""
     p = run_layout.path
     files = [p("run", "config")]
-    if method == "idm":
+    if not TRAINS[method]:
         files += [p("run", "summary"), p("run", "spacetime")]
     else:
         files += training_files()
@@ -239,7 +254,7 @@ def main():
     ap.add_argument("cavg_a")
     ap.add_argument("cavg_b")
     ap.add_argument("--work", help="working directory (default: a fresh temporary one)")
-    ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--methods", help="comma-separated (default: every registered method)")
     ap.add_argument("--scenarios", default=",".join(SCENARIOS))
     ap.add_argument("--keep", action="store_true", help="keep the run directories")
     ap.add_argument("--set", action="append", default=[], dest="sets")
@@ -253,10 +268,15 @@ def main():
     NEW_KEYS.extend(args.new_keys)
     os.environ.setdefault("SUMO_HOME", "/usr/share/sumo")
     binaries = [os.path.abspath(args.cavg_a), os.path.abspath(args.cavg_b)]
+    TRAINS.update(registered_methods(binaries))
+    methods = args.methods.split(",") if args.methods else list(TRAINS)
+    unknown = [m for m in methods if m not in TRAINS]
+    if unknown:
+        sys.exit("compare_runs.py: --methods: unknown method(s) " + ", ".join(unknown))
     work = args.work or tempfile.mkdtemp(prefix="cavg_compare_")
     failed = False
     for scenario in args.scenarios.split(","):
-        for method in args.methods.split(","):
+        for method in methods:
             dirs = [os.path.join(work, side, scenario + "_" + method) for side in ("a", "b")]
             problems = []
             for side, (binary, d) in enumerate(zip(binaries, dirs)):
@@ -270,7 +290,7 @@ def main():
                                      "IDENTICAL" if diff is None else "DIFFERENT: " + diff))
             sys.stdout.flush()
             failed = failed or diff is not None
-            if args.resume_check and method != "idm":
+            if args.resume_check and TRAINS[method]:
                 diff = resume_check(binaries, method, scenario, work, args.sets)
                 print("%-10s %-6s %s" % (method, scenario, "resume " + (
                     "IDENTICAL" if diff is None else "DIFFERENT: " + diff)))

@@ -52,5 +52,6 @@ int cmd_report(int argc, char** argv);
 int cmd_bench(int argc, char** argv);
 int cmd_replay(int argc, char** argv);
 int cmd_import(int argc, char** argv);
+int cmd_methods(int argc, char** argv);
 
 }  // namespace cavg::cli

@@ -11,7 +11,8 @@
 namespace cavg::cli {
 
 Config ring_v2_bench_config(const std::string& method) {
-  const bool off_policy = method == "maddpg" || method == "ddpg";
+  const MethodConfigEntry* entry = find_method_config(method);
+  const bool off_policy = entry && entry->family == MethodFamily::kOffPolicy;
   std::string yaml =
       "scenario: {name: ring}\ntraffic: {penetration: 0.77}\nmethod: {name: " + method +
       "}\nenv: {horizon: 1000, warmup_steps: 100}\n";

@@ -176,7 +176,7 @@ Config replay_config(const Args& a, bool& policy_run) {
   Config cfg;
   if (!a.run.empty()) {
     cfg = run::eval_config(a.run, a.config, a.sets);
-    policy_run = cfg.method.name != MethodName::kIdm;
+    policy_run = method_config(cfg).trains;
     if (policy_run && !path_exists(rl::checkpoint_path(a.run)))
       throw InputError(rl::checkpoint_path(a.run) + ": missing; is " + a.run + " a trained run?");
   } else {
@@ -288,7 +288,7 @@ int cmd_replay(int argc, char** argv) {
   if (plan.automation_on_s > 0 && policy_run)
     std::snprintf(switch_note, sizeof(switch_note), ", automation on at %g s", plan.automation_on_s);
   spdlog::info("replay: {} on {} in {}, {} episode(s){}",
-               policy_run ? to_string(cfg.method.name) : "idm", cfg.scenario.name,
+               policy_run ? cfg.method.name : std::string("idm"), cfg.scenario.name,
                f.gui_binary, plan.episodes, switch_note);
   const auto eps = run::run_episodes(env, plan, policy, nullptr);
   session.close();
@@ -296,7 +296,7 @@ int cmd_replay(int argc, char** argv) {
   std::printf(
       "replay (%s): %d episode(s), velocity %.3f m/s, |accel| %.3f m/s^2, return %.2f, "
       "collisions %d\n",
-      policy_run ? to_string(cfg.method.name) : "idm", s.episodes, s.velocity_mean_mps,
+      policy_run ? cfg.method.name.c_str() : "idm", s.episodes, s.velocity_mean_mps,
       s.accel_abs_mean_mps2, s.return_mean, s.collisions);
   check_screenshots(shots, f);
   return 0;

@@ -97,7 +97,7 @@ run::EpisodePlan eval_plan(const Config& cfg) {
   plan.episodes = cfg.eval.episodes;
   plan.seeds = run::eval_seeds(cfg.seed, plan.episodes);
   plan.automation_on_s = cfg.eval.automation_on_s;
-  plan.cav_control = cfg.method.name != MethodName::kIdm;
+  plan.cav_control = method_config(cfg).trains;
   plan.step_s = cfg.env.sim_step_s * cfg.env.sims_per_step;
   plan.stop_requested = [] { return stop_requested(); };
   return plan;
@@ -115,7 +115,7 @@ run::Summary evaluate(const std::string& run_dir, const Config& cfg, env::MultiA
     st = std::make_unique<run::SpacetimeWriter>(RunLayout(out_dir).spacetime(),
                                                 cfg.eval.spacetime_every);
   const auto eps = run::run_episodes(env, plan, policy, st.get());
-  return write_eval_outputs(out_dir, cfg, to_string(cfg.method.name), eps, env, st.get(), ids);
+  return write_eval_outputs(out_dir, cfg, cfg.method.name, eps, env, st.get(), ids);
 }
 
 }  // namespace
@@ -175,7 +175,7 @@ void begin_run(const run::RunDir& dir, run::TrainStart start, const Config& cfg,
                const RunIdentity& ident, const std::function<void(const std::string&)>& record,
                int ranks) {
   const std::string& out = dir.path();
-  spdlog::info("train: {} on {}, {} episodes{}, run directory {}", to_string(cfg.method.name),
+  spdlog::info("train: {} on {}, {} episodes{}, run directory {}", cfg.method.name,
                cfg.scenario.name, cfg.train.episodes,
                ranks > 1 ? " per rank x " + std::to_string(ranks) + " ranks" : "", out);
   if (start == run::TrainStart::kFresh) {
@@ -261,7 +261,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   const std::string cfg_path = resume ? RunLayout(out).config() : a.config;
   Config cfg = load_config(cfg_path, a.sets);
   if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
-  const rl::TrainingMethod& method = rl::training_method(cfg);  // ConfigError for idm
+  rl::training_method(cfg);  // ConfigError for idm
   validate_for_training(cfg);
   scenario::check_scenario_inputs(cfg, true);
   // A resume changes only the keys that leave the training done so far as it was.
@@ -297,7 +297,7 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
   if (group.size() > 1) opt.reducer = &group.reducer();
   if (rank0) opt.progress = progress_callback(progress);
   if (rank0) begin_run(*dir, start, cfg, ident, record, group.size());
-  const rl::TrainResult r = method.train(cfg, *env, opt);
+  const rl::TrainResult r = rl::train_method(cfg, *env, opt);
   if (!rank0) return r.stopped ? stop_exit_code() : 0;  // rank 0 writes the results, evaluates
   return finish_training(out, cfg, *env, r, progress, ident);
 }
@@ -342,7 +342,7 @@ int cmd_eval(int argc, char** argv) {
   Config cfg = run::eval_config(a.run, a.config, a.sets);  // the policy is the run's
   if (a.episodes > 0) cfg.eval.episodes = a.episodes;
   if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
-  if (cfg.method.name != MethodName::kIdm && !path_exists(rl::checkpoint_path(a.run)))
+  if (method_config(cfg).trains && !path_exists(rl::checkpoint_path(a.run)))
     throw InputError(rl::checkpoint_path(a.run) + ": missing; is " + a.run + " a trained run?");
   check_sumo_inputs(cfg);
   use_nn_backend(cfg);

@@ -26,6 +26,7 @@ const char* kUsage =
     "  bench                              print the performance figures (--json)\n"
     "  replay    --run DIR | --config F   show a trained policy or the IDM baseline in sumo-gui\n"
     "  import    --osm F | --net F --out DIR  a user scenario with random demand, ready to train\n"
+    "  methods   [--json]                 list the registered methods\n"
     "\n"
     "Every command takes --help; commands with --config also take --set key=value.\n";
 
@@ -77,6 +78,7 @@ int run_main(int argc, char** argv) {
     if (cmd == "bench") return cavg::cli::cmd_bench(argc, argv);
     if (cmd == "replay") return cavg::cli::cmd_replay(argc, argv);
     if (cmd == "import") return cavg::cli::cmd_import(argc, argv);
+    if (cmd == "methods") return cavg::cli::cmd_methods(argc, argv);
     std::fprintf(stderr, "cavg: unknown command '%s' (see cavg --help)\n", cmd.c_str());
     return 2;
   } catch (const cavg::Stopped& e) {

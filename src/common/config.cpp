@@ -44,17 +44,6 @@ const char* to_string(NoiseScaling v) {
   }
   return "?";
 }
-const char* to_string(MethodName v) {
-  switch (v) {
-    case MethodName::kIdm: return "idm";
-    case MethodName::kPpo: return "ppo";
-    case MethodName::kDdpg: return "ddpg";
-    case MethodName::kMappo: return "mappo";
-    case MethodName::kMaddpg: return "maddpg";
-    case MethodName::kMarlCavg: return "marl_cavg";
-  }
-  return "?";
-}
 const char* to_string(HumanController v) {
   switch (v) {
     case HumanController::kIdm: return "idm";

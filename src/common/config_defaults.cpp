@@ -1,4 +1,4 @@
-// The scenario- and method-dependent defaults: the values a scenario or a method gives the keys a
+// The scenario-dependent defaults: the values a scenario gives the keys a
 // config leaves out (config.cpp applies them after parsing, before the cross-key checks).
 #include <algorithm>
 #include <cmath>
@@ -248,17 +248,3 @@ void validate_for_training(const Config& c) {
 }
 
 }  // namespace cavg
-
-namespace cavg::config_detail {
-
-// Method-dependent defaults for keys the user did not give.
-void apply_method_defaults(Config& c, const std::set<std::string>& given) {
-  // MADDPG's shared actor runs on every agent slot of each sampled frame: 64 frames are 1024
-  // actor rows with 16 CAVs (a PPO-family minibatch on that ring is about 1500), a quarter of
-  // what 256 frames cost (README, "Optimisation budget"). DDPG's joint actor keeps 256 frames.
-  if (c.method.name == MethodName::kMaddpg && !given.count("train.batch_size")) {
-    c.train.off_policy.batch_size = 64;
-  }
-}
-
-}  // namespace cavg::config_detail

@@ -9,21 +9,30 @@ namespace cavg::config_detail {
 
 namespace {
 
+/// `key`: the name of an entry of a registry (`known` says whether one is registered, `names`
+/// lists them for the error).
+KeySpec registry_name_key(const std::string& key, const std::string& help,
+                          bool (*known)(const std::string&), std::vector<std::string> (*names)(),
+                          std::string& (*ref)(Config&)) {
+  return {key, help,
+          [=](Config& c, const YAML::Node& n, const std::string& w) {
+            const std::string v = scalar_as<std::string>(n, w, key, "a string");
+            if (!known(v)) {
+              std::string allowed;
+              for (const auto& name : names()) allowed += (allowed.empty() ? "" : ", ") + name;
+              throw ConfigError(w, key, "unknown value '" + v + "' (allowed: " + allowed + ")");
+            }
+            ref(c) = v;
+          },
+          [=](const Config& c) { return ref(const_cast<Config&>(c)); }};
+}
+
 /// scenario.name: an entry of the scenario registry.
 void add_scenario_name_key(Schema& s) {
-  s.add_custom({"scenario.name", "scenario (an entry of the scenario registry)",
-                [](Config& c, const YAML::Node& n, const std::string& w) {
-                  const std::string v = scalar_as<std::string>(n, w, "scenario.name", "a string");
-                  if (!find_scenario_config(v)) {
-                    std::string allowed;
-                    for (const auto& name : scenario_config_names())
-                      allowed += (allowed.empty() ? "" : ", ") + name;
-                    throw ConfigError(w, "scenario.name",
-                                      "unknown value '" + v + "' (allowed: " + allowed + ")");
-                  }
-                  c.scenario.name = v;
-                },
-                [](const Config& c) { return c.scenario.name; }});
+  s.add_custom(registry_name_key(
+      "scenario.name", "scenario (an entry of the scenario registry)",
+      [](const std::string& v) { return find_scenario_config(v) != nullptr; },
+      scenario_config_names, [](Config& c) -> std::string& { return c.scenario.name; }));
 }
 
 /// scenario.ring.length_m: a length, or a [min, max] range drawn per reset.
@@ -249,14 +258,10 @@ void add_model_keys(Schema& s) {
 
 /// The keys of method.*.
 void add_method_keys(Schema& s) {
-  s.add_enum<MethodName>("method.name", CAVG_REF(MethodName, method.name),
-                         {{"idm", MethodName::kIdm},
-                          {"ppo", MethodName::kPpo},
-                          {"ddpg", MethodName::kDdpg},
-                          {"mappo", MethodName::kMappo},
-                          {"maddpg", MethodName::kMaddpg},
-                          {"marl_cavg", MethodName::kMarlCavg}},
-                         "method");
+  s.add_custom(registry_name_key(
+      "method.name", "method (an entry of the method registry)",
+      [](const std::string& v) { return find_method_config(v) != nullptr; }, method_config_names,
+      [](Config& c) -> std::string& { return c.method.name; }));
 }
 
 /// The keys of train.*: the settings of every method, then the PPO section, then the off-policy one
@@ -284,7 +289,8 @@ void add_train_keys(Schema& s) {
   s.add_int("train.checkpoint_every", CAVG_REF(int, train.checkpoint_every), 1, 1000000, "");
   s.add_int("train.replay_size", CAVG_REF(int, train.off_policy.replay_size), 1, 100000000, "");
   s.add_int("train.batch_size", CAVG_REF(int, train.off_policy.batch_size), 1, 1000000, "");
-  s.add_double("train.tau", CAVG_REF(double, train.off_policy.tau), 0, 1, "");
+  s.add_double("train.tau", CAVG_REF(double, train.off_policy.tau), 0, 1, "Polyak rate, (0, 1]",
+               true);
   s.add_double("train.exploration_std", CAVG_REF(double, train.off_policy.exploration_std), 0,
                100, "");
   s.add_double("train.noise_anticorrelation", CAVG_REF(double, train.noise_anticorrelation), 0,

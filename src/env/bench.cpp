@@ -24,7 +24,7 @@ Config ring_v2_bench_config(int steps, int warmup_steps, const std::string& netc
   cfg.traffic.vehicles = 22;
   cfg.traffic.penetration = 17.0 / 22.0;
   cfg.traffic.max_agents = 22;
-  cfg.method.name = MethodName::kMarlCavg;
+  cfg.method.name = "marl_cavg";
   cfg.env.warmup_steps = warmup_steps;
   cfg.env.horizon = steps;
   cfg.sumo.netconvert = netconvert;

@@ -29,7 +29,7 @@ EnvSettings EnvSettings::from(const Config& cfg) {
           .traffic = cfg.traffic,
           .graph = cfg.graph,
           .human = cfg.human,
-          .cav_control = cfg.method.name != MethodName::kIdm,
+          .cav_control = method_config(cfg).trains,
           .source = cfg.source};
 }
 

@@ -6,6 +6,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/nn/checkpoint.hpp"
+#include "cavg/rl/methods.hpp"
 #include "cavg/rl/ppo.hpp"
 
 namespace cavg::rl {
@@ -23,18 +24,18 @@ void require_finite(double v, const char* what) {
 
 }  // namespace
 
-bool is_off_policy_method(MethodName name) {
-  return name == MethodName::kDdpg || name == MethodName::kMaddpg;
-}
-
 OffPolicySettings off_policy_settings_from_config(const Config& cfg, const env::EnvDims& dims) {
-  if (!is_off_policy_method(cfg.method.name)) {
-    throw ConfigError(
-        cfg.source, "method.name",
-        std::string(to_string(cfg.method.name)) + " is not an off-policy method (ddpg, maddpg)");
+  const MethodEntry& m = method_entry(cfg);
+  if (!m.off_policy.actor) {
+    std::string names;
+    for (const MethodEntry* e : registered_methods())
+      if (e->off_policy.actor) names += (names.empty() ? "" : ", ") + e->config.name;
+    throw ConfigError(cfg.source, "method.name",
+                      cfg.method.name + " is not an off-policy method (" + names + ")");
   }
   OffPolicySettings s;
-  s.kind = cfg.method.name == MethodName::kDdpg ? OffPolicyKind::kDdpg : OffPolicyKind::kMaddpg;
+  s.name = cfg.method.name;
+  s.actor = m.off_policy.actor;
   s.max_agents = dims.max_agents;
   s.obs_dim = dims.obs_dim;
   s.hidden = cfg.model.hidden;
@@ -71,12 +72,13 @@ OffPolicyLearner::OffPolicyLearner(const OffPolicySettings& settings, std::uint6
     throw std::invalid_argument("OffPolicyLearner: tau must lie in (0, 1]");
   }
   std::mt19937_64 rng(init_seed);
-  actor_ = std::make_unique<OffPolicyActor>(actor_store_, "actor", settings, rng);
+  if (!settings.actor) throw std::invalid_argument("OffPolicyLearner: no actor part");
+  actor_ = settings.actor(actor_store_, "actor", settings, rng);
   critic_ = std::make_unique<CentralCritic>(critic_store_, "critic", settings, rng);
   std::mt19937_64 unused(0);  // target initial values are copied below
-  actor_targ_ = std::make_unique<OffPolicyActor>(actor_targ_store_, "actor", settings, unused);
+  actor_targ_ = settings.actor(actor_targ_store_, "actor", settings, unused);
   critic_targ_ = std::make_unique<CentralCritic>(critic_targ_store_, "critic", settings, unused);
-  act_actor_ = std::make_unique<OffPolicyActor>(act_scratch_store_, "actor", settings, unused);
+  act_actor_ = settings.actor(act_scratch_store_, "actor", settings, unused);
   act_actor_->bind_params(actor_store_);
   actor_targ_store_.copy_values_from(actor_store_);
   critic_targ_store_.copy_values_from(critic_store_);
@@ -182,8 +184,7 @@ OffPolicyStats OffPolicyLearner::update(const ReplayBatch& batch, bool participa
 
 std::string OffPolicyLearner::architecture() const {
   std::ostringstream os;
-  os << (settings_.kind == OffPolicyKind::kDdpg ? "ddpg" : "maddpg")
-     << "(agents=" << settings_.max_agents << ",obs=" << settings_.obs_dim
+  os << settings_.name << "(agents=" << settings_.max_agents << ",obs=" << settings_.obs_dim
      << ",hidden=" << settings_.hidden << ",a=[" << settings_.action_min << ","
      << settings_.action_max << "])+targets+adam2";
   return os.str();

@@ -1,4 +1,4 @@
-// The off-policy methods (ddpg, maddpg) as an algorithm of the training loop (training_loop.hpp):
+// The off-policy family (ddpg, maddpg) as an algorithm of the training loop (offpolicy_algorithm.hpp):
 // one update and metrics row per episode (per round of one episode on every worker in a
 // data-parallel run), gradient steps at env steps.
 //
@@ -23,6 +23,8 @@
 #include "cavg/nn/noise.hpp"
 #include "cavg/rl/bench.hpp"
 #include "cavg/rl/ddpg.hpp"
+#include "cavg/rl/methods.hpp"
+#include "offpolicy_algorithm.hpp"
 #include "run_files.hpp"
 #include "training_loop.hpp"
 
@@ -30,168 +32,97 @@ namespace cavg::rl {
 
 namespace {
 
-constexpr const char* kBlobMagic = "cavg-rl-offpolicy-state 1";
-
-void validate_train_config(const Config& cfg) {
-  const OffPolicyConfig& off = cfg.train.off_policy;
-  if (cfg.train.episodes < 1) {
-    throw ConfigError(cfg.source, "train.episodes", "must be >= 1");
-  }
-  if (off.batch_size < 1) {
-    throw ConfigError(cfg.source, "train.batch_size",
-                      "must be >= 1 for " + std::string(to_string(cfg.method.name)));
-  }
-  if (off.replay_size < 1) {
-    throw ConfigError(cfg.source, "train.replay_size", "must be >= 1");
-  }
-  if (!(off.tau > 0.0 && off.tau <= 1.0)) {
-    throw ConfigError(cfg.source, "train.tau", "must lie in (0, 1]");
-  }
-  if (off.warm_start_steps < 0) {
-    throw ConfigError(cfg.source, "train.warm_start_steps", "must be >= 0");
-  }
-}
-
 const std::vector<std::string> kOffPolicyColumns = {
     "critic_loss",      "actor_loss",      "q_mean",     "target_mean", "critic_grad_norm",
     "actor_grad_norm", "grad_steps",      "replay_size", "exploring"};
 
-// The off-policy family (ddpg, maddpg) for the training loop: an update is one episode per
-// worker, with a gradient step every train.update_every_steps env steps once the warm start is
-// over. A worker's checkpoint state is its two RNGs and its replay; the group's is the lockstep
-// step count (of one worker; equal to env_steps for a single worker).
-class OffPolicyAlgorithm final : public TrainingAlgorithm {
- public:
-  OffPolicyAlgorithm(const Config& cfg, env::MultiAgentEnv& env, const OffPolicySettings& settings,
-                     GradientReducer* reducer)
-      : cfg_(cfg),
-        off_(cfg.train.off_policy),
-        env_(env),
-        dims_(env.dims()),
-        rank_(reducer ? reducer->rank() : 0),
-        ranks_(reducer ? reducer->size() : 1),
-        group_(reducer ? reducer : &single_process_),
-        learner_(settings, derive_seed(cfg.seed, SeedStream::kInit, 0)),
-        replay_(off_.replay_size, dims_.max_agents, dims_.obs_dim),
-        act_rng_(derive_seed(cfg.seed, SeedStream::kPolicy, 0, static_cast<std::uint64_t>(rank_))),
-        sample_rng_(
-            derive_seed(cfg.seed, SeedStream::kMinibatch, 0, static_cast<std::uint64_t>(rank_))),
-        noise_(cfg.train.noise_anticorrelation),
-        obs_(dims_.max_agents, dims_.obs_dim),
-        alive_(dims_.max_agents),
-        u_(dims_.max_agents),
-        applied_(dims_.max_agents) {
-    if (reducer) learner_.set_reducer(reducer);
-  }
+}  // namespace
 
-  std::string state_magic() const override { return kBlobMagic; }
-  std::string checkpoint_kind() const override { return "an off-policy"; }
-  std::vector<std::string> metrics_columns() const override { return kOffPolicyColumns; }
-  int episodes_per_update() const override { return 1; }
+OffPolicyAlgorithm::OffPolicyAlgorithm(const Config& cfg, env::MultiAgentEnv& env,
+                                       const OffPolicySettings& settings,
+                                       std::unique_ptr<Exploration> exploration,
+                                       GradientReducer* reducer)
+    : cfg_(cfg),
+      off_(cfg.train.off_policy),
+      env_(env),
+      dims_(env.dims()),
+      rank_(reducer ? reducer->rank() : 0),
+      ranks_(reducer ? reducer->size() : 1),
+      group_(reducer ? reducer : &single_process_),
+      learner_(settings, derive_seed(cfg.seed, SeedStream::kInit, 0)),
+      replay_(off_.replay_size, dims_.max_agents, dims_.obs_dim),
+      act_rng_(derive_seed(cfg.seed, SeedStream::kPolicy, 0, static_cast<std::uint64_t>(rank_))),
+      sample_rng_(
+          derive_seed(cfg.seed, SeedStream::kMinibatch, 0, static_cast<std::uint64_t>(rank_))),
+      exploration_(std::move(exploration)),
+      obs_(dims_.max_agents, dims_.obs_dim),
+      alive_(dims_.max_agents),
+      u_(dims_.max_agents),
+      applied_(dims_.max_agents) {
+  if (reducer) learner_.set_reducer(reducer);
+}
 
-  std::string load(const std::string& file) override { return learner_.load(file); }
-  void save(const std::string& file, const std::string& blob) override {
-    learner_.save(file, blob);
-  }
-  void broadcast_parameters(GradientReducer& group) override {
-    rl::broadcast_parameters(group, learner_.actor_params(), &learner_.actor_adam());
-    rl::broadcast_parameters(group, learner_.critic_params(), &learner_.critic_adam());
-    rl::broadcast_parameters(group, learner_.target_actor_params(), nullptr);
-    rl::broadcast_parameters(group, learner_.target_critic_params(), nullptr);
-  }
+std::vector<std::string> OffPolicyAlgorithm::metrics_columns() const { return kOffPolicyColumns; }
 
-  std::vector<StateField> worker_schema() const override {
-    return {{"act_rng", "", false}, {"sample_rng", "", false}, {"replay", "", true}};
-  }
-  std::vector<StateField> worker_state() override {
-    return {{"act_rng", rng_state(act_rng_), false},
-            {"sample_rng", rng_state(sample_rng_), false},
-            {"replay", replay_.serialize(), true}};
-  }
-  void set_worker_state(const std::vector<StateField>& f, const std::string& file) override {
-    replay_.deserialize(f[2].value, file);
-    set_rng_state(act_rng_, f[0].value, file);
-    set_rng_state(sample_rng_, f[1].value, file);
-  }
-  std::vector<StateField> group_schema() const override { return {{"sync_steps", "", false}}; }
-  std::vector<StateField> group_state() const override {
-    return {{"sync_steps", std::to_string(sync_steps_), false}};
-  }
-  void set_group_state(const std::vector<StateField>& f, const LoopCounters& c,
-                       const std::string& file) override {
-    sync_steps_ = c.env_steps;
-    if (f.empty()) return;
-    try {
-      sync_steps_ = std::stoll(f[0].value);
-    } catch (const std::logic_error&) {
-      sync_steps_ = -1;
-    }
-    if (sync_steps_ < 0)
-      throw InputError(file + ": not an off-policy training checkpoint (bad ranks)");
-  }
+void OffPolicyAlgorithm::broadcast_parameters(GradientReducer& group) {
+  rl::broadcast_parameters(group, learner_.actor_params(), &learner_.actor_adam());
+  rl::broadcast_parameters(group, learner_.critic_params(), &learner_.critic_adam());
+  rl::broadcast_parameters(group, learner_.target_actor_params(), nullptr);
+  rl::broadcast_parameters(group, learner_.target_critic_params(), nullptr);
+}
 
-  UpdateData update(int k, int first, int count) override;
-  /// The gradient steps of the last update (episode).
-  int last_grad_steps() const { return stats_.grad_steps; }
-  std::vector<std::string> metrics_cells(GradientReducer& group) override {
-    std::vector<double> stored = {static_cast<double>(replay_.size())};
-    group.sum(stored);  // every worker's replay
-    std::vector<std::string> cells;
-    for (double v : {stats_.critic_loss, stats_.actor_loss, stats_.q_mean, stats_.target_mean,
-                     stats_.critic_grad_norm, stats_.actor_grad_norm}) {
-      cells.push_back(format_number(v));
-    }
-    cells.push_back(std::to_string(stats_.grad_steps));
-    cells.push_back(std::to_string(static_cast<std::int64_t>(stored[0])));
-    cells.push_back(exploring_ ? "1" : "0");
-    return cells;
-  }
-  std::vector<const nn::ParamStore*> synced_params() override {
-    return {&learner_.actor_params(), &learner_.critic_params(), &learner_.target_actor_params(),
-            &learner_.target_critic_params()};
-  }
+std::vector<StateField> OffPolicyAlgorithm::worker_state() {
+  return {{"act_rng", rng_state(act_rng_), false},
+          {"sample_rng", rng_state(sample_rng_), false},
+          {"replay", replay_.serialize(), true}};
+}
 
- private:
-  void choose_actions(const env::EnvOutput& cur);
-  void gradient_step();
+void OffPolicyAlgorithm::set_worker_state(const std::vector<StateField>& f,
+                                          const std::string& file) {
+  replay_.deserialize(f[2].value, file);
+  set_rng_state(act_rng_, f[0].value, file);
+  set_rng_state(sample_rng_, f[1].value, file);
+}
 
-  const Config& cfg_;
-  const OffPolicyConfig& off_;  ///< cfg_.train.off_policy
-  env::MultiAgentEnv& env_;
-  const env::EnvDims dims_;
-  const int rank_, ranks_;
-  GradientReducer single_process_;
-  GradientReducer* group_;
-  OffPolicyLearner learner_;
-  ReplayBuffer replay_;
-  std::mt19937_64 act_rng_, sample_rng_;
-  nn::TemporalNoise noise_;
-  std::int64_t sync_steps_ = 0;
-  bool exploring_ = false;
-  OffPolicyStats stats_;
-  env::RowMatXf obs_;
-  Eigen::VectorXf alive_, u_, applied_;
-  ReplayBatch batch_;
-  run::EpisodeAccumulator acc_;
-  std::vector<double> flag_ = std::vector<double>(1);  // per-step "episode over" count, reused
-};
+void OffPolicyAlgorithm::set_group_state(const std::vector<StateField>& f, const LoopCounters& c,
+                                         const std::string& file) {
+  sync_steps_ = c.env_steps;
+  if (f.empty()) return;
+  try {
+    sync_steps_ = std::stoll(f[0].value);
+  } catch (const std::logic_error&) {
+    sync_steps_ = -1;
+  }
+  if (sync_steps_ < 0)
+    throw InputError(file + ": not an off-policy training checkpoint (bad ranks)");
+}
+
+std::vector<std::string> OffPolicyAlgorithm::metrics_cells(GradientReducer& group) {
+  std::vector<double> stored = {static_cast<double>(replay_.size())};
+  group.sum(stored);  // every worker's replay
+  std::vector<std::string> cells;
+  for (double v : {stats_.critic_loss, stats_.actor_loss, stats_.q_mean, stats_.target_mean,
+                   stats_.critic_grad_norm, stats_.actor_grad_norm}) {
+    cells.push_back(format_number(v));
+  }
+  cells.push_back(std::to_string(stats_.grad_steps));
+  cells.push_back(std::to_string(static_cast<std::int64_t>(stored[0])));
+  cells.push_back(exploring_ ? "1" : "0");
+  return cells;
+}
 
 // The normalised actions u_ (warm start: uniform, or the actor plus noise) and the applied ones.
 void OffPolicyAlgorithm::choose_actions(const env::EnvOutput& cur) {
   const int a = dims_.max_agents;
   const float scale = 0.5f * (dims_.action_max - dims_.action_min);
   const float offset = 0.5f * (dims_.action_max + dims_.action_min);
-  const float noise_std = static_cast<float>(off_.exploration_std);
   if (sync_steps_ < off_.warm_start_steps && off_.warm_start_uniform) {
     for (int i = 0; i < a; ++i) u_(i) = 2.0f * nn::uniform01(act_rng_) - 1.0f;
   } else {
     // The warm start (unless uniform) already acts with the untrained actor, whose output is
     // near the action centre, plus the exploration noise.
     learner_.act(cur, u_);
-    for (int i = 0; i < a; ++i) {
-      u_(i) = std::clamp(u_(i) + noise_std * noise_.next(act_rng_, static_cast<std::size_t>(i)),
-                         -1.0f, 1.0f);
-    }
+    exploration_->perturb(u_, act_rng_);
   }
   for (int i = 0; i < a; ++i) {
     if (alive_(i) < 0.5f) u_(i) = 0.0f;
@@ -222,7 +153,7 @@ UpdateData OffPolicyAlgorithm::update(int, int first, int) {
                                          static_cast<std::uint64_t>(e),
                                          static_cast<std::uint64_t>(rank_));
   const env::EnvOutput* cur = &env_.reset(seed);
-  noise_.reset();
+  exploration_->reset();
   acc_.begin(seed);
   UpdateData d;
   bool active = true;  // this worker's episode is still running
@@ -258,25 +189,30 @@ UpdateData OffPolicyAlgorithm::update(int, int first, int) {
   return d;
 }
 
-}  // namespace
-
 std::string off_policy_metrics_header() { return metrics_header_with(kOffPolicyColumns); }
+
+std::unique_ptr<TrainingAlgorithm> make_off_policy_algorithm(const Config& cfg,
+                                                             env::MultiAgentEnv& env,
+                                                             GradientReducer* reducer) {
+  const OffPolicySettings settings = off_policy_settings_from_config(cfg, env.dims());
+  return std::make_unique<OffPolicyAlgorithm>(
+      cfg, env, settings, method_entry(cfg).off_policy.exploration(cfg.train), reducer);
+}
 
 TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
                              const TrainOptions& options) {
-  const OffPolicySettings settings = off_policy_settings_from_config(cfg, env.dims());
-  validate_train_config(cfg);  // after the method check of the settings
-  OffPolicyAlgorithm algo(cfg, env, settings, options.reducer);
-  return run_training(cfg, algo, options);
+  const std::unique_ptr<TrainingAlgorithm> algo =
+      make_off_policy_algorithm(cfg, env, options.reducer);
+  return run_training(cfg, *algo, options);
 }
 
 OffPolicyBenchResult bench_off_policy(const Config& cfg, env::MultiAgentEnv& env,
                                       int timed_episodes) {
   const OffPolicySettings settings = off_policy_settings_from_config(cfg, env.dims());
-  validate_train_config(cfg);
-  OffPolicyAlgorithm algo(cfg, env, settings, nullptr);
+  OffPolicyAlgorithm algo(cfg, env, settings, method_entry(cfg).off_policy.exploration(cfg.train),
+                          nullptr);
   OffPolicyBenchResult r;
-  r.method = to_string(cfg.method.name);
+  r.method = cfg.method.name;
   // Untimed: episodes until the warm start is over and the replay holds a batch.
   int e = 0;
   for (std::int64_t steps = 0;

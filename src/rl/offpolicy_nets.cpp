@@ -1,5 +1,6 @@
-// The networks of the off-policy methods (ddpg, maddpg): the deterministic actor and the
-// centralised critic (the learner that trains them: ddpg.cpp).
+// The parts of the off-policy learner (ddpg.hpp): the two deterministic actors (DDPG's joint one,
+// MADDPG's shared one) and the centralised critic (the learner that trains them: ddpg.cpp).
+#include <memory>
 #include <random>
 #include <string>
 
@@ -20,10 +21,6 @@ nn::MlpTrunkSettings trunk_settings(int in_dim, int hidden) {
   t.layers = 2;
   t.activation = nn::Activation::kRelu;
   return t;
-}
-
-int actor_in_dim(const OffPolicySettings& s) {
-  return s.kind == OffPolicyKind::kDdpg ? s.max_agents * s.obs_dim + s.max_agents : s.obs_dim;
 }
 
 // y = x W + b of the actor's output layer without a copy of x (the trunk's output, which stays
@@ -48,22 +45,25 @@ void out_param_grads(const Mat& x, const Mat& dy, nn::Param& w, nn::Param& b) {
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
-// Actor
+// Actors
 
-OffPolicyActor::OffPolicyActor(nn::ParamStore& store, const std::string& prefix,
-                               const OffPolicySettings& s, std::mt19937_64& rng)
-    : kind_(s.kind),
-      agents_(s.max_agents),
-      obs_dim_(s.obs_dim),
-      trunk_(store, prefix + ".trunk", trunk_settings(actor_in_dim(s), s.hidden), rng),
-      out_(store, prefix + ".out", s.hidden, s.kind == OffPolicyKind::kDdpg ? s.max_agents : 1, rng,
-           kActorOutGain) {}
+namespace {
 
-const Mat& OffPolicyActor::forward(const Eigen::Ref<const Mat>& obs,
-                                   const Eigen::Ref<const Mat>& alive) {
-  const int b = static_cast<int>(obs.rows()), a = agents_, d = obs_dim_;
-  alive_ = alive;
-  if (kind_ == OffPolicyKind::kDdpg) {
+// DDPG's joint actor: one network on [obs (A*D), alive (A)] with one output per slot.
+class JointActor final : public OffPolicyActor {
+ public:
+  JointActor(nn::ParamStore& store, const std::string& prefix, const OffPolicySettings& s,
+             std::mt19937_64& rng)
+      : agents_(s.max_agents),
+        obs_dim_(s.obs_dim),
+        trunk_(store, prefix + ".trunk",
+               trunk_settings(s.max_agents * s.obs_dim + s.max_agents, s.hidden), rng),
+        out_(store, prefix + ".out", s.hidden, s.max_agents, rng, kActorOutGain) {}
+
+  const Mat& forward(const Eigen::Ref<const Mat>& obs,
+                     const Eigen::Ref<const Mat>& alive) override {
+    const int b = static_cast<int>(obs.rows()), a = agents_, d = obs_dim_;
+    alive_ = alive;
     in_.resize(b, a * d + a);
     in_.leftCols(a * d) = obs;
     in_.rightCols(a) = alive;
@@ -71,55 +71,61 @@ const Mat& OffPolicyActor::forward(const Eigen::Ref<const Mat>& obs,
     out_forward(*h_, out_.weight(), out_.bias(), pre_);
     t_ = pre_.array().tanh();  // (B x A)
     u_ = t_.cwiseProduct(alive_);
-  } else {
+    return u_;
+  }
+  const Mat& infer(const Eigen::Ref<const Mat>& obs, const Eigen::Ref<const Mat>& alive) override {
+    return forward(obs, alive);
+  }
+  void backward(const Eigen::Ref<const Mat>& du) override {
+    dpre_ = du.cwiseProduct(alive_).cwiseProduct((1.0f - t_.array().square()).matrix());
+    out_param_grads(*h_, dpre_, out_.weight(), out_.bias());
+    dh_.resize(dpre_.rows(), out_.weight().value.rows());
+    dh_.noalias() = dpre_ * out_.weight().value.transpose();
+    trunk_.backward(dh_, false);
+  }
+  void bind_params(nn::ParamStore& store) override {
+    trunk_.bind_params(store);
+    out_.bind_params(store);
+  }
+
+ private:
+  int agents_, obs_dim_;
+  nn::MlpTrunk trunk_;
+  nn::Linear out_;  // parameter holder; forward/backward run without copying the trunk output
+  const Mat* h_ = nullptr;  // trunk output of the last forward
+  Mat in_, pre_, t_, u_, alive_, dpre_, dh_;
+};
+
+// MADDPG's shared actor: one network on o_i (D), run on every slot (row r * A + i).
+class SharedActor final : public OffPolicyActor {
+ public:
+  SharedActor(nn::ParamStore& store, const std::string& prefix, const OffPolicySettings& s,
+              std::mt19937_64& rng)
+      : agents_(s.max_agents),
+        obs_dim_(s.obs_dim),
+        trunk_(store, prefix + ".trunk", trunk_settings(s.obs_dim, s.hidden), rng),
+        out_(store, prefix + ".out", s.hidden, 1, rng, kActorOutGain) {}
+
+  const Mat& forward(const Eigen::Ref<const Mat>& obs,
+                     const Eigen::Ref<const Mat>& alive) override {
+    alive_ = alive;
     shared_input(obs);
     h_ = &trunk_.forward(in_);
     out_forward(*h_, out_.weight(), out_.bias(), pre_);
     shared_output();
+    return u_;
   }
-  return u_;
-}
-
-const Mat& OffPolicyActor::infer(const Eigen::Ref<const Mat>& obs,
-                                 const Eigen::Ref<const Mat>& alive) {
-  if (kind_ == OffPolicyKind::kDdpg) return forward(obs, alive);
-  alive_ = alive;
-  shared_input(obs);
-  h_ = nullptr;
-  trunk_.infer_linear1(in_, out_.weight().value, out_.bias().value, pre_);
-  shared_output();
-  return u_;
-}
-
-// MADDPG: one row per (frame, slot) of obs (B x A*D) into in_ (B*A x D).
-void OffPolicyActor::shared_input(const Eigen::Ref<const Mat>& obs) {
-  const int b = static_cast<int>(obs.rows()), a = agents_, d = obs_dim_;
-  in_.resize(b * a, d);
-  for (int r = 0; r < b; ++r) {
-    for (int i = 0; i < a; ++i) in_.row(r * a + i) = obs.block(r, i * d, 1, d);
+  // The trunk's activations stay in panel scratch: no backward() may follow.
+  const Mat& infer(const Eigen::Ref<const Mat>& obs, const Eigen::Ref<const Mat>& alive) override {
+    alive_ = alive;
+    shared_input(obs);
+    h_ = nullptr;
+    trunk_.infer_linear1(in_, out_.weight().value, out_.bias().value, pre_);
+    shared_output();
+    return u_;
   }
-}
-
-// MADDPG: u (B x A) = tanh(pre_) on alive slots, from pre_ (B*A x 1).
-void OffPolicyActor::shared_output() {
-  const int b = static_cast<int>(alive_.rows()), a = agents_;
-  t_ = pre_.array().tanh();  // (B*A x 1)
-  u_.resize(b, a);
-  for (int r = 0; r < b; ++r) {
-    for (int i = 0; i < a; ++i) u_(r, i) = t_(r * a + i, 0) * alive_(r, i);
-  }
-}
-
-void OffPolicyActor::bind_params(nn::ParamStore& store) {
-  trunk_.bind_params(store);
-  out_.bind_params(store);
-}
-
-void OffPolicyActor::backward(const Eigen::Ref<const Mat>& du) {
-  const int b = static_cast<int>(du.rows()), a = agents_;
-  if (kind_ == OffPolicyKind::kDdpg) {
-    dpre_ = du.cwiseProduct(alive_).cwiseProduct((1.0f - t_.array().square()).matrix());
-  } else {
+  void backward(const Eigen::Ref<const Mat>& du) override {
+    const int b = static_cast<int>(du.rows()), a = agents_;
     dpre_.resize(b * a, 1);
     for (int r = 0; r < b; ++r) {
       for (int i = 0; i < a; ++i) {
@@ -127,15 +133,53 @@ void OffPolicyActor::backward(const Eigen::Ref<const Mat>& du) {
         dpre_(r * a + i, 0) = du(r, i) * alive_(r, i) * (1.0f - t * t);
       }
     }
-  }
-  out_param_grads(*h_, dpre_, out_.weight(), out_.bias());
-  if (kind_ == OffPolicyKind::kMaddpg) {  // dh = dpre w^T is formed panel by panel in the trunk
+    out_param_grads(*h_, dpre_, out_.weight(), out_.bias());
+    // dh = dpre w^T is formed panel by panel in the trunk.
     trunk_.backward_rank1(dpre_, out_.weight().value, false);
-    return;
   }
-  dh_.resize(dpre_.rows(), out_.weight().value.rows());
-  dh_.noalias() = dpre_ * out_.weight().value.transpose();
-  trunk_.backward(dh_, false);
+  void bind_params(nn::ParamStore& store) override {
+    trunk_.bind_params(store);
+    out_.bind_params(store);
+  }
+
+ private:
+  // One row per (frame, slot) of obs (B x A*D) into in_ (B*A x D).
+  void shared_input(const Eigen::Ref<const Mat>& obs) {
+    const int b = static_cast<int>(obs.rows()), a = agents_, d = obs_dim_;
+    in_.resize(b * a, d);
+    for (int r = 0; r < b; ++r) {
+      for (int i = 0; i < a; ++i) in_.row(r * a + i) = obs.block(r, i * d, 1, d);
+    }
+  }
+  // u (B x A) = tanh(pre_) on alive slots, from pre_ (B*A x 1).
+  void shared_output() {
+    const int b = static_cast<int>(alive_.rows()), a = agents_;
+    t_ = pre_.array().tanh();  // (B*A x 1)
+    u_.resize(b, a);
+    for (int r = 0; r < b; ++r) {
+      for (int i = 0; i < a; ++i) u_(r, i) = t_(r * a + i, 0) * alive_(r, i);
+    }
+  }
+
+  int agents_, obs_dim_;
+  nn::MlpTrunk trunk_;
+  nn::Linear out_;
+  const Mat* h_ = nullptr;
+  Mat in_, pre_, t_, u_, alive_, dpre_;
+};
+
+}  // namespace
+
+std::unique_ptr<OffPolicyActor> make_joint_actor(nn::ParamStore& store, const std::string& prefix,
+                                                 const OffPolicySettings& s,
+                                                 std::mt19937_64& rng) {
+  return std::make_unique<JointActor>(store, prefix, s, rng);
+}
+
+std::unique_ptr<OffPolicyActor> make_shared_actor(nn::ParamStore& store, const std::string& prefix,
+                                                  const OffPolicySettings& s,
+                                                  std::mt19937_64& rng) {
+  return std::make_unique<SharedActor>(store, prefix, s, rng);
 }
 
 // ---------------------------------------------------------------------------------------------

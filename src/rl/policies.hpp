@@ -33,6 +33,12 @@ inline std::string dims_string(const char* method, const env::EnvDims& d) {
   return os.str();
 }
 
+/// MARL-CAVG (method marl_cavg): graph actor and critic, one unit per agent slot.
+std::unique_ptr<ActorCritic> make_cavg_policy(const ModelConfig& model, const env::EnvDims& dims,
+                                              std::uint64_t seed);
+/// MAPPO (method mappo): MLP actor on the local observation, MLP critic on [local, central].
+std::unique_ptr<ActorCritic> make_mappo_policy(const ModelConfig& model, const env::EnvDims& dims,
+                                               std::uint64_t seed);
 /// Centralised single-agent PPO (method ppo): one unit per frame, action_dim = max_agents.
 std::unique_ptr<ActorCritic> make_central_policy(const ModelConfig& model,
                                                  const env::EnvDims& dims,

@@ -5,6 +5,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/nn/heads.hpp"
 #include "cavg/nn/trunks.hpp"
+#include "cavg/rl/methods.hpp"
 #include "rl/policies.hpp"
 
 namespace cavg::rl {
@@ -287,29 +288,36 @@ void slots_to_rows(const Eigen::Ref<const Eigen::VectorXf>& alive,
   }
 }
 
-bool is_on_policy_method(MethodName name) {
-  return name == MethodName::kMarlCavg || name == MethodName::kMappo || name == MethodName::kPpo;
+namespace policies {
+
+std::unique_ptr<ActorCritic> make_cavg_policy(const ModelConfig& model, const env::EnvDims& dims,
+                                              std::uint64_t seed) {
+  return std::make_unique<CavgPolicy>(model, dims, seed);
 }
+
+std::unique_ptr<ActorCritic> make_mappo_policy(const ModelConfig& model, const env::EnvDims& dims,
+                                               std::uint64_t seed) {
+  return std::make_unique<MappoPolicy>(model, dims, seed);
+}
+
+}  // namespace policies
 
 std::unique_ptr<ActorCritic> make_policy(const Config& cfg, const env::EnvDims& dims,
                                          std::uint64_t init_seed) {
-  switch (cfg.method.name) {
-    case MethodName::kMarlCavg:
-      return std::make_unique<CavgPolicy>(cfg.model, dims, init_seed);
-    case MethodName::kMappo:
-      return std::make_unique<MappoPolicy>(cfg.model, dims, init_seed);
-    case MethodName::kPpo:
-      return policies::make_central_policy(cfg.model, dims, init_seed);
-    case MethodName::kIdm:
-      throw ConfigError(cfg.source, "method.name",
-                        "'idm' is a fixed controller and cannot be trained (use `cavg simulate`)");
-    default:
-      break;
+  const MethodEntry& m = method_entry(cfg);
+  if (!m.config.trains)
+    throw ConfigError(cfg.source, "method.name",
+                      "'" + cfg.method.name +
+                          "' is a fixed controller and cannot be trained (use `cavg simulate`)");
+  if (!m.policy) {
+    std::string names;
+    for (const MethodEntry* e : registered_methods())
+      if (e->policy) names += (names.empty() ? "" : ", ") + e->config.name;
+    throw ConfigError(cfg.source, "method.name",
+                      "'" + cfg.method.name +
+                          "' is not an on-policy method; the PPO trainer handles " + names);
   }
-  throw ConfigError(cfg.source, "method.name",
-                    std::string("'") + to_string(cfg.method.name) +
-                        "' is not an on-policy method; the PPO trainer handles marl_cavg, mappo "
-                        "and ppo");
+  return m.policy(cfg.model, dims, init_seed);
 }
 
 }  // namespace cavg::rl

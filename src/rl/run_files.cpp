@@ -54,14 +54,14 @@ std::vector<std::string> split_lines(const std::string& text) {
 std::vector<std::string> read_resume_metrics(const std::string& out,
                                              const std::string& metrics_file,
                                              const std::string& ckpt_file,
-                                             const std::string& header, MethodName method) {
+                                             const std::string& header, const std::string& method) {
   if (!is_directory(out))
     throw InputError("--resume " + out + ": not a run directory (it does not exist)");
   if (!path_exists(metrics_file))
     throw InputError(metrics_file + ": missing; --resume needs a training run directory");
   std::vector<std::string> lines = split_lines(read_text_file(metrics_file));
   if (lines.empty() || lines[0] != header)
-    throw InputError(metrics_file + ": not the metrics of a " + std::string(to_string(method)) +
+    throw InputError(metrics_file + ": not the metrics of a " + method +
                      " training run (header differs)");
   if (!path_exists(ckpt_file))
     throw InputError(ckpt_file + ": missing; --resume needs a checkpoint");

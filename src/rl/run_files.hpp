@@ -27,7 +27,7 @@ std::vector<std::string> split_lines(const std::string& text);
 std::vector<std::string> read_resume_metrics(const std::string& out,
                                              const std::string& metrics_file,
                                              const std::string& ckpt_file,
-                                             const std::string& header, MethodName method);
+                                             const std::string& header, const std::string& method);
 
 /// metrics.csv text kept on resume: the header line and the first `update` data rows (rows after
 /// the checkpoint are dropped and redone). InputError if the file holds fewer rows.

@@ -7,6 +7,7 @@
 #include "cavg/common/run_layout.hpp"
 #include "cavg/common/seeds.hpp"
 #include "cavg/nn/checkpoint.hpp"
+#include "cavg/rl/methods.hpp"
 #include "run_files.hpp"
 #include "runner.hpp"
 #include "training_loop.hpp"
@@ -96,16 +97,15 @@ std::string checkpoint_path(const std::string& run_dir) {
   return RunLayout(run_dir).latest_checkpoint();
 }
 
+std::unique_ptr<TrainingAlgorithm> make_ppo_algorithm(const Config& cfg, env::MultiAgentEnv& env,
+                                                      GradientReducer* reducer) {
+  if (!method_entry(cfg).policy) make_policy(cfg, env.dims(), 0);  // the ConfigError naming it
+  return std::make_unique<PpoAlgorithm>(cfg, env, reducer, reducer ? reducer->rank() : 0);
+}
+
 TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions& options) {
-  if (!is_on_policy_method(cfg.method.name)) {
-    make_policy(cfg, env.dims(), 0);  // throws the ConfigError naming method.name
-  }
-  if (cfg.train.episodes_per_update < 1 || cfg.train.episodes < 1) {
-    throw ConfigError(cfg.source, "train.episodes_per_update",
-                      "train.episodes and train.episodes_per_update must be >= 1");
-  }
-  PpoAlgorithm algo(cfg, env, options.reducer, options.reducer ? options.reducer->rank() : 0);
-  return run_training(cfg, algo, options);
+  const std::unique_ptr<TrainingAlgorithm> algo = make_ppo_algorithm(cfg, env, options.reducer);
+  return run_training(cfg, *algo, options);
 }
 
 run::PolicyFn load_policy(const std::string& run_dir, const Config& cfg, const env::EnvDims& dims) {

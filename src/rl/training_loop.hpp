@@ -12,10 +12,12 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "cavg/common/config.hpp"
+#include "cavg/env/multi_agent_env.hpp"
 #include "cavg/nn/param_store.hpp"
 #include "cavg/rl/grad_reducer.hpp"
 #include "cavg/rl/trainer.hpp"
@@ -90,6 +92,15 @@ class TrainingAlgorithm {
 /// metrics.csv's header (without '\n'): the loop's first eight columns, an algorithm's
 /// `columns`, then env_steps_per_s.
 std::string metrics_header_with(const std::vector<std::string>& columns);
+
+/// The families' algorithms, the method registry's defaults (methods.cpp): the PPO family's
+/// (trainer.cpp; ConfigError naming method.name for a method without a policy factory) and the
+/// off-policy one's (ddpg_trainer.cpp; ConfigError for a method without off-policy parts).
+std::unique_ptr<TrainingAlgorithm> make_ppo_algorithm(const Config& cfg, env::MultiAgentEnv& env,
+                                                      GradientReducer* reducer);
+std::unique_ptr<TrainingAlgorithm> make_off_policy_algorithm(const Config& cfg,
+                                                             env::MultiAgentEnv& env,
+                                                             GradientReducer* reducer);
 
 /// Runs `algo` for train.episodes episodes into options.out_dir (resume, stop and the files as
 /// documented in cavg/rl/trainer.hpp).

@@ -64,7 +64,7 @@ double to_double(const std::string& s) {
 
 std::string spacetime_path(const RunEntry& r) {
   const RunLayout run(r.dir);
-  return r.method == "idm" ? run.spacetime() : run.eval().spacetime();
+  return method_trains(r.method) ? run.eval().spacetime() : run.spacetime();
 }
 
 }  // namespace

@@ -77,7 +77,7 @@ Probe make_probe(const RunSpec& r, const std::string& work, int probe_episodes) 
   p.dir = path_join(work, r.name);
   std::vector<std::string> sets = r.sets;
   sets.push_back("eval.episodes=1");
-  if (r.method == "idm") {
+  if (!method_trains(r.method)) {
     p.steps.push_back({with_sets({"simulate", "--config", r.config_path, "--out", p.dir},
                                  merge_overrides(sets))});
   } else {
@@ -93,7 +93,7 @@ Probe make_probe(const RunSpec& r, const std::string& work, int probe_episodes) 
 void finish_probe(Probe& p, int probe_episodes) {
   ProbeResult& r = p.result;
   r.probe_total_s = p.steps[0].wall_s;
-  if (r.method == "idm") {
+  if (!method_trains(r.method)) {
     r.eval_episode_s = p.steps[0].wall_s;
     return;
   }
@@ -204,7 +204,7 @@ void project_runs(const Suite& suite, const std::vector<RunSpec>& runs, std::vec
       ev.push_back(suite.eval_key + "=" + v);
       extra += load_config(r.config_path, merge_overrides(ev)).eval.episodes;
     }
-    const double s = project_run(p, r.method == "idm", opt.probe_episodes, cfg.train.episodes,
+    const double s = project_run(p, !method_trains(r.method), opt.probe_episodes, cfg.train.episodes,
                                  cfg.eval.episodes, extra);
     res.run_s.push_back(s);
     p.projected_run_s += s / p.runs;

@@ -110,12 +110,7 @@ std::string last_part(const std::string& dotted) {
   return p == std::string::npos ? dotted : dotted.substr(p + 1);
 }
 
-bool is_valid_method(const std::string& m) {
-  for (MethodName v : {MethodName::kIdm, MethodName::kPpo, MethodName::kDdpg, MethodName::kMappo,
-                       MethodName::kMaddpg, MethodName::kMarlCavg})
-    if (m == to_string(v)) return true;
-  return false;
-}
+bool is_valid_method(const std::string& m) { return find_method_config(m) != nullptr; }
 
 }  // namespace
 
@@ -167,9 +162,11 @@ std::vector<SuiteScenario> parse_scenarios(const YAML::Node& sc, const std::stri
 std::vector<std::string> parse_methods(const YAML::Node& m, const std::string& source) {
   std::vector<std::string> out;
   for (const auto& v : value_list(m, source, "methods")) {
-    if (!is_valid_method(v))
-      throw ConfigError(source, "methods", "unknown method '" + v +
-                                               "' (idm, ppo, ddpg, mappo, maddpg, marl_cavg)");
+    if (!is_valid_method(v)) {
+      std::string names;
+      for (const std::string& n : method_config_names()) names += (names.empty() ? "" : ", ") + n;
+      throw ConfigError(source, "methods", "unknown method '" + v + "' (" + names + ")");
+    }
     out.push_back(v);
   }
   return out;
@@ -322,7 +319,7 @@ std::vector<RunSpec> expand_suite(const Suite& suite, bool validate) {
 
 std::string summary_relpath(const RunSpec& run) {
   const RunLayout in_run("");  // relative to the run directory
-  return run.method == "idm" ? in_run.summary() : in_run.eval().summary();
+  return method_trains(run.method) ? in_run.eval().summary() : in_run.summary();
 }
 
 std::vector<RunStep> run_steps(const Suite& suite, const RunSpec& run,
@@ -335,7 +332,7 @@ std::vector<RunStep> run_steps(const Suite& suite, const RunSpec& run,
       argv.push_back(s);
     }
   };
-  const bool idm = run.method == "idm";
+  const bool idm = !method_trains(run.method);
   RunStep main;
   main.argv = {idm ? "simulate" : "train", "--config", run.config_path, "--out", dir};
   add_sets(main.argv, run.sets);

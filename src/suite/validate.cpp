@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 
+#include "cavg/common/config.hpp"
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/identity.hpp"
@@ -56,7 +57,7 @@ std::string check_summary(const std::string& path, const RunSpec& run,
   if (main && !id->has_hash(strs["config_hash"]))
     return path + ": results of config " + strs["config_hash"] + ", not of the run's config " +
            id->config_hash;
-  if (!main && run.method != "idm" && strs["policy_run_id"] != id->run_id)
+  if (!main && method_trains(run.method) && strs["policy_run_id"] != id->run_id)
     return path + ": evaluates the policy of run '" + strs["policy_run_id"] + "', not of " + mine;
   return "";
 }

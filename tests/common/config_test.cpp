@@ -263,7 +263,7 @@ TEST(Config, EveryInterfaceKeyTakesAnOverride) {
   EXPECT_EQ(c.graph.adjacency, cavg::AdjacencyMode::kVelocity);
   EXPECT_DOUBLE_EQ(c.graph.length_scale_m, 6);
   EXPECT_EQ(c.model.heads, 4);
-  EXPECT_EQ(c.method.name, cavg::MethodName::kMappo);
+  EXPECT_EQ(c.method.name, "mappo");
   EXPECT_EQ(c.train.episodes, 12);
   EXPECT_EQ(c.eval.episodes, 2);
   EXPECT_DOUBLE_EQ(c.eval.automation_on_s, 3);
@@ -281,6 +281,20 @@ TEST(Config, TargetSpeedMustBePositive) {
   EXPECT_NE(error_of("", {"env.target_speed_mps=0"}).find("out of range (0.0, 100.0]"),
             std::string::npos);
   EXPECT_EQ(error_of("env: {target_speed_mps: 0.01}\n"), "");
+}
+
+// The training settings' ranges are checked here only (the trainers do not check them again).
+TEST(Config, TrainRangesAreTheSchemas) {
+  for (const char* set : {"train.tau=0", "train.tau=1.5", "train.batch_size=0",
+                          "train.replay_size=0", "train.warm_start_steps=-1", "train.episodes=0",
+                          "train.episodes_per_update=0", "train.update_every_steps=0"}) {
+    const std::string key = std::string(set).substr(0, std::string(set).find('='));
+    const std::string e = error_of("method: {name: ddpg}\n", {set});
+    EXPECT_NE(e.find("'" + key + "'"), std::string::npos) << set << ": " << e;
+    EXPECT_NE(e.find("out of range"), std::string::npos) << set << ": " << e;
+  }
+  EXPECT_NE(error_of("", {"train.tau=0"}).find("out of range (0.0, 1.0]"), std::string::npos);
+  EXPECT_EQ(error_of("method: {name: ddpg}\n", {"train.tau=1", "train.warm_start_steps=0"}), "");
 }
 
 // D6: training with no CAV "succeeded" with all-zero losses.

@@ -18,7 +18,8 @@ namespace {
 
 OffPolicySettings small_settings() {
   OffPolicySettings s;
-  s.kind = OffPolicyKind::kMaddpg;
+  s.name = "maddpg";
+  s.actor = &make_shared_actor;
   s.max_agents = 3;
   s.obs_dim = 4;
   s.hidden = 16;

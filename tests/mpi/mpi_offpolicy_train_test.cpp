@@ -33,7 +33,6 @@ using cavg_test::read_csv;
 using namespace cavg::rl;
 using namespace cavg::rl::offtest;
 using cavg::Config;
-using cavg::MethodName;
 namespace fs = std::filesystem;
 
 namespace {
@@ -70,7 +69,7 @@ Outcome run(const Config& cfg, const std::string& out, GradientReducer* reducer,
 // Length of the fake env's episode with `seed` (collide_at_step 3, horizon 6).
 int episode_length(std::uint64_t seed) { return seed % 2 == 0 ? 3 : 6; }
 
-class MpiOffPolicy : public ::testing::TestWithParam<MethodName> {
+class MpiOffPolicy : public ::testing::TestWithParam<std::string> {
  protected:
   void SetUp() override {
     int size = 0;
@@ -125,7 +124,8 @@ TEST(MpiReducerBytes, GatherAndScatterCarryEachRanksBytes) {
 TEST(MpiOffPolicyLearner, ANonParticipatingWorkerAppliesTheOthersGradient) {
   MpiReducer world(MPI_COMM_WORLD);
   OffPolicySettings s;
-  s.kind = OffPolicyKind::kDdpg;
+  s.name = "ddpg";
+  s.actor = &make_joint_actor;
   s.max_agents = 2;
   s.obs_dim = 3;
   s.hidden = 8;
@@ -286,5 +286,5 @@ TEST_P(MpiOffPolicy, ResumeWithAnotherRankCountIsRefused) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, MpiOffPolicy,
-                         ::testing::Values(MethodName::kDdpg, MethodName::kMaddpg),
-                         [](const auto& info) { return std::string(to_string(info.param)); });
+                         ::testing::Values("ddpg", "maddpg"),
+                         [](const auto& info) { return info.param; });

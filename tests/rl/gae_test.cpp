@@ -143,7 +143,7 @@ TEST(Gae, EqualsStandardDeltaRecursionWhenNextValuesAreStoredValues) {
 TEST(RolloutBuffer, MasksBootstrapsAndRowIndices) {
   test::FakeEnvSettings es;  // 4 slots, horizon 6, churn
   test::FakeEnv env(es);
-  Config cfg = test::small_config(MethodName::kMarlCavg);
+  Config cfg = test::small_config("marl_cavg");
   cfg.train.episodes_per_update = 2;
   OnPolicyRunner runner(cfg, env);
   runner.collect(0, 2);

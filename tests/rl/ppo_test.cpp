@@ -145,7 +145,7 @@ void expect_gradient_matches_finite_differences(ActorCritic& policy, const Frame
   EXPECT_GT(nonzero, checked / 3);  // the check is not vacuous
 }
 
-class PpoGradient : public ::testing::TestWithParam<MethodName> {};
+class PpoGradient : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(PpoGradient, FullLossMatchesFiniteDifferences) {
   test::FakeEnvSettings es;
@@ -200,14 +200,14 @@ TEST_P(PpoGradient, FullLossMatchesFiniteDifferences) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Policies, PpoGradient,
-                         ::testing::Values(MethodName::kMarlCavg, MethodName::kMappo,
-                                           MethodName::kPpo),
-                         [](const auto& info) { return std::string(to_string(info.param)); });
+                         ::testing::Values("marl_cavg", "mappo",
+                                           "ppo"),
+                         [](const auto& info) { return info.param; });
 
 TEST(Policy, CentralisedLogProbIgnoresDeadSlots) {
   test::FakeEnvSettings es;
   test::FakeEnv env(es);
-  Config cfg = test::small_config(MethodName::kPpo);
+  Config cfg = test::small_config("ppo");
   auto policy = make_policy(cfg, env.dims(), 3);
   env::EnvOutput out = env.reset(9);  // slots 0 and 1 alive, 2 and 3 not
   ASSERT_EQ(out.alive(2), 0.0f);
@@ -231,14 +231,14 @@ TEST(Policy, CentralisedLogProbIgnoresDeadSlots) {
 
 TEST(Policy, UnsupportedMethodsAreConfigErrors) {
   test::FakeEnv env(test::FakeEnvSettings{});
-  for (MethodName m : {MethodName::kIdm, MethodName::kDdpg, MethodName::kMaddpg}) {
+  for (const std::string m : {"idm", "ddpg", "maddpg"}) {
     Config cfg = test::small_config(m);
     try {
       make_policy(cfg, env.dims(), 1);
-      FAIL() << "no error for " << to_string(m);
+      FAIL() << "no error for " << m;
     } catch (const ConfigError& e) {
       EXPECT_EQ(e.key(), "method.name");
-      EXPECT_NE(std::string(e.what()).find(to_string(m)), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(m), std::string::npos) << e.what();
       EXPECT_NE(std::string(e.what()).find("rl_test.yaml"), std::string::npos);
     }
   }

@@ -8,7 +8,7 @@
 namespace cavg::rl::test {
 
 /// A small config for the fake env: tiny networks, short training.
-inline Config small_config(MethodName method) {
+inline Config small_config(const std::string& method) {
   Config cfg;
   cfg.source = "rl_test.yaml";
   cfg.seed = 7;

@@ -24,7 +24,7 @@ using test::slurp;
 using test::TempDir;
 
 TEST(Trainer, BadInputsAreInputErrorsAndOverwriteNothing) {
-  Config cfg = test::small_config(MethodName::kMarlCavg);
+  Config cfg = test::small_config("marl_cavg");
   cfg.train.episodes = 2;
   TempDir tmp("bad");
   test::FakeEnv env(churn_env());
@@ -78,7 +78,7 @@ TEST(Trainer, BadInputsAreInputErrorsAndOverwriteNothing) {
   EXPECT_EQ(slurp(tmp.sub("run/metrics.csv")), metrics);
 
   // Methods the trainer cannot train.
-  for (MethodName m : {MethodName::kIdm, MethodName::kDdpg}) {
+  for (const std::string m : {"idm", "ddpg"}) {
     Config c = cfg;
     c.method.name = m;
     const std::string what = expect_error<ConfigError>([&] { train(c, env, opts(tmp.sub("x"))); });
@@ -88,7 +88,7 @@ TEST(Trainer, BadInputsAreInputErrorsAndOverwriteNothing) {
 }
 
 TEST(Trainer, NonFiniteLossNamesTheUpdateAndLeavesAConsistentRun) {
-  Config cfg = test::small_config(MethodName::kMarlCavg);
+  Config cfg = test::small_config("marl_cavg");
   cfg.train.episodes = 5;
   cfg.train.checkpoint_every = 1;
   test::FakeEnvSettings es = churn_env();
@@ -110,7 +110,7 @@ TEST(Trainer, NonFiniteLossNamesTheUpdateAndLeavesAConsistentRun) {
 // Issue 12: a value loss of 1e21 passed unflagged. A huge value loss fails the update like a
 // non-finite one, before anything of it is written.
 TEST(Trainer, HugeValueLossIsATrainingFailureThatKeepsTheRun) {
-  Config cfg = test::small_config(MethodName::kMarlCavg);
+  Config cfg = test::small_config("marl_cavg");
   cfg.train.episodes = 4;
   cfg.train.checkpoint_every = 1;
   test::FakeEnv env(churn_env());
@@ -134,7 +134,7 @@ TEST(Trainer, HugeValueLossIsATrainingFailureThatKeepsTheRun) {
 // Issue 12, D8: a directory whose run never reached a checkpoint is started afresh (its
 // metrics.csv rows are redone), not refused.
 TEST(Trainer, FreshRunAcceptsADirectoryWithoutACheckpoint) {
-  Config cfg = test::small_config(MethodName::kMarlCavg);
+  Config cfg = test::small_config("marl_cavg");
   cfg.train.episodes = 2;
   test::FakeEnv env(churn_env());
   TempDir tmp("nockpt");

@@ -38,7 +38,7 @@ TEST(Trainer, MetricsHeaderIsTheInterface) {
   }
 }
 
-class Learning : public ::testing::TestWithParam<MethodName> {};
+class Learning : public ::testing::TestWithParam<std::string> {};
 
 // One-step problem: reward -|a - 0.4| for every agent, constant observation. The initial mean
 // action is ~0 (small-gain tanh head); after 40 updates the deterministic action is within 0.1
@@ -57,7 +57,7 @@ TEST_P(Learning, MeanMovesToTheTarget) {
   cfg.train.ppo.minibatch = 16;
   cfg.train.lr = 1e-2;
   cfg.train.checkpoint_every = 100;
-  TempDir tmp(std::string("learn_") + to_string(GetParam()));
+  TempDir tmp(std::string("learn_") + GetParam());
   const TrainResult r = train(cfg, env, opts(tmp.sub("run")));
   EXPECT_EQ(r.updates, 40);
   EXPECT_EQ(r.episodes, 640);
@@ -71,18 +71,18 @@ TEST_P(Learning, MeanMovesToTheTarget) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Policies, Learning,
-                         ::testing::Values(MethodName::kMarlCavg, MethodName::kMappo,
-                                           MethodName::kPpo),
-                         [](const auto& info) { return std::string(to_string(info.param)); });
+                         ::testing::Values("marl_cavg", "mappo",
+                                           "ppo"),
+                         [](const auto& info) { return info.param; });
 
 TEST(Trainer, SameSeedSameMetricsAndResumeEqualsUninterrupted) {
-  for (MethodName m : {MethodName::kMarlCavg, MethodName::kMappo, MethodName::kPpo}) {
-    SCOPED_TRACE(to_string(m));
+  for (const std::string m : {"marl_cavg", "mappo", "ppo"}) {
+    SCOPED_TRACE(m);
     Config cfg = test::small_config(m);
     cfg.train.episodes = 11;
     cfg.train.episodes_per_update = 2;  // 6 updates, the last one with a single episode
     cfg.train.checkpoint_every = 2;
-    TempDir tmp(std::string("repro_") + to_string(m));
+    TempDir tmp(std::string("repro_") + m);
     {
       test::FakeEnv env(churn_env());
       train(cfg, env, opts(tmp.sub("a")));
@@ -153,7 +153,7 @@ TEST(Trainer, SameSeedSameMetricsAndResumeEqualsUninterrupted) {
 }
 
 TEST(Bench, SplitsTimeIntoSimulationInferenceAndUpdate) {
-  Config cfg = test::small_config(MethodName::kMarlCavg);
+  Config cfg = test::small_config("marl_cavg");
   cfg.train.episodes_per_update = 2;
   test::FakeEnv env(churn_env());
   TrainBenchSettings s;
@@ -200,7 +200,7 @@ std::vector<int> adam_steps(const std::string& run) {
 // method.md "Optimisation budget": train.minibatches fixes the Adam steps per update at
 // epochs * minibatches whatever the method and agent count; the legacy row count does not.
 TEST(Trainer, MinibatchesFixTheAdamStepsOfEveryMethod) {
-  for (const MethodName m : {MethodName::kMarlCavg, MethodName::kMappo, MethodName::kPpo}) {
+  for (const std::string m : {"marl_cavg", "mappo", "ppo"}) {
     test::FakeEnvSettings es;  // 4 agent slots, horizon 6
     es.churn = false;
     test::FakeEnv env(es);
@@ -209,17 +209,17 @@ TEST(Trainer, MinibatchesFixTheAdamStepsOfEveryMethod) {
     cfg.train.episodes_per_update = 2;  // 12 frames per update
     cfg.train.ppo.epochs = 3;
     cfg.train.ppo.minibatches = 5;
-    TempDir tmp(std::string("budget_") + to_string(m));
+    TempDir tmp(std::string("budget_") + m);
     train(cfg, env, opts(tmp.sub("fixed")));
-    EXPECT_EQ(adam_steps(tmp.sub("fixed")), (std::vector<int>{15, 15})) << to_string(m);
+    EXPECT_EQ(adam_steps(tmp.sub("fixed")), (std::vector<int>{15, 15})) << m;
     // Rows per minibatch instead: 16 rows are 4 frames of 4 agents (3 minibatches per epoch), but
     // 16 frames of the centralised policy (one minibatch larger than the 12-frame rollout).
     cfg.train.ppo.minibatches = 0;
     cfg.train.ppo.minibatch = 16;
     train(cfg, env, opts(tmp.sub("rows")));
-    const int per_update = m == MethodName::kPpo ? 3 : 9;
+    const int per_update = m == "ppo" ? 3 : 9;
     EXPECT_EQ(adam_steps(tmp.sub("rows")), (std::vector<int>{per_update, per_update}))
-        << to_string(m);
+        << m;
   }
 }
 

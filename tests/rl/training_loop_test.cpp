@@ -75,7 +75,7 @@ class TrainingLoop : public ::testing::Test {
     dir_ = (fs::temp_directory_path() / ("cavg_loop_" + std::to_string(::getpid()))).string();
     fs::remove_all(dir_);
     cfg_.source = "loop_test.yaml";
-    cfg_.method.name = MethodName::kPpo;
+    cfg_.method.name = "ppo";
     cfg_.train.episodes = 5;  // updates of 2, 2 and 1 episodes
     cfg_.train.checkpoint_every = 2;
   }

@@ -85,7 +85,7 @@ std::vector<Mat> grads_of(const nn::ParamStore& store) {
 // ----------------------------------------------------------------------------------------------
 // Gradients
 
-class Gradients : public ::testing::TestWithParam<OffPolicyKind> {};
+class Gradients : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(Gradients, CriticLossMatchesFiniteDifferencesWithMasks) {
   const OffPolicySettings s = small_settings(GetParam());
@@ -210,7 +210,7 @@ TEST_P(Gradients, ActorOutputsAreBoundedAndZeroOnDeadSlots) {
       }
     }
   }
-  if (GetParam() == OffPolicyKind::kMaddpg) {
+  if (GetParam() == "maddpg") {
     // Shared actor: two slots with the same local observation get the same action.
     ReplayBatch same = batch;
     same.obs.block(0, 0, 1, s.obs_dim) = same.obs.block(0, 2 * s.obs_dim, 1, s.obs_dim);
@@ -238,9 +238,9 @@ TEST_P(Gradients, UpdateReportsFiniteStatsAndRejectsNonFiniteRewards) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Kinds, Gradients,
-                         ::testing::Values(OffPolicyKind::kDdpg, OffPolicyKind::kMaddpg),
+                         ::testing::Values("ddpg", "maddpg"),
                          [](const auto& info) {
-                           return std::string(info.param == OffPolicyKind::kDdpg ? "ddpg"
+                           return std::string(info.param == "ddpg" ? "ddpg"
                                                                                  : "maddpg");
                          });
 

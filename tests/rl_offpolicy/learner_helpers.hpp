@@ -5,15 +5,22 @@
 #include <cstdint>
 #include <random>
 
+#include <string>
+
 #include "cavg/rl/ddpg.hpp"
+#include "cavg/rl/methods.hpp"
 #include "cavg/rl/replay.hpp"
 
 namespace cavg::rl::offtest {
 
 /// A small learner: 3 agent slots of 2 features, 8 hidden units, actions in [-2, 1].
-inline OffPolicySettings small_settings(OffPolicyKind kind) {
+/// `method` (ddpg, maddpg) names the actor part, taken from its method registry entry.
+inline OffPolicySettings small_settings(const std::string& method) {
+  Config cfg;
+  cfg.method.name = method;
   OffPolicySettings s;
-  s.kind = kind;
+  s.name = method;
+  s.actor = method_entry(cfg).off_policy.actor;
   s.max_agents = 3;
   s.obs_dim = 2;
   s.hidden = 8;

@@ -37,7 +37,7 @@ TEST(Polyak, LerpOnHandMadeValues) {
 }
 
 TEST(Polyak, LearnerTargetsStartEqualAndFollowWithTau) {
-  OffPolicyLearner l(small_settings(OffPolicyKind::kMaddpg), 5);
+  OffPolicyLearner l(small_settings("maddpg"), 5);
   for (nn::ParamStore* pair : {&l.actor_params(), &l.critic_params()}) {
     nn::ParamStore& targ = pair == &l.actor_params() ? l.target_actor_params() : l.target_critic_params();
     ASSERT_EQ(pair->size(), targ.size());
@@ -69,7 +69,7 @@ TEST(Polyak, LearnerTargetsStartEqualAndFollowWithTau) {
 }
 
 TEST(Polyak, UpdateMovesTargetsByTauTowardsTheSteppedOnline) {
-  OffPolicySettings s = small_settings(OffPolicyKind::kDdpg);
+  OffPolicySettings s = small_settings("ddpg");
   OffPolicyLearner l(s, 9);
   const ReplayBatch batch = make_batch(5, s.max_agents, s.obs_dim, 3);
   const Mat targ_before = l.target_critic_params().at(0).value;
@@ -84,7 +84,7 @@ TEST(Polyak, UpdateMovesTargetsByTauTowardsTheSteppedOnline) {
 // Checkpoint bundle
 
 TEST(Bundle, SaveLoadRestoresEveryNetworkAndBothOptimisers) {
-  const OffPolicySettings s = small_settings(OffPolicyKind::kMaddpg);
+  const OffPolicySettings s = small_settings("maddpg");
   const std::string dir =
       (fs::temp_directory_path() / ("cavg_offp_bundle_" + std::to_string(::getpid()))).string();
   fs::remove_all(dir);
@@ -113,8 +113,8 @@ TEST(Bundle, SaveLoadRestoresEveryNetworkAndBothOptimisers) {
   EXPECT_TRUE(same(a.actor_params(), b.actor_params()));
   EXPECT_TRUE(same(a.critic_params(), b.critic_params()));
   // Another architecture is refused.
-  OffPolicySettings s2 = s;
-  s2.kind = OffPolicyKind::kDdpg;
+  OffPolicySettings s2 = small_settings("ddpg");
+  ASSERT_EQ(s2.max_agents, s.max_agents);
   OffPolicyLearner c(s2, 1);
   try {
     c.load(file);

@@ -12,7 +12,7 @@ using test::FakeEnvSettings;
 using test::offpolicy_settings;
 
 /// A small off-policy config for the fake env.
-inline Config small_config(MethodName method) {
+inline Config small_config(const std::string& method) {
   Config cfg;
   cfg.source = "offpolicy_test.yaml";
   cfg.seed = 11;

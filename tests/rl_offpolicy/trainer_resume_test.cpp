@@ -30,10 +30,10 @@ bool same_values(nn::ParamStore& x, nn::ParamStore& y) {
   return true;
 }
 
-class Resume : public ::testing::TestWithParam<MethodName> {};
+class Resume : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(Resume, StopAndResumeEqualsAnUninterruptedRun) {
-  TempDir tmp(std::string("resume_") + to_string(GetParam()));
+  TempDir tmp(std::string("resume_") + GetParam());
   Config cfg = small_config(GetParam());
   cfg.train.episodes = 7;
   cfg.train.checkpoint_every = 100;  // only the stop request and the end write checkpoints
@@ -81,12 +81,12 @@ TEST_P(Resume, StopAndResumeEqualsAnUninterruptedRun) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, Resume,
-                         ::testing::Values(MethodName::kDdpg, MethodName::kMaddpg),
-                         [](const auto& info) { return std::string(to_string(info.param)); });
+                         ::testing::Values("ddpg", "maddpg"),
+                         [](const auto& info) { return info.param; });
 
 TEST(OffPolicyTrainer, ResumeDropsRowsAfterTheCheckpoint) {
   TempDir tmp("drop");
-  Config cfg = small_config(MethodName::kDdpg);
+  Config cfg = small_config("ddpg");
   cfg.train.episodes = 5;
   cfg.train.checkpoint_every = 2;
   FakeEnv e0(offpolicy_settings());
@@ -113,27 +113,18 @@ TEST(OffPolicyTrainer, BadInputsAreRejected) {
   TempDir tmp("bad");
   FakeEnv env(offpolicy_settings());
   // Not an off-policy method.
-  Config mappo = small_config(MethodName::kMappo);
+  Config mappo = small_config("mappo");
   try {
     train_off_policy(mappo, env, options_for(tmp.sub("m")));
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_EQ(e.key(), "method.name");
   }
-  Config bad = small_config(MethodName::kDdpg);
-  bad.train.off_policy.tau = 0.0;
-  try {
-    train_off_policy(bad, env, options_for(tmp.sub("t")));
-    FAIL();
-  } catch (const ConfigError& e) {
-    EXPECT_EQ(e.key(), "train.tau");
-  }
-  bad = small_config(MethodName::kDdpg);
-  bad.train.off_policy.batch_size = 0;
-  EXPECT_THROW(train_off_policy(bad, env, options_for(tmp.sub("b"))), ConfigError);
+  // The ranges of train.tau, train.batch_size, ... are the schema's (config_test.cpp,
+  // Config.TrainRangesAreTheSchemas), checked when the config is parsed.
 
   // Resume from a directory that is not a run.
-  Config cfg = small_config(MethodName::kDdpg);
+  Config cfg = small_config("ddpg");
   TrainOptions r = options_for(tmp.sub("missing"));
   r.resume = true;
   EXPECT_THROW(train_off_policy(cfg, env, r), InputError);
@@ -142,7 +133,7 @@ TEST(OffPolicyTrainer, BadInputsAreRejected) {
   train_off_policy(cfg, env, options_for(tmp.sub("run")));
   EXPECT_THROW(train_off_policy(cfg, env, options_for(tmp.sub("run"))), InputError);
   // Resume with the other method: header is the same, architecture differs.
-  Config other = small_config(MethodName::kMaddpg);
+  Config other = small_config("maddpg");
   other.train.episodes = 3;
   TrainOptions ro = options_for(tmp.sub("run"));
   ro.resume = true;
@@ -182,7 +173,7 @@ TEST(OffPolicyTrainer, NonFiniteRewardIsARuntimeErrorAndWritesNoRow) {
   FakeEnvSettings s = offpolicy_settings();
   s.nan_after_resets = 2;
   FakeEnv env(s);
-  Config cfg = small_config(MethodName::kMaddpg);
+  Config cfg = small_config("maddpg");
   cfg.train.episodes = 5;
   try {
     train_off_policy(cfg, env, options_for(tmp.sub("run")));
@@ -199,7 +190,7 @@ TEST(OffPolicyTrainer, LoadedPolicyIsTheDeterministicActorInTheBounds) {
   s.action_min = -3.0f;
   s.action_max = 1.0f;
   FakeEnv env(s);
-  Config cfg = small_config(MethodName::kDdpg);
+  Config cfg = small_config("ddpg");
   cfg.train.episodes = 3;
   train_off_policy(cfg, env, options_for(tmp.sub("run")));
   const run::PolicyFn pi = load_off_policy(tmp.sub("run"), cfg, env.dims());

@@ -27,18 +27,20 @@ TEST(OffPolicyTrainer, HeaderStartsWithTheInterfaceColumns) {
                     0),
             0u);
   EXPECT_EQ(h.substr(h.size() - std::string(",env_steps_per_s").size()), ",env_steps_per_s");
-  EXPECT_TRUE(is_off_policy_method(MethodName::kDdpg));
-  EXPECT_TRUE(is_off_policy_method(MethodName::kMaddpg));
-  EXPECT_FALSE(is_off_policy_method(MethodName::kMappo));
-  EXPECT_FALSE(is_off_policy_method(MethodName::kIdm));
+  // The method registry's families.
+  EXPECT_EQ(find_method_config("ddpg")->family, MethodFamily::kOffPolicy);
+  EXPECT_EQ(find_method_config("maddpg")->family, MethodFamily::kOffPolicy);
+  EXPECT_EQ(find_method_config("mappo")->family, MethodFamily::kOnPolicy);
+  EXPECT_EQ(find_method_config("idm")->family, MethodFamily::kFixed);
+  EXPECT_FALSE(find_method_config("idm")->trains);
 }
 
-class Learning : public ::testing::TestWithParam<MethodName> {};
+class Learning : public ::testing::TestWithParam<std::string> {};
 
 // One-step-return bandit with churn: reward -mean (a_i - c_i)^2, gamma 0. After training the
 // deterministic actor of every alive slot sits near its target (initially all near 0).
 TEST_P(Learning, ActorMovesToTheTargets) {
-  TempDir tmp(std::string("learn_") + to_string(GetParam()));
+  TempDir tmp(std::string("learn_") + GetParam());
   FakeEnvSettings fs_ = offpolicy_settings();
   fs_.horizon = 10;
   FakeEnv env(fs_);
@@ -83,13 +85,13 @@ TEST_P(Learning, ActorMovesToTheTargets) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, Learning,
-                         ::testing::Values(MethodName::kDdpg, MethodName::kMaddpg),
-                         [](const auto& info) { return std::string(to_string(info.param)); });
+                         ::testing::Values("ddpg", "maddpg"),
+                         [](const auto& info) { return info.param; });
 
 TEST(OffPolicyTrainer, WarmStartColumnsAndReplaySize) {
   TempDir tmp("warm");
   FakeEnv env(offpolicy_settings());  // horizon 6
-  Config cfg = small_config(MethodName::kMaddpg);
+  Config cfg = small_config("maddpg");
   cfg.train.off_policy.warm_start_steps = 14;
   cfg.train.off_policy.batch_size = 8;
   cfg.train.off_policy.replay_size = 20;
@@ -119,7 +121,7 @@ TEST(OffPolicyTrainer, WarmStartColumnsAndReplaySize) {
 // (WarmStartColumnsAndReplaySize: 6 per 6-step episode once past step 14 with 8 stored).
 TEST(OffPolicyBench, TimesEpisodesAfterTheWarmStartWithTheirGradientSteps) {
   FakeEnv env(offpolicy_settings());  // horizon 6
-  Config cfg = small_config(MethodName::kMaddpg);
+  Config cfg = small_config("maddpg");
   cfg.train.off_policy.warm_start_steps = 14;
   cfg.train.off_policy.batch_size = 8;
   cfg.train.off_policy.replay_size = 20;
@@ -132,14 +134,14 @@ TEST(OffPolicyBench, TimesEpisodesAfterTheWarmStartWithTheirGradientSteps) {
   EXPECT_NEAR(r.env_steps_per_s, 12 / r.total_s, 1e-9 * r.env_steps_per_s);
   cfg.train.off_policy.update_every_steps = 4;  // 12 steps after 18: gradient steps at 20, 24, 28
   EXPECT_EQ(bench_off_policy(cfg, env, 2).grad_steps, 3);
-  Config on = small_config(MethodName::kMarlCavg);
+  Config on = small_config("marl_cavg");
   EXPECT_THROW(bench_off_policy(on, env, 1), ConfigError);
 }
 
 TEST(OffPolicyTrainer, UpdateEveryStepsThinsTheGradientSteps) {
   TempDir tmp("every");
   FakeEnv env(offpolicy_settings());  // horizon 6
-  Config cfg = small_config(MethodName::kDdpg);
+  Config cfg = small_config("ddpg");
   cfg.train.off_policy.warm_start_steps = 0;
   cfg.train.off_policy.batch_size = 2;
   cfg.train.episodes = 3;
@@ -160,7 +162,7 @@ TEST(OffPolicyTrainer, TheLearnerSeesScaledRewardsAndMetricsStayUnscaled) {
   std::vector<std::vector<std::vector<std::string>>> t;
   for (double scale : {1.0, 0.5}) {
     FakeEnv env(offpolicy_settings());  // horizon 6
-    Config cfg = small_config(MethodName::kDdpg);
+    Config cfg = small_config("ddpg");
     cfg.train.gamma = 0.0;  // target = learner reward
     // episode 2 (steps 7-12) has exactly one gradient step
     cfg.train.off_policy.warm_start_steps = 11;
@@ -189,7 +191,7 @@ std::vector<float> warm_start_actions(bool uniform) {
   s.action_max = 1.0f;
   s.horizon = 50;
   FakeEnv env(s);
-  Config cfg = small_config(MethodName::kDdpg);
+  Config cfg = small_config("ddpg");
   cfg.train.episodes = 20;
   cfg.train.off_policy.warm_start_steps = 1000;  // never leaves the warm start
   cfg.train.off_policy.warm_start_uniform = uniform;
@@ -219,7 +221,7 @@ TEST(OffPolicyTrainer, WarmStartActionsAreUniformInTheBounds) {
 // The default warm start (method.md "Exploration in traffic") acts with the untrained actor, whose
 // output is near the action centre, plus the exploration noise: not uniform over the bounds.
 TEST(OffPolicyTrainer, DefaultWarmStartIsTheActorPlusExplorationNoise) {
-  ASSERT_FALSE(small_config(MethodName::kDdpg).train.off_policy.warm_start_uniform);
+  ASSERT_FALSE(small_config("ddpg").train.off_policy.warm_start_uniform);
   const std::vector<float> a = warm_start_actions(false);
   ASSERT_EQ(a.size(), 4000u);
   double mean, var;
@@ -239,7 +241,7 @@ TEST(OffPolicyTrainer, ExplorationNoiseHasStdExplorationTimesHalfRange) {
   s.action_max = 2.0f;
   s.horizon = 50;
   FakeEnv env(s);
-  Config cfg = small_config(MethodName::kMaddpg);
+  Config cfg = small_config("maddpg");
   cfg.train.episodes = 20;
   cfg.train.off_policy.warm_start_steps = 0;
   cfg.train.off_policy.exploration_std = 0.1;
@@ -272,9 +274,9 @@ TEST(OffPolicyTrainer, ExplorationNoiseHasStdExplorationTimesHalfRange) {
 
 TEST(OffPolicyTrainer, MetricsAreReproducibleAndSeedDependent) {
   TempDir tmp("repro");
-  for (MethodName m : {MethodName::kDdpg, MethodName::kMaddpg}) {
+  for (const std::string m : {"ddpg", "maddpg"}) {
     Config cfg = small_config(m);
-    const std::string tag = to_string(m);
+    const std::string tag = m;
     FakeEnv e1(offpolicy_settings()), e2(offpolicy_settings()), e3(offpolicy_settings());
     train_off_policy(cfg, e1, options_for(tmp.sub(tag + "a")));
     train_off_policy(cfg, e2, options_for(tmp.sub(tag + "b")));

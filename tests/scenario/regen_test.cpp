@@ -67,7 +67,7 @@ TEST(Regeneration, VariantConfigsHoldPaperNumbers) {
     EXPECT_DOUBLE_EQ(c.env.target_speed_mps, 30.0 / 3.6);
     EXPECT_DOUBLE_EQ(c.env.action_min_mps2, -1.0);
     EXPECT_DOUBLE_EQ(c.env.action_max_mps2, 1.0);
-    EXPECT_EQ(c.method.name, MethodName::kMarlCavg);
+    EXPECT_EQ(c.method.name, "marl_cavg");
   }
   const int eight_lanes[3] = {1, 2, 1};
   const double eight_kmh[3] = {25.0, 25.0, 40.0};

@@ -19,7 +19,7 @@ struct HumanOnly {
 };
 
 HumanOnly run_human_only(Config cfg, int episodes) {
-  cfg.method.name = MethodName::kIdm;
+  cfg.method.name = "idm";
   env::SumoMultiAgentEnv e(cfg, testing::scratch_dir());
   HumanOnly r;
   Eigen::VectorXf act = Eigen::VectorXf::Zero(e.dims().max_agents);

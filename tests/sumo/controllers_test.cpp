@@ -71,7 +71,7 @@ TEST(Controllers, SumoDrivenHumansUseTheirVTypeNotTheIdm) {
   // Noise-free Flow IDM caps every commanded acceleration at a_max = 1 m/s^2; SUMO's own model of
   // the merge's vType (accel 2.6) accelerates harder out of the merge's queues.
   Config cfg = testing::merge_config(2000, 0.0);
-  cfg.method.name = MethodName::kIdm;
+  cfg.method.name = "idm";
   cfg.human.noise_std = 0.0;
   cfg.env.warmup_steps = 600;
   cfg.env.horizon = 600;

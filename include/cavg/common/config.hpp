@@ -18,7 +18,6 @@ namespace cavg {
 
 enum class AdjacencyMode { kBoth, kPosition, kVelocity };
 enum class NoiseScaling { kPerStep, kSqrtDt };
-enum class MethodName { kIdm, kPpo, kDdpg, kMappo, kMaddpg, kMarlCavg };
 /// Who drives a vehicle that no policy controls: the project's Flow IDM (computed each step and
 /// commanded through setSpeed) or SUMO's own car-following model of its vType (Flow's
 /// SimCarFollowingController).
@@ -33,7 +32,6 @@ enum class NnBackend { kEigen, kXsmm };
 
 const char* to_string(AdjacencyMode v);
 const char* to_string(NoiseScaling v);
-const char* to_string(MethodName v);
 const char* to_string(HumanController v);
 const char* to_string(CarFollowModel v);
 const char* to_string(ActionMode v);
@@ -179,7 +177,9 @@ struct NnConfig {
 };
 
 struct MethodConfig {
-  MethodName name = MethodName::kMarlCavg;
+  /// An entry of the method registry: idm, ppo, ddpg, mappo, maddpg, marl_cavg (see
+  /// method_config_names()).
+  std::string name = "marl_cavg";
 };
 
 /// The PPO family's update settings (ppo, mappo, marl_cavg). YAML keys stay flat: train.epochs,
@@ -281,6 +281,38 @@ void register_scenario_config(ScenarioConfigEntry entry);
 const ScenarioConfigEntry* find_scenario_config(const std::string& name);
 /// The names of every registered scenario, built-ins first, in registration order.
 std::vector<std::string> scenario_config_names();
+
+/// Which section of train.* a method reads and which algorithm of the rl layer trains it.
+enum class MethodFamily { kFixed, kOnPolicy, kOffPolicy };
+/// "fixed", "on_policy", "off_policy".
+const char* to_string(MethodFamily v);
+
+/// The config half of an entry of the method registry (the rl layer's MethodEntry holds the rest:
+/// its policy and algorithm factories). Config parsing finds the method here by name.
+struct MethodConfigEntry {
+  std::string name;
+  MethodFamily family = MethodFamily::kFixed;
+  /// A policy is trained (false: a fixed controller, idm, which `cavg simulate` runs).
+  bool trains = false;
+  /// The section of TrainConfig it reads ("train.ppo", "train.off_policy"; "" for none).
+  std::string section;
+  /// Defaults of the keys the config did not give (`given`: the keys it set); may be empty.
+  std::function<void(Config&, const std::set<std::string>& given)> defaults;
+};
+
+/// Adds `entry` to the methods config parsing knows (an entry of the same name is replaced).
+/// The built-in entries (idm, ppo, ddpg, mappo, maddpg, marl_cavg) are always there.
+void register_method_config(MethodConfigEntry entry);
+/// The entry named `name`, or nullptr.
+const MethodConfigEntry* find_method_config(const std::string& name);
+/// The entry of cfg.method.name (a parsed config always names a registered method); ConfigError
+/// naming method.name otherwise.
+const MethodConfigEntry& method_config(const Config& cfg);
+/// The names of every registered method, built-ins first, in registration order.
+std::vector<std::string> method_config_names();
+/// False when `name` is a registered method that trains no policy (idm); true otherwise, also
+/// for a name this build does not know (a run of a method registered elsewhere).
+bool method_trains(const std::string& name);
 
 /// Largest config file load_config() reads (bytes).
 constexpr std::size_t kMaxConfigBytes = 1 << 20;

@@ -25,6 +25,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <random>
 #include <string>
@@ -44,10 +45,63 @@
 
 namespace cavg::rl {
 
-enum class OffPolicyKind { kDdpg, kMaddpg };
+struct OffPolicySettings;
+
+/// A deterministic actor in the normalised action space: one part of the off-policy learner.
+/// Parameters "<prefix>.trunk.l<k>", "<prefix>.out" (output layer initialised with gain 0.1, so
+/// initial actions are near 0).
+class OffPolicyActor {
+ public:
+  virtual ~OffPolicyActor() = default;
+  /// obs (B x A*D) slot-major, alive (B x A) -> u (B x A) in (-1, 1), exactly 0 on dead slots.
+  virtual const nn::Mat& forward(const Eigen::Ref<const nn::Mat>& obs,
+                                 const Eigen::Ref<const nn::Mat>& alive) = 0;
+  /// forward() without keeping what backward() needs (the shared actor: the trunk's activations
+  /// stay in panel scratch); bit-identical output. No backward() may follow.
+  virtual const nn::Mat& infer(const Eigen::Ref<const nn::Mat>& obs,
+                               const Eigen::Ref<const nn::Mat>& alive) = 0;
+  /// du = dL/du (B x A) at the last forward; adds parameter gradients (dead slots contribute 0).
+  virtual void backward(const Eigen::Ref<const nn::Mat>& du) = 0;
+  /// Re-points the actor at the same-named parameters of `store` (nn::Linear::bind_params).
+  virtual void bind_params(nn::ParamStore& store) = 0;
+};
+
+/// Builds an actor into `store` (parameters drawn from `rng`).
+using ActorFactory = std::function<std::unique_ptr<OffPolicyActor>(
+    nn::ParamStore& store, const std::string& prefix, const OffPolicySettings& s,
+    std::mt19937_64& rng)>;
+/// DDPG's joint actor mu([obs (A*D), alive (A)]) -> tanh -> u (A), one output per slot.
+std::unique_ptr<OffPolicyActor> make_joint_actor(nn::ParamStore& store, const std::string& prefix,
+                                                 const OffPolicySettings& s, std::mt19937_64& rng);
+/// MADDPG's shared actor mu(o_i) (D) -> tanh -> u_i, one network run on every slot.
+std::unique_ptr<OffPolicyActor> make_shared_actor(nn::ParamStore& store, const std::string& prefix,
+                                                  const OffPolicySettings& s,
+                                                  std::mt19937_64& rng);
+
+/// The exploration of the training-time actions: the other part a method chooses.
+class Exploration {
+ public:
+  virtual ~Exploration() = default;
+  /// At every episode start.
+  virtual void reset() = 0;
+  /// Perturbs the actor's normalised actions u (max_agents) in place, within [-1, 1].
+  virtual void perturb(Eigen::VectorXf& u, std::mt19937_64& rng) = 0;
+};
+using ExplorationFactory = std::function<std::unique_ptr<Exploration>(const TrainConfig& train)>;
+/// u_i <- clip(u_i + train.exploration_std * n_i, -1, 1), n the unit temporal noise of
+/// train.noise_anticorrelation (nn::TemporalNoise, one stream per slot).
+std::unique_ptr<Exploration> make_gaussian_exploration(const TrainConfig& train);
+
+/// What an off-policy method is made of (its method registry entry): DDPG and MADDPG are the
+/// same learner, critic and replay with a joint or a shared actor.
+struct OffPolicyParts {
+  ActorFactory actor;
+  ExplorationFactory exploration;
+};
 
 struct OffPolicySettings {
-  OffPolicyKind kind = OffPolicyKind::kMaddpg;
+  std::string name = "maddpg";  ///< the method, first word of architecture()
+  ActorFactory actor;           ///< the actor part (online, target and act() copies)
   int max_agents = 1;
   int obs_dim = 1;
   int hidden = 64;
@@ -59,40 +113,10 @@ struct OffPolicySettings {
   double max_grad_norm = 0.5;  ///< <= 0: no clipping
 };
 
-/// From cfg (method.name ddpg/maddpg, model.hidden, train.gamma/tau/lr/max_grad_norm) and the env
-/// dims. ConfigError naming method.name for any other method.
+/// From cfg (the method registry entry of method.name, model.hidden, train.gamma/tau/lr/
+/// max_grad_norm) and the env dims. ConfigError naming method.name for a method that is not
+/// off-policy.
 OffPolicySettings off_policy_settings_from_config(const Config& cfg, const env::EnvDims& dims);
-
-/// True for ddpg and maddpg.
-bool is_off_policy_method(MethodName name);
-
-/// Deterministic actor in the normalised action space. Parameters "<prefix>.trunk.l<k>",
-/// "<prefix>.out" (output layer initialised with gain 0.1, so initial actions are near 0).
-class OffPolicyActor {
- public:
-  OffPolicyActor(nn::ParamStore& store, const std::string& prefix, const OffPolicySettings& s,
-                 std::mt19937_64& rng);
-  /// obs (B x A*D) slot-major, alive (B x A) -> u (B x A) in (-1, 1), exactly 0 on dead slots.
-  const nn::Mat& forward(const Eigen::Ref<const nn::Mat>& obs, const Eigen::Ref<const nn::Mat>& alive);
-  /// forward() without keeping what backward() needs (MADDPG: the trunk's activations stay in
-  /// panel scratch); bit-identical output. No backward() may follow.
-  const nn::Mat& infer(const Eigen::Ref<const nn::Mat>& obs, const Eigen::Ref<const nn::Mat>& alive);
-  /// du = dL/du (B x A) at the last forward; adds parameter gradients (dead slots contribute 0).
-  void backward(const Eigen::Ref<const nn::Mat>& du);
-  /// Re-points the actor at the same-named parameters of `store` (nn::Linear::bind_params).
-  void bind_params(nn::ParamStore& store);
-
- private:
-  void shared_input(const Eigen::Ref<const nn::Mat>& obs);
-  void shared_output();
-
-  OffPolicyKind kind_;
-  int agents_, obs_dim_;
-  nn::MlpTrunk trunk_;
-  nn::Linear out_;  // parameter holder; forward/backward run without copying the trunk output
-  const nn::Mat* h_ = nullptr;  // trunk output of the last forward
-  nn::Mat in_, pre_, t_, u_, alive_, dpre_, dh_;
-};
 
 /// Centralised critic Q(central obs, masked actions). Parameters "<prefix>.trunk.l<k>",
 /// "<prefix>.out".
@@ -197,7 +221,7 @@ class OffPolicyLearner {
 /// exploring (1 while warm-start steps remain at the episode start), then env_steps_per_s.
 std::string off_policy_metrics_header();
 
-/// Trains ddpg/maddpg on `env`. One update = one episode (total updates = train.episodes): the
+/// Trains an off-policy method (ddpg, maddpg) on `env`. One update = one episode (total updates = train.episodes): the
 /// episode e (0-based) uses seed derive_seed(cfg.seed, kTrainEpisodes, e); at every env step the
 /// transition is stored and, once train.warm_start_steps env steps have been taken in the run and
 /// the replay holds >= train.batch_size transitions, one gradient step is made on a uniform

@@ -112,15 +112,13 @@ class ActorCritic {
   nn::TemporalNoise noise_;
 };
 
-/// Builds the policy of cfg.method.name (marl_cavg, mappo, ppo) for `dims`, parameters initialised
-/// from `init_seed`. Sizes: model.hidden (encoder/GCN/MLP width), model.heads (0 = no attention),
+/// Builds the policy of cfg.method.name (the policy factory of its method registry entry:
+/// marl_cavg, mappo, ppo) for `dims`, parameters initialised from `init_seed`. Sizes: model.hidden (encoder/GCN/MLP width), model.heads (0 = no attention),
 /// attention width model.heads * model.head_dim, model.init_log_std.
-/// ConfigError naming method.name for idm (not trainable) and methods not on-policy (ddpg, maddpg).
+/// ConfigError naming method.name for idm (not trainable) and methods without a policy factory
+/// (the off-policy ones: ddpg, maddpg).
 std::unique_ptr<ActorCritic> make_policy(const Config& cfg, const env::EnvDims& dims,
                                          std::uint64_t init_seed);
-
-/// True for the methods make_policy() builds.
-bool is_on_policy_method(MethodName name);
 
 /// Converts one frame's neighbour slots (max_agents x K, agent slots) into batch row indices
 /// (row_offset + slot), writing -1 for dead rows (alive == 0) and for slots naming a dead agent;

@@ -9,11 +9,15 @@
 The mutations start from the committed experiments/*.yaml. Every bad file is invalid whatever
 yaml-cpp makes of it: a construct that is not YAML is also placed under a key the schema does not
 know, so a parser that accepted the syntax would still refuse the key. Deterministic (seeded);
-rerun after a schema change:  python3 tools/gen_config_fuzz.py
+rerun after a schema change:  python3 tools/gen_config_fuzz.py [--cavg build/cavg]
+The methods come from the method registry (`cavg methods --json` of --cavg, default build/cavg).
 """
+import argparse
+import json
 import os
 import random
 import shutil
+import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -32,6 +36,21 @@ BOOL_KEYS = [("train", "normalize_advantages"), ("env", "cav_relative_features")
 ENUM_KEYS = [("scenario", "name"), ("method", "name"), ("graph", "adjacency"),
              ("human", "noise_scaling")]
 
+def trained_methods():
+    """The registered methods that train, in registration order (`cavg methods --json`)."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--cavg", default=os.path.join(ROOT, "build", "cavg"),
+                    help="the cavg executable whose method registry is used")
+    args = ap.parse_args()
+    try:
+        out = subprocess.run([args.cavg, "methods", "--json"], capture_output=True,
+                             check=True).stdout
+    except (OSError, subprocess.CalledProcessError) as e:
+        sys.exit("gen_config_fuzz.py: --cavg %s: cannot list the methods (%s)" % (args.cavg, e))
+    return [m["name"] for m in json.loads(out)["methods"] if m["trains"]]
+
+
+TRAINED_METHODS = trained_methods()
 rng = random.Random(12)
 files = {"bad": [], "bad_train": [], "good": []}
 
@@ -90,7 +109,7 @@ add("good", "merge_small.yaml",
     "scenario: {name: merge, merge: {inflow_vph: 500}}\ntraffic: {penetration: 0.1}\n")
 add("good", "eight_lanes.yaml", "scenario: {name: figure_eight, figure_eight: {lanes: 2}}\n")
 add("good", "extra_section.yaml", base("smoke") + "human: {noise_std: 0.1}\n")
-for m in ["mappo", "ppo", "ddpg", "maddpg"]:
+for m in [m for m in TRAINED_METHODS if m != "marl_cavg"]:  # marl_cavg: the smoke base itself
     add("good", "method_%s.yaml" % m, base("smoke").replace("name: marl_cavg", "name: " + m))
 add("good", "target_speed_small.yaml", "env: {target_speed_mps: 0.001}\n")
 add("good", "one_cav.yaml", "traffic: {vehicles: 22, penetration: 0.05}\n")

@@ -32,7 +32,8 @@ const Mat& GaussianHead::forward(const Eigen::Ref<const Mat>& x) {
   return mean_;
 }
 
-void GaussianHead::log_prob(const Eigen::Ref<const Mat>& actions, Eigen::Ref<Mat> log_prob) const {
+void GaussianHead::log_prob(const Eigen::Ref<const Mat>& actions, Eigen::Ref<Mat> log_prob,
+                            const Mat* mask) const {
   eigen_assert(actions.rows() == mean_.rows() && actions.cols() == mean_.cols());
   eigen_assert(log_prob.rows() == mean_.rows() && log_prob.cols() == 1);
   const Eigen::Index ad = mean_.cols();
@@ -41,6 +42,7 @@ void GaussianHead::log_prob(const Eigen::Ref<const Mat>& actions, Eigen::Ref<Mat
     const float ls = log_std_->value(0, d);
     const float inv_std = std::exp(-ls);
     for (Eigen::Index i = 0; i < mean_.rows(); ++i) {
+      if (mask != nullptr && (*mask)(i, d) < 0.5f) continue;
       const float z = (actions(i, d) - mean_(i, d)) * inv_std;
       log_prob(i, 0) += -0.5f * z * z - ls - kHalfLog2Pi;
     }
@@ -63,6 +65,37 @@ void GaussianHead::sample(std::mt19937_64& rng, Eigen::Ref<Mat> actions,
       actions(i, d) = mean_(i, d) + std::exp(log_std_->value(0, d)) * z;
     }
   }
+}
+
+void GaussianHead::masked_entropy(const Eigen::Ref<const Mat>& mask,
+                                  Eigen::Ref<Mat> entropy) const {
+  for (Eigen::Index i = 0; i < mask.rows(); ++i) {
+    float h = 0.0f;
+    for (Eigen::Index d = 0; d < mask.cols(); ++d)
+      h += mask(i, d) * (0.5f + kHalfLog2Pi + log_std_->value(0, d));
+    entropy(i, 0) = h;
+  }
+}
+
+const Mat& GaussianHead::masked_backward(const Eigen::Ref<const Mat>& actions,
+                                         const Eigen::Ref<const Mat>& mask,
+                                         const Eigen::Ref<const Mat>& d_log_prob,
+                                         const Eigen::Ref<const Mat>& d_entropy, bool need_dx) {
+  const Eigen::Index n = mean_.rows(), ad = mean_.cols();
+  eigen_assert(actions.rows() == n && mask.rows() == n && d_log_prob.rows() == n);
+  d_mean_.resize(n, ad);
+  RowVec d_ls = RowVec::Zero(ad);
+  for (Eigen::Index d = 0; d < ad; ++d) {
+    const float inv_var = std::exp(-2.0f * log_std_->value(0, d));
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const float m = mask(i, d);
+      const float diff = actions(i, d) - mean_(i, d);
+      d_mean_(i, d) = m * d_log_prob(i, 0) * diff * inv_var;
+      d_ls(d) += m * (d_log_prob(i, 0) * (diff * diff * inv_var - 1.0f) + d_entropy(i, 0));
+    }
+  }
+  add_log_std_grad(d_ls);
+  return backward_mean(d_mean_, need_dx);
 }
 
 const Mat& GaussianHead::backward(const Eigen::Ref<const Mat>& actions,

@@ -65,8 +65,9 @@ class CentralPolicy final : public ActorCritic {
     alive_.resize(1, a);
     alive_ = out.alive.transpose();
     result.actions = act_.row(0).transpose();
-    result.log_prob.resize(1);
-    result.log_prob(0) = masked_log_prob(0);
+    lp_.resize(1, 1);
+    pi_->log_prob(act_, lp_, &alive_);
+    result.log_prob = lp_.col(0);
     const Mat& v = vhead_->forward(critic_->forward(x_));
     result.value.resize(1);
     result.value(0) = v(0, 0);
@@ -93,15 +94,12 @@ class CentralPolicy final : public ActorCritic {
         alive_(i, s) = b.alive(i * a + s, 0);
       }
     }
-    result.log_prob.resize(f);
-    result.entropy.resize(f);
-    const nn::RowVec ls = pi_->log_std();
-    for (int i = 0; i < f; ++i) {
-      result.log_prob(i) = masked_log_prob(i);
-      float h = 0.0f;
-      for (int s = 0; s < a; ++s) h += alive_(i, s) * (0.5f + kHalfLog2Pi + ls(s));
-      result.entropy(i) = h;
-    }
+    lp_.resize(f, 1);
+    pi_->log_prob(act_, lp_, &alive_);
+    result.log_prob = lp_.col(0);
+    lp_.resize(f, 1);
+    pi_->masked_entropy(alive_, lp_);
+    result.entropy = lp_.col(0);
     const Mat& v = vhead_->forward(critic_->forward(b.central_obs));
     result.value = v.col(0);
   }
@@ -109,22 +107,8 @@ class CentralPolicy final : public ActorCritic {
   void backward(const FrameBatch& b, const Eigen::Ref<const VectorXf>& d_log_prob,
                 const Eigen::Ref<const VectorXf>& d_value,
                 const Eigen::Ref<const VectorXf>& d_entropy) override {
-    const int f = b.frames, a = dims_.max_agents;
-    const Mat& mean = pi_->mean();
-    const nn::RowVec ls = pi_->log_std();
-    d_mean_.resize(f, a);
-    nn::RowVec d_ls = nn::RowVec::Zero(a);
-    for (int s = 0; s < a; ++s) {
-      const float inv_var = std::exp(-2.0f * ls(s));
-      for (int i = 0; i < f; ++i) {
-        const float m = alive_(i, s);
-        const float diff = act_(i, s) - mean(i, s);
-        d_mean_(i, s) = m * d_log_prob(i) * diff * inv_var;
-        d_ls(s) += m * (d_log_prob(i) * (diff * diff * inv_var - 1.0f) + d_entropy(i));
-      }
-    }
-    pi_->add_log_std_grad(d_ls);
-    const Mat& dx = pi_->backward_mean(d_mean_, true);
+    (void)b;
+    const Mat& dx = pi_->masked_backward(act_, alive_, d_log_prob, d_entropy, true);
     actor_->backward(dx, false);
     d_v_ = d_value;
     const Mat& dc = vhead_->backward(d_v_, true);
@@ -132,25 +116,12 @@ class CentralPolicy final : public ActorCritic {
   }
 
  private:
-  /// Sum over alive slots of log N(act | mean, std^2) for row i of the last forward.
-  float masked_log_prob(int i) const {
-    const Mat& mean = pi_->mean();
-    const nn::RowVec ls = pi_->log_std();
-    float lp = 0.0f;
-    for (int s = 0; s < dims_.max_agents; ++s) {
-      if (alive_(i, s) < 0.5f) continue;
-      const float z = (act_(i, s) - mean(i, s)) * std::exp(-ls(s));
-      lp += -0.5f * z * z - ls(s) - kHalfLog2Pi;
-    }
-    return lp;
-  }
-
   env::EnvDims dims_;
   nn::ParamStore store_;
   std::unique_ptr<nn::MlpTrunk> actor_, critic_;
   std::unique_ptr<nn::GaussianHead> pi_;
   std::unique_ptr<nn::ValueHead> vhead_;
-  Mat x_, act_, alive_, d_mean_, d_v_;
+  Mat x_, act_, alive_, lp_, d_v_;
 };
 
 }  // namespace

@@ -83,6 +83,61 @@ TEST(GaussianHead, BackwardMatchesFiniteDifferences) {
   expect_input_grad(x, dx, loss);
 }
 
+// The masked Gaussian (a centralised policy's dimensions are agent slots; dead ones do not count):
+// log-prob and entropy by hand, and the backward against finite differences.
+TEST(GaussianHead, MaskedLogProbEntropyAndBackward) {
+  std::mt19937_64 rng(5);
+  ParamStore store;
+  GaussianHeadSettings s;
+  s.action_dim = 3;
+  s.action_min = -2.0f;
+  s.action_max = 1.0f;
+  s.mean_init_gain = 1.0f;
+  GaussianHead head(store, "pi", 4, s, rng);
+  store.get("pi.log_std").value << -0.4f, 0.1f, 0.3f;
+  const int n = 5;
+  Mat x = random_mat(n, 4, 1.0f, rng);
+  const Mat actions = random_mat(n, 3, 2.0f, rng);
+  Mat mask = Mat::Ones(n, 3);
+  mask(0, 1) = 0.0f;
+  mask(2, 0) = mask(2, 2) = 0.0f;
+  mask(4, 0) = mask(4, 1) = mask(4, 2) = 0.0f;
+  const Mat& mean = head.forward(x);
+  Mat lp(n, 1), h(n, 1);
+  head.log_prob(actions, lp, &mask);
+  head.masked_entropy(mask, h);
+  const RowVec ls = head.log_std();
+  for (int i = 0; i < n; ++i) {
+    double want_lp = 0.0, want_h = 0.0;
+    for (int d = 0; d < 3; ++d) {
+      if (mask(i, d) < 0.5f) continue;
+      const double z = (actions(i, d) - mean(i, d)) / std::exp(ls(d));
+      want_lp += -0.5 * z * z - ls(d) - 0.5 * std::log(2.0 * M_PI);
+      want_h += 0.5 + 0.5 * std::log(2.0 * M_PI) + ls(d);
+    }
+    EXPECT_NEAR(lp(i, 0), want_lp, 1e-5) << i;
+    EXPECT_NEAR(h(i, 0), want_h, 1e-5) << i;
+  }
+  EXPECT_EQ(lp(4, 0), 0.0f);  // every slot dead
+  const Mat g = random_mat(n, 1, 1.0f, rng);   // dL/dlogp_i
+  const Mat ge = random_mat(n, 1, 1.0f, rng);  // dL/dentropy_i
+  auto loss = [&]() {
+    head.forward(x);
+    Mat l(n, 1), e(n, 1);
+    head.log_prob(actions, l, &mask);
+    head.masked_entropy(mask, e);
+    return test::weighted_sum(l, g) + test::weighted_sum(e, ge);
+  };
+  expect_param_grads(store, loss, [&]() {
+    store.zero_grad();
+    head.forward(x);
+    head.masked_backward(actions, mask, g, ge);
+  });
+  head.forward(x);
+  const Mat dx = head.masked_backward(actions, mask, g, ge);
+  expect_input_grad(x, dx, loss);
+}
+
 TEST(GaussianHead, SampleIsDeterministicAndHasTheRightSpread) {
   std::mt19937_64 rng(4);
   ParamStore store;

@@ -31,10 +31,15 @@ class GaussianHead {
   const Mat& mean() const { return mean_; }
   /// Current log-std (1 x action_dim) and std.
   RowVec log_std() const { return log_std_->value.row(0); }
-  /// log N(actions | mean, std^2), per row: actions (N x action_dim) -> log_prob (N x 1).
-  void log_prob(const Eigen::Ref<const Mat>& actions, Eigen::Ref<Mat> log_prob) const;
+  /// log N(actions | mean, std^2), per row: actions (N x action_dim) -> log_prob (N x 1). With
+  /// `mask` (N x action_dim), the sum runs over the dimensions whose mask is >= 0.5 only (a
+  /// centralised policy's dimensions are agent slots, of which only the alive ones count).
+  void log_prob(const Eigen::Ref<const Mat>& actions, Eigen::Ref<Mat> log_prob,
+                const Mat* mask = nullptr) const;
   /// Entropy of one row's distribution (the same for every row): sum_d (0.5 log(2 pi e) + log_std_d).
   float entropy() const;
+  /// The masked entropy, per row: sum_d mask(i, d) * (0.5 log(2 pi e) + log_std_d) (N x 1).
+  void masked_entropy(const Eigen::Ref<const Mat>& mask, Eigen::Ref<Mat> entropy) const;
   /// Draws actions = mean + std * z, z ~ N(0, 1) from `rng` (row-major draw order), unclipped;
   /// with `noise`, z is its next draw of entry (row * action_dim + d) (anti-correlated in time).
   /// log_prob() stays the per-step Gaussian's: the noise process is exogenous to the policy.
@@ -44,6 +49,12 @@ class GaussianHead {
   /// d_entropy_sum = -c_ent). Adds gradients of W, b and log_std; returns dx (N x in_dim).
   const Mat& backward(const Eigen::Ref<const Mat>& actions, const Eigen::Ref<const Mat>& d_log_prob,
                       float d_entropy_sum, bool need_dx = true);
+  /// Backward of the masked log_prob() and masked_entropy() from d(loss)/d(log_prob) and
+  /// d(loss)/d(entropy), both per row (N x 1): a masked dimension receives no gradient. Adds
+  /// gradients of W, b and log_std; returns dx.
+  const Mat& masked_backward(const Eigen::Ref<const Mat>& actions, const Eigen::Ref<const Mat>& mask,
+                             const Eigen::Ref<const Mat>& d_log_prob,
+                             const Eigen::Ref<const Mat>& d_entropy, bool need_dx = true);
   /// Lower-level backward from d(loss)/d(mean) (N x action_dim); returns dx.
   const Mat& backward_mean(const Eigen::Ref<const Mat>& d_mean, bool need_dx = true);
   /// Adds d(loss)/d(log_std) (1 x action_dim) to the log_std gradient.

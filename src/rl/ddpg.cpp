@@ -5,7 +5,6 @@
 #include <sstream>
 
 #include "cavg/common/error.hpp"
-#include "cavg/nn/checkpoint.hpp"
 #include "cavg/rl/methods.hpp"
 #include "cavg/rl/ppo.hpp"
 
@@ -190,77 +189,19 @@ std::string OffPolicyLearner::architecture() const {
   return os.str();
 }
 
-void OffPolicyLearner::build_bundle(nn::ParamStore& bundle, bool copy_values) const {
-  auto add_store = [&](const std::string& tag, const nn::ParamStore& st) {
-    for (std::size_t i = 0; i < st.size(); ++i) {
-      const nn::Param& p = st.at(i);
-      nn::Param& q = bundle.add(tag + "/" + p.name, static_cast<int>(p.value.rows()),
-                                static_cast<int>(p.value.cols()));
-      if (copy_values) q.value = p.value;
-    }
-  };
-  auto add_moments = [&](const std::string& tag, const nn::ParamStore& st, const nn::Adam& adam) {
-    for (std::size_t i = 0; i < st.size(); ++i) {
-      const nn::Param& p = st.at(i);
-      const int r = static_cast<int>(p.value.rows()), c = static_cast<int>(p.value.cols());
-      nn::Param& m = bundle.add(tag + ".m/" + p.name, r, c);
-      nn::Param& v = bundle.add(tag + ".v/" + p.name, r, c);
-      if (copy_values) {
-        m.value = adam.first_moments()[i];
-        v.value = adam.second_moments()[i];
-      }
-    }
-  };
-  add_store("actor", actor_store_);
-  add_store("critic", critic_store_);
-  add_store("target_actor", actor_targ_store_);
-  add_store("target_critic", critic_targ_store_);
-  add_moments("adam_actor", actor_store_, *actor_adam_);
-  add_moments("adam_critic", critic_store_, *critic_adam_);
+std::vector<nn::StateTensors> OffPolicyLearner::tensors() {
+  return {{"actor", &actor_store_, actor_adam_.get()},
+          {"critic", &critic_store_, critic_adam_.get()},
+          {"target_actor", &actor_targ_store_, nullptr},
+          {"target_critic", &critic_targ_store_, nullptr}};
 }
 
-void OffPolicyLearner::save(const std::string& file, const std::string& blob) const {
-  nn::ParamStore bundle;
-  build_bundle(bundle, true);
-  std::string full = "adam_steps " + std::to_string(actor_adam_->step_count()) + " " +
-                     std::to_string(critic_adam_->step_count()) + "\n" + blob;
-  nn::save_checkpoint(file, bundle, nullptr, architecture(), full);
+void OffPolicyLearner::save(const std::string& file, const std::string& blob) {
+  nn::save_state_checkpoint(file, tensors(), architecture(), blob);
 }
 
 std::string OffPolicyLearner::load(const std::string& file) {
-  nn::ParamStore bundle;
-  build_bundle(bundle, false);
-  std::string full = nn::load_checkpoint(file, bundle, nullptr, architecture());
-  const std::size_t nl = full.find('\n');
-  long long sa = -1, sc = -1;
-  {
-    std::istringstream is(nl == std::string::npos ? std::string() : full.substr(0, nl));
-    std::string key;
-    is >> key >> sa >> sc;
-    if (is.fail() || key != "adam_steps" || sa < 0 || sc < 0) {
-      throw InputError(file + ": not an off-policy checkpoint (no optimiser step counts)");
-    }
-  }
-  // Validated: now distribute the values.
-  std::size_t k = 0;
-  auto take_store = [&](nn::ParamStore& st) {
-    for (std::size_t i = 0; i < st.size(); ++i) st.at(i).value = bundle.at(k++).value;
-  };
-  auto take_moments = [&](nn::ParamStore& st, nn::Adam& adam, long long steps) {
-    std::vector<Mat> m, v;
-    for (std::size_t i = 0; i < st.size(); ++i) {
-      m.push_back(bundle.at(k++).value);
-      v.push_back(bundle.at(k++).value);
-    }
-    adam.set_state(steps, std::move(m), std::move(v));
-  };
-  take_store(actor_store_);
-  take_store(critic_store_);
-  take_store(actor_targ_store_);
-  take_store(critic_targ_store_);
-  take_moments(actor_store_, *actor_adam_, sa);
-  take_moments(critic_store_, *critic_adam_, sc);
-  return full.substr(nl + 1);
+  return nn::load_state_checkpoint(file, tensors(), architecture(), "an off-policy");
 }
 
 }  // namespace cavg::rl

@@ -64,32 +64,31 @@ OffPolicyAlgorithm::OffPolicyAlgorithm(const Config& cfg, env::MultiAgentEnv& en
 
 std::vector<std::string> OffPolicyAlgorithm::metrics_columns() const { return kOffPolicyColumns; }
 
-void OffPolicyAlgorithm::broadcast_parameters(GradientReducer& group) {
-  rl::broadcast_parameters(group, learner_.actor_params(), &learner_.actor_adam());
-  rl::broadcast_parameters(group, learner_.critic_params(), &learner_.critic_adam());
-  rl::broadcast_parameters(group, learner_.target_actor_params(), nullptr);
-  rl::broadcast_parameters(group, learner_.target_critic_params(), nullptr);
+AlgorithmFormat OffPolicyAlgorithm::format() const {
+  return {"cavg-rl-offpolicy-state 1",
+          "an off-policy",
+          learner_.architecture(),
+          {{"act_rng", "", false}, {"sample_rng", "", false}, {"replay", "", true}},
+          {{"sync_steps", "", false}}};
 }
 
-std::vector<StateField> OffPolicyAlgorithm::worker_state() {
-  return {{"act_rng", rng_state(act_rng_), false},
-          {"sample_rng", rng_state(sample_rng_), false},
-          {"replay", replay_.serialize(), true}};
+AlgorithmState OffPolicyAlgorithm::state() {
+  return {learner_.tensors(),
+          {{"act_rng", rng_state(act_rng_), false},
+           {"sample_rng", rng_state(sample_rng_), false},
+           {"replay", replay_.serialize(), true}},
+          {{"sync_steps", std::to_string(sync_steps_), false}}};
 }
 
-void OffPolicyAlgorithm::set_worker_state(const std::vector<StateField>& f,
-                                          const std::string& file) {
-  replay_.deserialize(f[2].value, file);
-  set_rng_state(act_rng_, f[0].value, file);
-  set_rng_state(sample_rng_, f[1].value, file);
-}
-
-void OffPolicyAlgorithm::set_group_state(const std::vector<StateField>& f, const LoopCounters& c,
-                                         const std::string& file) {
+void OffPolicyAlgorithm::load_state(const AlgorithmState& s, const LoopCounters& c,
+                                    const std::string& file) {
+  replay_.deserialize(s.worker[2].value, file);
+  set_rng_state(act_rng_, s.worker[0].value, file);
+  set_rng_state(sample_rng_, s.worker[1].value, file);
   sync_steps_ = c.env_steps;
-  if (f.empty()) return;
+  if (s.group.empty()) return;
   try {
-    sync_steps_ = std::stoll(f[0].value);
+    sync_steps_ = std::stoll(s.group[0].value);
   } catch (const std::logic_error&) {
     sync_steps_ = -1;
   }

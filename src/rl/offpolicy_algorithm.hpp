@@ -27,37 +27,19 @@ class OffPolicyAlgorithm final : public TrainingAlgorithm {
   OffPolicyAlgorithm(const Config& cfg, env::MultiAgentEnv& env, const OffPolicySettings& settings,
                      std::unique_ptr<Exploration> exploration, GradientReducer* reducer);
 
-  std::string state_magic() const override { return "cavg-rl-offpolicy-state 1"; }
-  std::string checkpoint_kind() const override { return "an off-policy"; }
   std::vector<std::string> metrics_columns() const override;
   int episodes_per_update() const override { return 1; }
-
-  std::string load(const std::string& file) override { return learner_.load(file); }
-  void save(const std::string& file, const std::string& blob) override {
-    learner_.save(file, blob);
-  }
-  void broadcast_parameters(GradientReducer& group) override;
-
-  std::vector<StateField> worker_schema() const override {
-    return {{"act_rng", "", false}, {"sample_rng", "", false}, {"replay", "", true}};
-  }
-  std::vector<StateField> worker_state() override;
-  void set_worker_state(const std::vector<StateField>& f, const std::string& file) override;
-  std::vector<StateField> group_schema() const override { return {{"sync_steps", "", false}}; }
-  std::vector<StateField> group_state() const override {
-    return {{"sync_steps", std::to_string(sync_steps_), false}};
-  }
-  void set_group_state(const std::vector<StateField>& f, const LoopCounters& c,
-                       const std::string& file) override;
-
   UpdateData update(int k, int first, int count) override;
   /// The gradient steps of the last update (episode).
   int last_grad_steps() const { return stats_.grad_steps; }
   std::vector<std::string> metrics_cells(GradientReducer& group) override;
-  std::vector<const nn::ParamStore*> synced_params() override {
-    return {&learner_.actor_params(), &learner_.critic_params(), &learner_.target_actor_params(),
-            &learner_.target_critic_params()};
-  }
+
+  /// Its state: the four networks (the online ones with their Adam states), each worker's two
+  /// RNGs and replay, and the group's lockstep step count.
+  AlgorithmFormat format() const override;
+  AlgorithmState state() override;
+  void load_state(const AlgorithmState& s, const LoopCounters& c,
+                  const std::string& file) override;
 
  private:
   void choose_actions(const env::EnvOutput& cur);

@@ -25,44 +25,31 @@ std::vector<std::string> ppo_metrics_columns() {
 }
 
 // The PPO family (marl_cavg, mappo, ppo) for the training loop: an update collects
-// train.episodes_per_update whole episodes and runs one PPO update on them. A worker's checkpoint
-// state is its action and minibatch RNGs.
+// train.episodes_per_update whole episodes and runs one PPO update on them. Its state: the
+// policy's parameters with their Adam state, and each worker's action and minibatch RNGs.
 class PpoAlgorithm final : public TrainingAlgorithm {
  public:
   PpoAlgorithm(const Config& cfg, env::MultiAgentEnv& env, GradientReducer* reducer, int rank)
-      : cfg_(cfg), runner_(cfg, env, rank) {
+      : cfg_(cfg), runner_(cfg, env, rank), architecture_(runner_.policy().architecture()) {
     if (reducer) runner_.learner().set_reducer(reducer);
   }
 
-  std::string state_magic() const override { return kBlobMagic; }
-  std::string checkpoint_kind() const override { return "a PPO"; }
   std::vector<std::string> metrics_columns() const override { return ppo_metrics_columns(); }
   int episodes_per_update() const override { return cfg_.train.episodes_per_update; }
 
-  std::string load(const std::string& file) override {
-    ActorCritic& policy = runner_.policy();
-    return nn::load_checkpoint(file, policy.params(), &runner_.learner().adam(),
-                               policy.architecture());
+  AlgorithmFormat format() const override {
+    return {kBlobMagic, "a PPO", architecture_,
+            {{"act_rng", "", false}, {"mb_rng", "", false}}, {}};
   }
-  void save(const std::string& file, const std::string& blob) override {
-    ActorCritic& policy = runner_.policy();
-    nn::save_checkpoint(file, policy.params(), &runner_.learner().adam(), policy.architecture(),
-                        blob);
+  AlgorithmState state() override {
+    return {{{"", &runner_.policy().params(), &runner_.learner().adam()}},
+            {{"act_rng", rng_state(runner_.act_rng()), false},
+             {"mb_rng", rng_state(runner_.learner().rng()), false}},
+            {}};
   }
-  void broadcast_parameters(GradientReducer& group) override {
-    rl::broadcast_parameters(group, runner_.policy().params(), &runner_.learner().adam());
-  }
-
-  std::vector<StateField> worker_schema() const override {
-    return {{"act_rng", "", false}, {"mb_rng", "", false}};
-  }
-  std::vector<StateField> worker_state() override {
-    return {{"act_rng", rng_state(runner_.act_rng()), false},
-            {"mb_rng", rng_state(runner_.learner().rng()), false}};
-  }
-  void set_worker_state(const std::vector<StateField>& f, const std::string& file) override {
-    set_rng_state(runner_.act_rng(), f[0].value, file);
-    set_rng_state(runner_.learner().rng(), f[1].value, file);
+  void load_state(const AlgorithmState& s, const LoopCounters&, const std::string& file) override {
+    set_rng_state(runner_.act_rng(), s.worker[0].value, file);
+    set_rng_state(runner_.learner().rng(), s.worker[1].value, file);
   }
 
   UpdateData update(int k, int first, int count) override {
@@ -79,13 +66,11 @@ class PpoAlgorithm final : public TrainingAlgorithm {
     cells.push_back(format_number(runner_.policy().log_std_mean()));
     return cells;
   }
-  std::vector<const nn::ParamStore*> synced_params() override {
-    return {&runner_.policy().params()};
-  }
 
  private:
   const Config& cfg_;
   OnPolicyRunner runner_;
+  const std::string architecture_;
   PpoStats stats_;
 };
 

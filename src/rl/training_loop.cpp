@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <optional>
 #include <utility>
 
 #include "cavg/common/csv.hpp"
@@ -16,88 +15,6 @@ namespace cavg::rl {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-std::string tagged(const std::string& key, int rank) {
-  return rank == 0 ? key : key + "." + std::to_string(rank);
-}
-
-void append_fields(std::string& out, const std::vector<StateField>& fields, int rank) {
-  for (const StateField& f : fields) {
-    const std::string key = tagged(f.key, rank);
-    if (f.sized)
-      out += key + " " + std::to_string(f.value.size()) + "\n" + f.value;
-    else
-      out += key + " " + f.value + "\n";
-  }
-}
-
-/// The checkpoint blob read back: counters, then one field list per worker and the group fields.
-struct LoopState {
-  std::string run_id, config_hash;  ///< the run identity lines ("" = none)
-  LoopCounters counters;
-  int ranks = 1;
-  std::vector<StateField> group;
-  std::vector<std::vector<StateField>> workers;  ///< worker 0 first
-};
-
-/// Reads the lines and sized blocks of a blob; errors name the file and what is wrong.
-class BlobReader {
- public:
-  BlobReader(const std::string& blob, std::string file, std::string kind)
-      : blob_(blob), file_(std::move(file)), kind_(std::move(kind)) {}
-
-  InputError fail(const std::string& why) const {
-    return InputError(file_ + ": not " + kind_ + " training checkpoint (" + why + ")");
-  }
-  bool at_end() const { return pos_ == blob_.size(); }
-  /// The next line when it starts with `prefix` (consumed), else nullopt (nothing consumed).
-  std::optional<std::string> optional_field(const std::string& prefix) {
-    const std::size_t nl = blob_.find('\n', pos_);
-    if (nl == std::string::npos || blob_.compare(pos_, prefix.size(), prefix) != 0)
-      return std::nullopt;
-    std::string v = blob_.substr(pos_ + prefix.size(), nl - pos_ - prefix.size());
-    pos_ = nl + 1;
-    return v;
-  }
-  std::string line() {
-    const std::size_t nl = blob_.find('\n', pos_);
-    if (nl == std::string::npos) throw fail("truncated state");
-    std::string l = blob_.substr(pos_, nl - pos_);
-    pos_ = nl + 1;
-    return l;
-  }
-  std::string field(const std::string& key) {
-    const std::string l = line();
-    const std::string prefix = key + " ";
-    if (l.compare(0, prefix.size(), prefix) != 0) throw fail("missing " + key);
-    return l.substr(prefix.size());
-  }
-  std::vector<StateField> fields(const std::vector<StateField>& schema, int rank) {
-    std::vector<StateField> out;
-    for (const StateField& f : schema) {
-      const std::string key = tagged(f.key, rank);
-      std::string value = field(key);
-      if (f.sized) {
-        std::size_t n = 0;
-        try {
-          n = std::stoull(value);
-        } catch (const std::logic_error&) {
-          throw fail("bad " + key + " size");
-        }
-        if (blob_.size() - pos_ < n) throw fail(key + " size mismatch");
-        value = blob_.substr(pos_, n);
-        pos_ += n;
-      }
-      out.push_back(StateField{f.key, std::move(value), f.sized});
-    }
-    return out;
-  }
-
- private:
-  const std::string& blob_;
-  std::string file_, kind_;
-  std::size_t pos_ = 0;
-};
 
 const std::vector<StateField>& counter_schema() {
   static const std::vector<StateField> schema = {
@@ -113,7 +30,11 @@ std::vector<StateField> counter_fields(const LoopCounters& c) {
           {"wall_s", format_number(c.wall_s), false}};
 }
 
-LoopCounters parse_counters(const std::vector<StateField>& f, const BlobReader& in) {
+LoopCounters parse_counters(const std::vector<StateField>& f, const std::string& kind,
+                            const std::string& file) {
+  auto fail = [&](const std::string& why) {
+    return InputError(file + ": not " + kind + " training checkpoint (" + why + ")");
+  };
   LoopCounters c;
   try {
     c.update = std::stoi(f[0].value);
@@ -121,110 +42,85 @@ LoopCounters parse_counters(const std::vector<StateField>& f, const BlobReader& 
     c.env_steps = std::stoll(f[2].value);
     c.wall_s = std::stod(f[3].value);
   } catch (const std::logic_error&) {
-    throw in.fail("bad counter");
+    throw fail("bad counter");
   }
-  if (c.update < 0 || c.episodes < 0 || c.env_steps < 0) throw in.fail("negative counter");
+  if (c.update < 0 || c.episodes < 0 || c.env_steps < 0) throw fail("negative counter");
   return c;
 }
 
-std::string encode(const std::string& magic, const LoopState& s) {
-  std::string out = magic + "\n";
-  if (!s.run_id.empty()) out += "run_id " + s.run_id + "\nconfig_hash " + s.config_hash + "\n";
-  append_fields(out, counter_fields(s.counters), 0);
-  append_fields(out, s.workers[0], 0);
-  if (s.ranks > 1) {
-    out += "ranks " + std::to_string(s.ranks) + "\n";
-    append_fields(out, s.group, 0);
-    for (int r = 1; r < s.ranks; ++r) append_fields(out, s.workers[r], r);
-  }
-  return out;
+nn::StateSchema blob_schema(const AlgorithmFormat& f) {
+  return {f.magic, f.kind, counter_schema(), f.worker, f.group};
 }
 
-LoopState decode(const TrainingAlgorithm& algo, const std::string& blob, const std::string& file) {
-  BlobReader in(blob, file, algo.checkpoint_kind());
-  if (in.line() != algo.state_magic()) throw in.fail("bad state header");
+/// The checkpoint read back (worker 0): its tensors are in the algorithm, the rest is here.
+struct LoopState {
+  nn::StateBlob blob;
+  LoopCounters counters;
+};
+
+LoopState load_checkpoint(const AlgorithmFormat& f, const std::vector<nn::StateTensors>& tensors,
+                          const std::string& file) {
+  const std::string text = nn::load_state_checkpoint(file, tensors, f.architecture, f.kind);
   LoopState s;
-  s.run_id = in.optional_field("run_id ").value_or("");
-  s.config_hash = in.optional_field("config_hash ").value_or("");
-  s.counters = parse_counters(in.fields(counter_schema(), 0), in);
-  s.workers.push_back(in.fields(algo.worker_schema(), 0));
-  if (!in.at_end()) {  // a data-parallel run's group fields and workers 1..K-1
-    try {
-      s.ranks = std::stoi(in.field("ranks"));
-    } catch (const std::logic_error&) {
-      throw in.fail("bad ranks");
-    }
-    if (s.ranks < 2) throw in.fail("bad ranks");
-    s.group = in.fields(algo.group_schema(), 0);
-    for (int r = 1; r < s.ranks; ++r) s.workers.push_back(in.fields(algo.worker_schema(), r));
-    if (!in.at_end()) throw in.fail("trailing bytes");
-  }
+  s.blob = nn::decode_state_blob(blob_schema(f), text, file);
+  s.counters = parse_counters(s.blob.head, f.kind, file);
   return s;
-}
-
-// Fields as one string (for broadcast/scatter between workers) and back.
-std::string pack(const std::vector<StateField>& fields) {
-  std::string out;
-  append_fields(out, fields, 0);
-  return out;
 }
 
 /// Makes the resumed state every worker's: worker 0 has read the checkpoint into `s` (the others
 /// hold nothing yet); each worker gets the counters, the group fields and its own fields, then
-/// worker 0's parameters. Returns the counters.
-LoopCounters restore(TrainingAlgorithm& algo, GradientReducer& group, LoopState& s,
-                     const std::string& file) {
-  std::vector<StateField> mine;
+/// worker 0's tensors. Returns the counters.
+LoopCounters restore(TrainingAlgorithm& algo, const std::vector<nn::StateTensors>& tensors,
+                     GradientReducer& group, LoopState& s, const std::string& file) {
+  const AlgorithmFormat f = algo.format();
+  AlgorithmState mine;
   if (group.size() > 1) {
     const bool writer = group.rank() == 0;
     std::vector<StateField> head = counter_fields(s.counters);
-    head.insert(head.end(), s.group.begin(), s.group.end());
-    std::string head_text = writer ? pack(head) : std::string();
+    head.insert(head.end(), s.blob.group.begin(), s.blob.group.end());
+    std::string head_text = writer ? nn::pack_state_fields(head) : std::string();
     group.broadcast(head_text);
     std::vector<std::string> parts;
     if (writer)
-      for (const auto& w : s.workers) parts.push_back(pack(w));
-    s.workers.clear();  // the parts hold them now
+      for (const auto& w : s.blob.workers) parts.push_back(nn::pack_state_fields(w));
+    s.blob.workers.clear();  // the parts hold them now
     const std::string part = group.scatter(parts);
     std::vector<StateField> schema = counter_schema();
-    const std::vector<StateField> gs = algo.group_schema();
-    schema.insert(schema.end(), gs.begin(), gs.end());
-    BlobReader head_in(head_text, file, algo.checkpoint_kind());
-    head = head_in.fields(schema, 0);
-    s.counters = parse_counters(head, head_in);
-    s.group.assign(head.begin() + static_cast<std::ptrdiff_t>(counter_schema().size()), head.end());
-    BlobReader part_in(part, file, algo.checkpoint_kind());
-    mine = part_in.fields(algo.worker_schema(), 0);
+    schema.insert(schema.end(), f.group.begin(), f.group.end());
+    head = nn::unpack_state_fields(schema, head_text, f.kind, file);
+    s.counters = parse_counters(head, f.kind, file);
+    mine.group.assign(head.begin() + static_cast<std::ptrdiff_t>(counter_schema().size()),
+                      head.end());
+    mine.worker = nn::unpack_state_fields(f.worker, part, f.kind, file);
   } else {
-    mine = std::move(s.workers[0]);
+    mine.worker = std::move(s.blob.workers[0]);
   }
-  algo.set_group_state(s.group, s.counters, file);
-  algo.set_worker_state(mine, file);
-  if (group.size() > 1) algo.broadcast_parameters(group);
+  algo.load_state(mine, s.counters, file);
+  if (group.size() > 1)
+    for (const nn::StateTensors& t : tensors) broadcast_parameters(group, *t.params, t.adam);
   return s.counters;
 }
 
 /// Collective: every worker's state into the checkpoint, which worker 0 writes.
 void save_checkpoint(TrainingAlgorithm& algo, GradientReducer& group, const LoopCounters& c,
                      const std::string& file, const TrainOptions& opt) {
-  LoopState s;
+  const AlgorithmFormat f = algo.format();
+  AlgorithmState st = algo.state();
+  nn::StateBlob s;
   s.run_id = opt.run_id;
   s.config_hash = opt.config_hash;
-  s.counters = c;
+  s.head = counter_fields(c);
   s.ranks = group.size();
-  std::vector<StateField> mine = algo.worker_state();
   if (s.ranks > 1) {
-    s.group = algo.group_state();
-    const std::vector<std::string> all = group.gather(pack(mine));
+    s.group = st.group;
+    const std::vector<std::string> all = group.gather(nn::pack_state_fields(st.worker));
     if (group.rank() != 0) return;
-    for (const std::string& part : all) {
-      BlobReader in(part, file, algo.checkpoint_kind());
-      s.workers.push_back(in.fields(algo.worker_schema(), 0));
-    }
+    for (const std::string& part : all)
+      s.workers.push_back(nn::unpack_state_fields(f.worker, part, f.kind, file));
   } else {
-    s.workers.push_back(std::move(mine));
+    s.workers.push_back(std::move(st.worker));
   }
-  algo.save(file, encode(algo.state_magic(), s));
+  nn::save_state_checkpoint(file, st.tensors, f.architecture, nn::encode_state_blob(f.magic, s));
 }
 
 }  // namespace
@@ -255,7 +151,8 @@ class TrainingRun {
         metrics_file_(RunLayout(options.out_dir).metrics()),
         seeds_file_(RunLayout(options.out_dir).seeds()),
         ckpt_file_(checkpoint_path(options.out_dir)),
-        per_update_(algo.episodes_per_update()) {}
+        per_update_(algo.episodes_per_update()),
+        tensors_(algo.state().tensors) {}
 
   TrainResult run() {
     start();
@@ -284,9 +181,9 @@ class TrainingRun {
       const std::vector<std::string> lines = read_resume_metrics(
           options_.out_dir, metrics_file_, ckpt_file_, header, cfg_.method.name);
       // Nothing in out_dir is modified before the resume inputs are validated.
-      state = decode(algo_, algo_.load(ckpt_file_), ckpt_file_);
-      if (state.ranks != ranks) {
-        throw InputError(ckpt_file_ + ": written by a run of " + std::to_string(state.ranks) +
+      state = load_checkpoint(algo_.format(), tensors_, ckpt_file_);
+      if (state.blob.ranks != ranks) {
+        throw InputError(ckpt_file_ + ": written by a run of " + std::to_string(state.blob.ranks) +
                          " process(es); resume it with the same number (this run has " +
                          std::to_string(ranks) + ")");
       }
@@ -294,7 +191,7 @@ class TrainingRun {
       if (options_.on_resume) options_.on_resume(state.counters.update);
     }
     if (options_.resume)
-      start_ = restore(algo_, group_, state, ckpt_file_);
+      start_ = restore(algo_, tensors_, group_, state, ckpt_file_);
     else if (writer_)
       refuse_existing_run(options_.out_dir, ckpt_file_);
     result_.total_updates = (cfg_.train.episodes + per_update_ - 1) / per_update_;
@@ -339,7 +236,8 @@ class TrainingRun {
     const std::vector<std::string> cells = algo_.metrics_cells(group_);
     const double update_wall = std::chrono::duration<double>(Clock::now() - t0).count();
     // Invariant: the workers hold the same parameters.
-    const std::vector<const nn::ParamStore*> synced = algo_.synced_params();
+    std::vector<const nn::ParamStore*> synced;
+    for (const nn::StateTensors& t : tensors_) synced.push_back(t.params);
     require_identical_parameters(group_, synced, "update " + std::to_string(k));
     if (options_.after_update)
       for (const nn::ParamStore* p : synced) options_.after_update(k, *p);
@@ -378,6 +276,7 @@ class TrainingRun {
   const bool writer_;
   const std::string metrics_file_, seeds_file_, ckpt_file_;
   const int per_update_;
+  const std::vector<nn::StateTensors> tensors_;  ///< the algorithm's stores (stable)
   LoopCounters start_;
   TrainResult result_;
   std::string metrics_text_, seeds_text_;

@@ -1,14 +1,10 @@
 // The one training loop of the rl layer (internal header). It owns what every method's training
 // shares: the run directory's metrics.csv, seeds.csv and checkpoints/latest.ckpt, the resume (its
 // checks, the checkpoint's counters and every worker's state), stopping all workers together,
-// the checkpoint cadence and the metrics row. A TrainingAlgorithm supplies the rest: one update
-// (collecting its episodes and learning from them), its metrics columns, its parameters and
-// optimiser state, and its per-worker state (RNGs, replay).
-//
-// Checkpoint blob (text lines, then sized byte blocks where an algorithm has them):
-//   <magic>\nupdate U\nepisodes E\nenv_steps S\nwall_s W\n  worker 0's fields
-//   and, for K > 1 workers: ranks K\n  the group fields  worker r's fields tagged ".r", r = 1..K-1
-// A field is "key value\n" or, when sized, "key N\n" followed by N bytes.
+// the checkpoint cadence and the metrics row. A TrainingAlgorithm is about learning: one update
+// (collecting its episodes and learning from them), its metrics columns and cells, the episodes
+// of an update, and its state (named tensors and fields), which the loop writes and reads with
+// the checkpoint codec (cavg/nn/state_codec.hpp), gathers from and scatters to the workers.
 #pragma once
 
 #include <cstdint>
@@ -19,18 +15,14 @@
 #include "cavg/common/config.hpp"
 #include "cavg/env/multi_agent_env.hpp"
 #include "cavg/nn/param_store.hpp"
+#include "cavg/nn/state_codec.hpp"
 #include "cavg/rl/grad_reducer.hpp"
 #include "cavg/rl/trainer.hpp"
 #include "cavg/run/episodes.hpp"
 
 namespace cavg::rl {
 
-/// One entry of the checkpoint blob beyond the loop's counters.
-struct StateField {
-  std::string key;
-  std::string value;
-  bool sized = false;  ///< "key N\n" + N bytes (binary) rather than "key value\n"
-};
+using nn::StateField;
 
 /// The checkpoint's counters, which the loop owns.
 struct LoopCounters {
@@ -46,47 +38,46 @@ struct UpdateData {
   std::int64_t env_steps = 0;                 ///< this worker's env steps
 };
 
+/// How an algorithm's checkpoint is told apart: the blob's first line, what errors call it, the
+/// architecture fingerprinted with its tensors, and the keys of a worker's and of the group's
+/// fields (values unused).
+struct AlgorithmFormat {
+  std::string magic;         ///< e.g. "cavg-rl-ppo-state 1"
+  std::string kind;          ///< "not <kind> training checkpoint (...)", e.g. "a PPO"
+  std::string architecture;  ///< e.g. the policy's architecture()
+  std::vector<StateField> worker, group;
+};
+
+/// An algorithm's state. The tensors are the algorithm's own stores (the loop reads and writes
+/// them in place; the same objects for the algorithm's lifetime, which every worker must hold
+/// bit-identically after an update); the fields are this worker's (RNGs, replay) and the whole
+/// group's (written only by a run of K > 1 workers), in the format's order.
+struct AlgorithmState {
+  std::vector<nn::StateTensors> tensors;
+  std::vector<StateField> worker, group;
+};
+
 class TrainingAlgorithm {
  public:
   virtual ~TrainingAlgorithm() = default;
 
-  /// First line of the checkpoint blob, e.g. "cavg-rl-ppo-state 1".
-  virtual std::string state_magic() const = 0;
-  /// The checkpoint's kind in errors: "not <kind> training checkpoint (...)", e.g. "a PPO".
-  virtual std::string checkpoint_kind() const = 0;
   /// metrics.csv columns after the loop's first eight and before env_steps_per_s.
   virtual std::vector<std::string> metrics_columns() const = 0;
   /// Episodes each worker collects in one update.
   virtual int episodes_per_update() const = 0;
-
-  /// Loads parameters and optimiser state of `file` (worker 0 only) and returns its blob.
-  virtual std::string load(const std::string& file) = 0;
-  /// Writes parameters, optimiser state and `blob` to `file` (worker 0 only).
-  virtual void save(const std::string& file, const std::string& blob) = 0;
-  /// Collective: worker 0's parameters and optimiser state to every worker.
-  virtual void broadcast_parameters(GradientReducer& group) = 0;
-
-  /// The keys (in order; whether sized) of one worker's state.
-  virtual std::vector<StateField> worker_schema() const = 0;
-  /// This worker's state, in worker_schema() order.
-  virtual std::vector<StateField> worker_state() = 0;
-  /// Restores this worker's state (fields in worker_schema() order); InputError naming `file`.
-  virtual void set_worker_state(const std::vector<StateField>& fields, const std::string& file) = 0;
-  /// The keys of the fields of the whole group, written after "ranks K" (none by default).
-  virtual std::vector<StateField> group_schema() const { return {}; }
-  virtual std::vector<StateField> group_state() const { return {}; }
-  /// Restores the group fields (empty for a single-worker checkpoint) given the counters.
-  virtual void set_group_state(const std::vector<StateField>& fields, const LoopCounters& c,
-                               const std::string& file) {
-    (void)fields, (void)c, (void)file;
-  }
-
   /// Update `k` (1-based): collects episodes [first, first + count) of this worker and learns.
   virtual UpdateData update(int k, int first, int count) = 0;
   /// Collective: this update's metrics cells, one for each of metrics_columns().
   virtual std::vector<std::string> metrics_cells(GradientReducer& group) = 0;
-  /// The parameter stores that every worker must hold bit-identically after an update.
-  virtual std::vector<const nn::ParamStore*> synced_params() = 0;
+
+  virtual AlgorithmFormat format() const = 0;
+  /// The current state (see AlgorithmState).
+  virtual AlgorithmState state() = 0;
+  /// Restores the fields of `s` (its tensors have been loaded in place already): this worker's,
+  /// and the group's (empty for a single-worker checkpoint) given the checkpoint's counters.
+  /// InputError naming `file`.
+  virtual void load_state(const AlgorithmState& s, const LoopCounters& c,
+                          const std::string& file) = 0;
 };
 
 /// metrics.csv's header (without '\n'): the loop's first eight columns, an algorithm's

@@ -1,6 +1,7 @@
 // The training loop on a scripted TrainingAlgorithm (no env, no learning): the rows of
 // metrics.csv and seeds.csv, the checkpoint blob's bytes, its cadence, and a resume that hands
-// every field back to the algorithm. The blob of a real method is checked by the trainer tests'
+// every field back to the algorithm (the codec itself: tests/nn/state_codec_test.cpp). The blob
+// of a real method is checked by the trainer tests'
 // resume-equals-uninterrupted runs; this pins the layout they rely on.
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -11,6 +12,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/nn/checkpoint.hpp"
 #include "rl/training_loop.hpp"
 
 namespace cavg::rl {
@@ -19,28 +21,25 @@ namespace {
 namespace fs = std::filesystem;
 
 // Update k yields episodes seeded 100 * k + i with return k (one env step each) and a metrics
-// cell "k*10"; its state is a counter line and a sized block that holds a newline.
+// cell "k*10"; its state is one 1x1 tensor, a counter line and a sized block that holds a newline.
 class ScriptedAlgorithm final : public TrainingAlgorithm {
  public:
-  std::string state_magic() const override { return "scripted-state 1"; }
-  std::string checkpoint_kind() const override { return "a scripted"; }
+  ScriptedAlgorithm() { params.add("w", 1, 1).value(0, 0) = 0.5f; }
   std::vector<std::string> metrics_columns() const override { return {"score"}; }
   int episodes_per_update() const override { return 2; }
-  std::string load(const std::string& file) override { return read_text_file(file); }
-  void save(const std::string& file, const std::string& blob) override {
-    write_file_atomic(file, blob);
-    blobs.push_back(blob);
+  AlgorithmFormat format() const override {
+    return {"scripted-state 1", "a scripted", "scripted", {{"calls", "", false}, {"block", "", true}},
+            {}};
   }
-  void broadcast_parameters(GradientReducer&) override {}
-  std::vector<StateField> worker_schema() const override {
-    return {{"calls", "", false}, {"block", "", true}};
+  AlgorithmState state() override {
+    ++state_calls;
+    return {{{"", &params, nullptr}},
+            {{"calls", std::to_string(calls), false}, {"block", "a\nb", true}},
+            {}};
   }
-  std::vector<StateField> worker_state() override {
-    return {{"calls", std::to_string(calls), false}, {"block", "a\nb", true}};
-  }
-  void set_worker_state(const std::vector<StateField>& f, const std::string&) override {
-    calls = std::stoi(f[0].value);
-    restored_block = f[1].value;
+  void load_state(const AlgorithmState& s, const LoopCounters&, const std::string&) override {
+    calls = std::stoi(s.worker[0].value);
+    restored_block = s.worker[1].value;
   }
   UpdateData update(int k, int first, int count) override {
     ++calls;
@@ -60,11 +59,9 @@ class ScriptedAlgorithm final : public TrainingAlgorithm {
   std::vector<std::string> metrics_cells(GradientReducer&) override {
     return {std::to_string(last_k * 10)};
   }
-  std::vector<const nn::ParamStore*> synced_params() override { return {&params}; }
 
-  int calls = 0, last_k = 0;
+  int calls = 0, last_k = 0, state_calls = 0;
   std::vector<int> firsts;
-  std::vector<std::string> blobs;
   std::string restored_block;
   nn::ParamStore params;
 };
@@ -97,9 +94,10 @@ TEST_F(TrainingLoop, WritesTheRowsAndTheBlobOfTheLayout) {
   EXPECT_EQ(r.episodes, 5);
   EXPECT_EQ(r.env_steps, 5);
   EXPECT_EQ(algo.firsts, (std::vector<int>{0, 2, 4}));
-  // Checkpoints after update 2 (cadence) and 3 (the end).
-  ASSERT_EQ(algo.blobs.size(), 2u);
-  const std::string& b = algo.blobs.back();
+  // Checkpoints after update 2 (cadence) and 3 (the end): state() at the start (its tensors) and
+  // once per checkpoint.
+  EXPECT_EQ(algo.state_calls, 3);
+  const std::string b = nn::read_checkpoint_blob(checkpoint_path(dir_));
   const std::string head = "scripted-state 1\nupdate 3\nepisodes 5\nenv_steps 5\nwall_s ";
   EXPECT_EQ(b.substr(0, head.size()), head);
   const std::string tail = "\ncalls 3\nblock 3\na\nb";
@@ -143,10 +141,10 @@ TEST_F(TrainingLoop, AForeignBlobNamesTheFileAndWhatIsWrong) {
     run_training(cfg_, first, options());
   }
   const std::string ckpt = checkpoint_path(dir_);
-  std::string blob = read_text_file(ckpt);
+  std::string blob = nn::read_checkpoint_blob(ckpt);
   blob.replace(blob.find("block 3"), 7, "block 9");
-  write_file_atomic(ckpt, blob);
   ScriptedAlgorithm algo;
+  nn::save_checkpoint(ckpt, algo.params, nullptr, "scripted", blob);
   TrainOptions o = options();
   o.resume = true;
   try {

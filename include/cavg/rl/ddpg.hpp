@@ -37,6 +37,7 @@
 #include "cavg/nn/adam.hpp"
 #include "cavg/nn/layers.hpp"
 #include "cavg/nn/param_store.hpp"
+#include "cavg/nn/state_codec.hpp"
 #include "cavg/nn/trunks.hpp"
 #include "cavg/rl/grad_reducer.hpp"
 #include "cavg/rl/replay.hpp"
@@ -193,15 +194,16 @@ class OffPolicyLearner {
   /// "ddpg(agents=..,obs=..,hidden=..,a=[..])" or "maddpg(...)", for checkpoint fingerprints.
   std::string architecture() const;
 
+  /// The state's tensors: actor, critic (with their Adam states), target_actor, target_critic.
+  std::vector<nn::StateTensors> tensors();
   /// Writes every network (online and target) and both Adam states plus `blob` into one
-  /// nn checkpoint (atomic; RuntimeError on I/O failure).
-  void save(const std::string& file, const std::string& blob) const;
+  /// checkpoint (nn::save_state_checkpoint; atomic; RuntimeError on I/O failure).
+  void save(const std::string& file, const std::string& blob);
   /// Loads a save() file (InputError naming it when missing, corrupt or of another architecture;
   /// nothing is modified then) and returns its blob.
   std::string load(const std::string& file);
 
  private:
-  void build_bundle(nn::ParamStore& bundle, bool copy_values) const;
 
   OffPolicySettings settings_;
   GradientReducer* reducer_ = nullptr;

@@ -56,6 +56,35 @@ const char* largest_cost(const TrainBenchResult& r) {
   return best->first;
 }
 
+// A data-parallel bench's figures over every worker: counts summed, times averaged, the wall
+// time of the slowest worker.
+void sum_over_workers(GradientReducer& group, TrainBenchResult& r) {
+  const int k = group.size();
+  // [steps, samples, sim_s, inference_s, update_s, collective_s, reset_s, sumo_s,
+  //  total_s of worker 0..k-1]
+  constexpr int kFixed = 8;
+  std::vector<double> v(kFixed + k, 0.0);
+  v[0] = static_cast<double>(r.env_steps);
+  v[1] = static_cast<double>(r.samples);
+  v[2] = r.sim_s;
+  v[3] = r.inference_s;
+  v[4] = r.update_s;
+  v[5] = r.collective_s;
+  v[6] = r.reset_s;
+  v[7] = r.sumo_s;
+  v[kFixed + group.rank()] = r.total_s;
+  group.sum(v);
+  r.env_steps = static_cast<std::int64_t>(v[0]);
+  r.samples = static_cast<std::int64_t>(v[1]);
+  r.sim_s = v[2] / k;
+  r.inference_s = v[3] / k;
+  r.update_s = v[4] / k;
+  r.collective_s = v[5] / k;
+  r.reset_s = v[6] / k;
+  r.sumo_s = v[7] / k;
+  r.total_s = *std::max_element(v.begin() + kFixed, v.end());
+}
+
 TrainBenchResult bench_training(const Config& cfg, env::MultiAgentEnv& env,
                                 const TrainBenchSettings& settings) {
   GradientReducer single_process;
@@ -88,32 +117,7 @@ TrainBenchResult bench_training(const Config& cfg, env::MultiAgentEnv& env,
   r.sumo_s = runner.sumo_s;
   r.inference_s = runner.inference_s;
   r.update_s = runner.update_s;
-  if (group.size() > 1) {
-    const int k = group.size();
-    // [steps, samples, sim_s, inference_s, update_s, collective_s, reset_s, sumo_s,
-    //  total_s of worker 0..k-1]
-    constexpr int kFixed = 8;
-    std::vector<double> v(kFixed + k, 0.0);
-    v[0] = static_cast<double>(r.env_steps);
-    v[1] = static_cast<double>(r.samples);
-    v[2] = r.sim_s;
-    v[3] = r.inference_s;
-    v[4] = r.update_s;
-    v[5] = r.collective_s;
-    v[6] = r.reset_s;
-    v[7] = r.sumo_s;
-    v[kFixed + group.rank()] = r.total_s;
-    group.sum(v);
-    r.env_steps = static_cast<std::int64_t>(v[0]);
-    r.samples = static_cast<std::int64_t>(v[1]);
-    r.sim_s = v[2] / k;
-    r.inference_s = v[3] / k;
-    r.update_s = v[4] / k;
-    r.collective_s = v[5] / k;
-    r.reset_s = v[6] / k;
-    r.sumo_s = v[7] / k;
-    r.total_s = *std::max_element(v.begin() + kFixed, v.end());
-  }
+  if (group.size() > 1) sum_over_workers(group, r);
   r.env_s = std::max(0.0, r.sim_s - r.reset_s - r.sumo_s);
   r.ranks = group.size();
   r.env_steps_per_s = r.total_s > 0 ? static_cast<double>(r.env_steps) / r.total_s : 0.0;

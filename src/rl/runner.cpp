@@ -73,20 +73,7 @@ std::vector<run::EpisodeMetrics> OnPolicyRunner::collect(int first_episode, int 
           nx.done || ep_steps >= dims.horizon || (max_steps > 0 && ep_steps >= max_steps);
       const bool terminal = nx.done && nx.collided;
       policy_->unit_mask(nx.alive, next_mask_);
-      if (terminal) {
-        nv_.setZero();
-      } else {
-        // V(s_(t+1)) with the graph of s_t held fixed: agents present at both steps only.
-        // A view: s_(t+1)'s observations with s_t's graph, nothing copied but the alive mask.
-        t0 = Clock::now();
-        next_alive_ = cur_.alive.cwiseProduct(nx.alive);
-        FrameInputs next_in = FrameInputs::of(nx);
-        next_in.alive = &next_alive_;
-        next_in.nbr_idx = &cur_.nbr_idx;
-        next_in.nbr_w = &cur_.nbr_w;
-        policy_->values(next_in, nv_);
-        inference_s += seconds_since(t0);
-      }
+      next_values(nx, terminal);
       buffer_->set_outcome(frame, nx.reward * static_cast<float>(cfg_.train.reward_scale), end, nv_, next_mask_);
       if (end) break;
       cur_ = nx;
@@ -94,6 +81,24 @@ std::vector<run::EpisodeMetrics> OnPolicyRunner::collect(int first_episode, int 
     metrics.push_back(acc.finish(step_s));
   }
   return metrics;
+}
+
+// V(s_(t+1)) into nv_ (0 after a terminal step), with the graph of s_t held fixed: agents present
+// at both steps only. A view: s_(t+1)'s observations with s_t's graph, nothing copied but the
+// alive mask.
+void OnPolicyRunner::next_values(const env::EnvOutput& nx, bool terminal) {
+  if (terminal) {
+    nv_.setZero();
+    return;
+  }
+  const Clock::time_point t0 = Clock::now();
+  next_alive_ = cur_.alive.cwiseProduct(nx.alive);
+  FrameInputs next_in = FrameInputs::of(nx);
+  next_in.alive = &next_alive_;
+  next_in.nbr_idx = &cur_.nbr_idx;
+  next_in.nbr_w = &cur_.nbr_w;
+  policy_->values(next_in, nv_);
+  inference_s += seconds_since(t0);
 }
 
 PpoStats OnPolicyRunner::update(int update_index) {

@@ -46,6 +46,8 @@ class OnPolicyRunner {
   std::int64_t steps = 0, samples = 0;
 
  private:
+  void next_values(const env::EnvOutput& nx, bool terminal);
+
   const Config& cfg_;
   env::MultiAgentEnv& env_;
   int rank_;

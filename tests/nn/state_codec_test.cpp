@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <tuple>
 
@@ -118,41 +119,52 @@ TEST(StateCodec, LoadsTheSingleStoreLayout) {
   EXPECT_EQ(bytes_of(f.path), old_bytes);  // the codec writes the same bytes
 }
 
+// The four stores and two optimisers of an off-policy state, and the old writer's bundle of
+// them (by hand).
+struct OldBundle {
+  ParamStore actor, critic, t_actor, t_critic;
+  std::unique_ptr<Adam> a_adam, c_adam;
+  ParamStore bundle;
+  OldBundle() {
+    std::mt19937_64 rng(2);
+    for (ParamStore* s : {&actor, &critic, &t_actor, &t_critic}) {
+      fill_uniform(s->add("w", 2, 2).value, 1.0f, rng);
+      fill_uniform(s->add("b", 1, 2).value, 1.0f, rng);
+    }
+    a_adam = std::make_unique<Adam>(actor, AdamSettings{});
+    c_adam = std::make_unique<Adam>(critic, AdamSettings{});
+    for (Adam* a : {a_adam.get(), c_adam.get()}) {
+      std::vector<Mat> m, v;
+      for (int i = 0; i < 2; ++i) {
+        m.push_back(test::random_mat(i == 0 ? 2 : 1, 2, 1.0f, rng));
+        v.push_back(test::random_mat(i == 0 ? 2 : 1, 2, 1.0f, rng).cwiseAbs());
+      }
+      a->set_state(a == a_adam.get() ? 3 : 4, m, v);
+    }
+    const std::pair<const char*, ParamStore*> stores[] = {
+        {"actor", &actor}, {"critic", &critic}, {"target_actor", &t_actor},
+        {"target_critic", &t_critic}};
+    for (const auto& [tag, st] : stores)
+      for (std::size_t i = 0; i < st->size(); ++i)
+        bundle.add(std::string(tag) + "/" + st->at(i).name, static_cast<int>(st->at(i).value.rows()),
+                   2).value = st->at(i).value;
+    for (const auto& [tag, st, ad] : {std::tuple{"adam_actor", &actor, a_adam.get()},
+                                      std::tuple{"adam_critic", &critic, c_adam.get()}}) {
+      for (std::size_t i = 0; i < st->size(); ++i) {
+        const int r = static_cast<int>(st->at(i).value.rows());
+        bundle.add(std::string(tag) + ".m/" + st->at(i).name, r, 2).value = ad->first_moments()[i];
+        bundle.add(std::string(tag) + ".v/" + st->at(i).name, r, 2).value = ad->second_moments()[i];
+      }
+    }
+  }
+};
+
 // The off-policy checkpoint as it was written before the codec: one bundle of "actor/...",
 // "critic/...", "target_actor/...", "target_critic/...", then "adam_actor.m/..", ".v/..",
 // "adam_critic.m/..", ".v/..", and a blob starting "adam_steps SA SC\n".
 TEST(StateCodec, LoadsTheBundleLayout) {
-  std::mt19937_64 rng(2);
-  ParamStore actor, critic, t_actor, t_critic;
-  for (ParamStore* s : {&actor, &critic, &t_actor, &t_critic}) {
-    fill_uniform(s->add("w", 2, 2).value, 1.0f, rng);
-    fill_uniform(s->add("b", 1, 2).value, 1.0f, rng);
-  }
-  Adam a_adam(actor, AdamSettings{}), c_adam(critic, AdamSettings{});
-  for (Adam* a : {&a_adam, &c_adam}) {
-    std::vector<Mat> m, v;
-    for (int i = 0; i < 2; ++i) {
-      m.push_back(test::random_mat(i == 0 ? 2 : 1, 2, 1.0f, rng));
-      v.push_back(test::random_mat(i == 0 ? 2 : 1, 2, 1.0f, rng).cwiseAbs());
-    }
-    a->set_state(a == &a_adam ? 3 : 4, m, v);
-  }
-  ParamStore bundle;  // the old writer's bundle, by hand
-  const std::pair<const char*, ParamStore*> stores[] = {
-      {"actor", &actor}, {"critic", &critic}, {"target_actor", &t_actor},
-      {"target_critic", &t_critic}};
-  for (const auto& [tag, st] : stores)
-    for (std::size_t i = 0; i < st->size(); ++i)
-      bundle.add(std::string(tag) + "/" + st->at(i).name, static_cast<int>(st->at(i).value.rows()),
-                 2).value = st->at(i).value;
-  for (const auto& [tag, st, ad] : {std::tuple{"adam_actor", &actor, &a_adam},
-                                    std::tuple{"adam_critic", &critic, &c_adam}}) {
-    for (std::size_t i = 0; i < st->size(); ++i) {
-      const int r = static_cast<int>(st->at(i).value.rows());
-      bundle.add(std::string(tag) + ".m/" + st->at(i).name, r, 2).value = ad->first_moments()[i];
-      bundle.add(std::string(tag) + ".v/" + st->at(i).name, r, 2).value = ad->second_moments()[i];
-    }
-  }
+  OldBundle old;
+  const ParamStore& bundle = old.bundle;
   TempFile f;
   save_checkpoint(f.path, bundle, nullptr, "off", "adam_steps 3 4\nthe blob\n");
   const std::string old_bytes = bytes_of(f.path);
@@ -168,10 +180,10 @@ TEST(StateCodec, LoadsTheBundleLayout) {
                                              {"target_actor", &b[2], nullptr},
                                              {"target_critic", &b[3], nullptr}};
   EXPECT_EQ(load_state_checkpoint(f.path, tensors, "off", "an off-policy"), "the blob\n");
-  EXPECT_TRUE(b[3].at(1).value == t_critic.at(1).value);
+  EXPECT_TRUE(b[3].at(1).value == old.t_critic.at(1).value);
   EXPECT_EQ(ba.step_count(), 3);
   EXPECT_EQ(bc.step_count(), 4);
-  EXPECT_TRUE(bc.second_moments()[1] == c_adam.second_moments()[1]);
+  EXPECT_TRUE(bc.second_moments()[1] == old.c_adam->second_moments()[1]);
   save_state_checkpoint(f.path, tensors, "off", "the blob\n");
   EXPECT_EQ(bytes_of(f.path), old_bytes);
 

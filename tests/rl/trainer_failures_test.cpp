@@ -76,8 +76,12 @@ TEST(Trainer, BadInputsAreInputErrorsAndOverwriteNothing) {
   write_file_atomic(tmp.sub("run/metrics.csv"), metrics);
   EXPECT_EQ(train(cfg, env, o).updates, 2);
   EXPECT_EQ(slurp(tmp.sub("run/metrics.csv")), metrics);
+}
 
-  // Methods the trainer cannot train.
+TEST(Trainer, RefusesMethodsItCannotTrain) {
+  Config cfg = test::small_config("marl_cavg");
+  TempDir tmp("refused");
+  test::FakeEnv env(churn_env());
   for (const std::string m : {"idm", "ddpg"}) {
     Config c = cfg;
     c.method.name = m;

@@ -75,6 +75,54 @@ INSTANTIATE_TEST_SUITE_P(Policies, Learning,
                                            "ppo"),
                          [](const auto& info) { return info.param; });
 
+// A run of `cfg` (6 updates) into `dir`, stopped after update 3, then resumed to the end.
+void stop_after_update_3_then_resume(const Config& cfg, const std::string& dir) {
+  // Stop after update 3 (checkpoint at 3), then resume in a fresh process-like state.
+  {
+    test::FakeEnv env(churn_env());
+    TrainOptions o = opts(dir);
+    int done = 0;
+    o.progress = [&](int k, int total, double) {
+      done = k;
+      EXPECT_EQ(total, 6);
+    };
+    o.stop_requested = [&]() { return done >= 3; };
+    const TrainResult r = train(cfg, env, o);
+    EXPECT_TRUE(r.stopped);
+    EXPECT_EQ(r.updates, 3);
+    EXPECT_EQ(deterministic_rows(dir + "/metrics.csv").size(), 4u);
+  }
+  {
+    test::FakeEnv env(churn_env());
+    TrainOptions o = opts(dir);
+    o.resume = true;
+    const TrainResult r = train(cfg, env, o);
+    EXPECT_FALSE(r.stopped);
+    EXPECT_EQ(r.updates, 6);
+    EXPECT_EQ(r.episodes, 11);
+  }
+}
+
+// A run of `cfg` into `dir` that crashes after update 3 (checkpoint at 2), then resumed.
+void crash_after_update_3_then_resume(const Config& cfg, const std::string& dir) {
+  // A crash after update 3 (checkpoint at 2): the resume drops row 3 and redoes it.
+  {
+    test::FakeEnv env(churn_env());
+    TrainOptions o = opts(dir);
+    o.progress = [&](int k, int, double) {
+      if (k == 3) throw std::runtime_error("simulated crash");
+    };
+    EXPECT_THROW(train(cfg, env, o), std::runtime_error);
+    EXPECT_EQ(deterministic_rows(dir + "/metrics.csv").size(), 4u);
+  }
+  {
+    test::FakeEnv env(churn_env());
+    TrainOptions o = opts(dir);
+    o.resume = true;
+    train(cfg, env, o);
+  }
+}
+
 TEST(Trainer, SameSeedSameMetricsAndResumeEqualsUninterrupted) {
   for (const std::string m : {"marl_cavg", "mappo", "ppo"}) {
     SCOPED_TRACE(m);
@@ -97,48 +145,10 @@ TEST(Trainer, SameSeedSameMetricsAndResumeEqualsUninterrupted) {
     EXPECT_EQ(ref, deterministic_rows(tmp.sub("b/metrics.csv")));
     EXPECT_NE(slurp(tmp.sub("a/metrics.csv")).find(",1,"), std::string::npos);  // a collision
 
-    // Stop after update 3 (checkpoint at 3), then resume in a fresh process-like state.
-    {
-      test::FakeEnv env(churn_env());
-      TrainOptions o = opts(tmp.sub("c"));
-      int done = 0;
-      o.progress = [&](int k, int total, double) {
-        done = k;
-        EXPECT_EQ(total, 6);
-      };
-      o.stop_requested = [&]() { return done >= 3; };
-      const TrainResult r = train(cfg, env, o);
-      EXPECT_TRUE(r.stopped);
-      EXPECT_EQ(r.updates, 3);
-      EXPECT_EQ(deterministic_rows(tmp.sub("c/metrics.csv")).size(), 4u);
-    }
-    {
-      test::FakeEnv env(churn_env());
-      TrainOptions o = opts(tmp.sub("c"));
-      o.resume = true;
-      const TrainResult r = train(cfg, env, o);
-      EXPECT_FALSE(r.stopped);
-      EXPECT_EQ(r.updates, 6);
-      EXPECT_EQ(r.episodes, 11);
-    }
+    stop_after_update_3_then_resume(cfg, tmp.sub("c"));
     EXPECT_EQ(ref, deterministic_rows(tmp.sub("c/metrics.csv")));
 
-    // A crash after update 3 (checkpoint at 2): the resume drops row 3 and redoes it.
-    {
-      test::FakeEnv env(churn_env());
-      TrainOptions o = opts(tmp.sub("d"));
-      o.progress = [&](int k, int, double) {
-        if (k == 3) throw std::runtime_error("simulated crash");
-      };
-      EXPECT_THROW(train(cfg, env, o), std::runtime_error);
-      EXPECT_EQ(deterministic_rows(tmp.sub("d/metrics.csv")).size(), 4u);
-    }
-    {
-      test::FakeEnv env(churn_env());
-      TrainOptions o = opts(tmp.sub("d"));
-      o.resume = true;
-      train(cfg, env, o);
-    }
+    crash_after_update_3_then_resume(cfg, tmp.sub("d"));
     EXPECT_EQ(ref, deterministic_rows(tmp.sub("d/metrics.csv")));
     // Same final parameters: identical deterministic actions.
     test::FakeEnv env(churn_env());

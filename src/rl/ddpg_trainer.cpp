@@ -202,7 +202,7 @@ TrainResult train_off_policy(const Config& cfg, env::MultiAgentEnv& env,
                              const TrainOptions& options) {
   const std::unique_ptr<TrainingAlgorithm> algo =
       make_off_policy_algorithm(cfg, env, options.reducer);
-  return run_training(cfg, *algo, options);
+  return run_training(loop_settings(cfg), *algo, options);
 }
 
 OffPolicyBenchResult bench_off_policy(const Config& cfg, env::MultiAgentEnv& env,

@@ -87,7 +87,7 @@ const MethodEntry& training_method(const Config& cfg) {
 TrainResult train_method(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions& options) {
   const std::unique_ptr<TrainingAlgorithm> algo =
       training_method(cfg).algorithm(cfg, env, options.reducer);
-  return run_training(cfg, *algo, options);
+  return run_training(loop_settings(cfg), *algo, options);
 }
 
 std::string methods_json() {

@@ -90,7 +90,7 @@ std::unique_ptr<TrainingAlgorithm> make_ppo_algorithm(const Config& cfg, env::Mu
 
 TrainResult train(const Config& cfg, env::MultiAgentEnv& env, const TrainOptions& options) {
   const std::unique_ptr<TrainingAlgorithm> algo = make_ppo_algorithm(cfg, env, options.reducer);
-  return run_training(cfg, *algo, options);
+  return run_training(loop_settings(cfg), *algo, options);
 }
 
 run::PolicyFn load_policy(const std::string& run_dir, const Config& cfg, const env::EnvDims& dims) {

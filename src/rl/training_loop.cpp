@@ -141,9 +141,9 @@ namespace {
 // One run of the loop: the files of out_dir, the counters and the text of both CSVs.
 class TrainingRun {
  public:
-  TrainingRun(const Config& cfg, TrainingAlgorithm& algo, const TrainOptions& options,
+  TrainingRun(const LoopSettings& settings, TrainingAlgorithm& algo, const TrainOptions& options,
               GradientReducer& group)
-      : cfg_(cfg),
+      : settings_(settings),
         algo_(algo),
         options_(options),
         group_(group),
@@ -179,7 +179,7 @@ class TrainingRun {
     metrics_text_ = header + "\n";
     if (options_.resume && writer_) {
       const std::vector<std::string> lines = read_resume_metrics(
-          options_.out_dir, metrics_file_, ckpt_file_, header, cfg_.method.name);
+          options_.out_dir, metrics_file_, ckpt_file_, header, settings_.method);
       // Nothing in out_dir is modified before the resume inputs are validated.
       state = load_checkpoint(algo_.format(), tensors_, ckpt_file_);
       if (state.blob.ranks != ranks) {
@@ -194,14 +194,14 @@ class TrainingRun {
       start_ = restore(algo_, tensors_, group_, state, ckpt_file_);
     else if (writer_)
       refuse_existing_run(options_.out_dir, ckpt_file_);
-    result_.total_updates = (cfg_.train.episodes + per_update_ - 1) / per_update_;
+    result_.total_updates = (settings_.episodes + per_update_ - 1) / per_update_;
     result_.updates = start_.update;
     result_.episodes = start_.episodes;
     result_.env_steps = start_.env_steps;
     // seeds.csv: the rows of the updates before a resume are regenerated from the seed
     // derivation (the same values the workers used) rather than read back.
     seeds_text_ =
-        regenerated_seeds_csv(cfg_.seed, start_.update, per_update_, cfg_.train.episodes, ranks);
+        regenerated_seeds_csv(settings_.seed, start_.update, per_update_, settings_.episodes, ranks);
     if (writer_) {
       make_dirs(RunLayout(options_.out_dir).checkpoints());
       // On a resume the rows after the checkpoint are dropped.
@@ -225,7 +225,7 @@ class TrainingRun {
   // checkpoint when it is due.
   void step(int k) {
     const int first = result_.updates * per_update_;
-    const int count = std::min(per_update_, cfg_.train.episodes - first);
+    const int count = std::min(per_update_, settings_.episodes - first);
     const Clock::time_point t0 = Clock::now();
     const UpdateData data = algo_.update(k, first, count);
     // Every worker's episodes, in rank order.
@@ -265,11 +265,11 @@ class TrainingRun {
       write_file_atomic(metrics_file_, metrics_text_);
       write_file_atomic(seeds_file_, seeds_text_);
     }
-    if (k % std::max(1, cfg_.train.checkpoint_every) == 0 || k == result_.total_updates) save();
+    if (k % std::max(1, settings_.checkpoint_every) == 0 || k == result_.total_updates) save();
     if (options_.progress) options_.progress(k, result_.total_updates, sum.return_mean);
   }
 
-  const Config& cfg_;
+  const LoopSettings settings_;
   TrainingAlgorithm& algo_;
   const TrainOptions& options_;
   GradientReducer& group_;
@@ -286,10 +286,15 @@ class TrainingRun {
 
 }  // namespace
 
-TrainResult run_training(const Config& cfg, TrainingAlgorithm& algo, const TrainOptions& options) {
+LoopSettings loop_settings(const Config& cfg) {
+  return {cfg.seed, cfg.train.episodes, cfg.train.checkpoint_every, cfg.method.name};
+}
+
+TrainResult run_training(const LoopSettings& settings, TrainingAlgorithm& algo,
+                         const TrainOptions& options) {
   GradientReducer single_process;
   GradientReducer& group = options.reducer ? *options.reducer : single_process;
-  return TrainingRun(cfg, algo, options, group).run();
+  return TrainingRun(settings, algo, options, group).run();
 }
 
 }  // namespace cavg::rl

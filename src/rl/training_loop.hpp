@@ -80,6 +80,15 @@ class TrainingAlgorithm {
                           const std::string& file) = 0;
 };
 
+/// What the loop reads of a run's config.
+struct LoopSettings {
+  std::uint64_t seed = 1;    ///< the run seed (seeds.csv's derivation)
+  int episodes = 1;          ///< train.episodes
+  int checkpoint_every = 1;  ///< train.checkpoint_every (updates)
+  std::string method;        ///< method.name (in the errors of a resume)
+};
+LoopSettings loop_settings(const Config& cfg);
+
 /// metrics.csv's header (without '\n'): the loop's first eight columns, an algorithm's
 /// `columns`, then env_steps_per_s.
 std::string metrics_header_with(const std::vector<std::string>& columns);
@@ -95,6 +104,7 @@ std::unique_ptr<TrainingAlgorithm> make_off_policy_algorithm(const Config& cfg,
 
 /// Runs `algo` for train.episodes episodes into options.out_dir (resume, stop and the files as
 /// documented in cavg/rl/trainer.hpp).
-TrainResult run_training(const Config& cfg, TrainingAlgorithm& algo, const TrainOptions& options);
+TrainResult run_training(const LoopSettings& settings, TrainingAlgorithm& algo,
+                         const TrainOptions& options);
 
 }  // namespace cavg::rl

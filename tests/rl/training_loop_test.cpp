@@ -88,7 +88,7 @@ class TrainingLoop : public ::testing::Test {
 
 TEST_F(TrainingLoop, WritesTheRowsAndTheBlobOfTheLayout) {
   ScriptedAlgorithm algo;
-  const TrainResult r = run_training(cfg_, algo, options());
+  const TrainResult r = run_training(loop_settings(cfg_), algo, options());
   EXPECT_EQ(r.updates, 3);
   EXPECT_EQ(r.total_updates, 3);
   EXPECT_EQ(r.episodes, 5);
@@ -118,7 +118,7 @@ TEST_F(TrainingLoop, ResumeHandsTheStateBackAndContinues) {
   cfg_.train.episodes = 4;
   {
     ScriptedAlgorithm first;
-    run_training(cfg_, first, options());
+    run_training(loop_settings(cfg_), first, options());
   }
   cfg_.train.episodes = 5;
   ScriptedAlgorithm algo;
@@ -126,7 +126,7 @@ TEST_F(TrainingLoop, ResumeHandsTheStateBackAndContinues) {
   o.resume = true;
   int resumed_at = -1;
   o.on_resume = [&](int update) { resumed_at = update; };
-  const TrainResult r = run_training(cfg_, algo, o);
+  const TrainResult r = run_training(loop_settings(cfg_), algo, o);
   EXPECT_EQ(resumed_at, 2);
   EXPECT_EQ(algo.restored_block, "a\nb");
   EXPECT_EQ(algo.calls, 3);  // 2 before the checkpoint, then update 3
@@ -138,7 +138,7 @@ TEST_F(TrainingLoop, ResumeHandsTheStateBackAndContinues) {
 TEST_F(TrainingLoop, AForeignBlobNamesTheFileAndWhatIsWrong) {
   {
     ScriptedAlgorithm first;
-    run_training(cfg_, first, options());
+    run_training(loop_settings(cfg_), first, options());
   }
   const std::string ckpt = checkpoint_path(dir_);
   std::string blob = nn::read_checkpoint_blob(ckpt);
@@ -148,7 +148,7 @@ TEST_F(TrainingLoop, AForeignBlobNamesTheFileAndWhatIsWrong) {
   TrainOptions o = options();
   o.resume = true;
   try {
-    run_training(cfg_, algo, o);
+    run_training(loop_settings(cfg_), algo, o);
     FAIL() << "resumed a corrupt blob";
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()),

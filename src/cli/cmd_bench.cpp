@@ -16,7 +16,7 @@
 #include "cavg/nn/backend.hpp"
 #include "cavg/nn/bench.hpp"
 #include "cavg/rl/bench.hpp"
-#include "cavg/rl/parallel.hpp"
+#include "cavg/rl/parallel/parallel.hpp"
 #include "cavg/suite/suite_bench.hpp"
 #include "cavg/suite/sweep.hpp"
 #include "cli/args.hpp"

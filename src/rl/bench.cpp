@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "cavg/nn/bench.hpp"
-#include "runner.hpp"
+#include "rl/onpolicy/runner.hpp"
 
 namespace cavg::rl {
 

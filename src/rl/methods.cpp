@@ -3,8 +3,8 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/json.hpp"
-#include "policies.hpp"
-#include "training_loop.hpp"
+#include "rl/policies/policies.hpp"
+#include "rl/loop/training_loop.hpp"
 
 namespace cavg::rl {
 

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "cavg/rl/ddpg.hpp"
-#include "cavg/rl/mpi_reducer.hpp"
+#include "cavg/rl/offpolicy/ddpg.hpp"
+#include "cavg/rl/parallel/mpi_reducer.hpp"
 #include "mpi_test_util.hpp"
 
 using namespace cavg::rl;

@@ -20,9 +20,9 @@
 #include "mpi_test_util.hpp"
 #include "cavg/common/error.hpp"
 #include "cavg/common/seeds.hpp"
-#include "cavg/rl/ddpg.hpp"
-#include "cavg/rl/mpi_reducer.hpp"
-#include "cavg/rl/trainer.hpp"
+#include "cavg/rl/offpolicy/ddpg.hpp"
+#include "cavg/rl/parallel/mpi_reducer.hpp"
+#include "cavg/rl/onpolicy/trainer.hpp"
 
 using cavg_test::metrics_without_timing;
 using cavg_test::param_bytes;

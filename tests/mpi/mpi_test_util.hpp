@@ -9,7 +9,7 @@
 #include <string>
 
 #include "cavg/nn/param_store.hpp"
-#include "cavg/rl/mpi_reducer.hpp"  // mpi.h (C API)
+#include "cavg/rl/parallel/mpi_reducer.hpp"  // mpi.h (C API)
 
 namespace cavg_test {
 

@@ -20,8 +20,8 @@
 #include "cavg/common/config.hpp"
 #include "cavg/common/seeds.hpp"
 #include "cavg/env/sumo_env.hpp"
-#include "cavg/rl/mpi_reducer.hpp"
-#include "cavg/rl/trainer.hpp"
+#include "cavg/rl/parallel/mpi_reducer.hpp"
+#include "cavg/rl/onpolicy/trainer.hpp"
 #include "../support/metrics_csv.hpp"
 #include "mpi_test_util.hpp"
 

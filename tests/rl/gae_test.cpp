@@ -5,9 +5,9 @@
 #include <cmath>
 #include <random>
 
-#include "cavg/rl/rollout.hpp"
+#include "cavg/rl/onpolicy/rollout.hpp"
 #include "small_config.hpp"
-#include "rl/runner.hpp"
+#include "rl/onpolicy/runner.hpp"
 
 namespace cavg::rl {
 namespace {

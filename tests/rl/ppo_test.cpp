@@ -6,7 +6,7 @@
 // (float rounding of the loss, ~1e-6, over 2 eps gives ~5e-4 of noise). Ratios are kept at least
 // 0.04 away from the clip boundaries so that no step crosses a kink of the surrogate.
 
-#include "cavg/rl/ppo.hpp"
+#include "cavg/rl/onpolicy/ppo.hpp"
 
 #include <gtest/gtest.h>
 
@@ -15,7 +15,7 @@
 
 #include "cavg/common/error.hpp"
 #include "small_config.hpp"
-#include "rl/runner.hpp"
+#include "rl/onpolicy/runner.hpp"
 
 namespace cavg::rl {
 namespace {

@@ -2,7 +2,7 @@
 // architectures, corrupt checkpoints, methods it cannot train, non-finite and huge losses, and a
 // directory without a checkpoint.
 
-#include "cavg/rl/trainer.hpp"
+#include "cavg/rl/onpolicy/trainer.hpp"
 
 #include <gtest/gtest.h>
 

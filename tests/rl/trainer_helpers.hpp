@@ -15,7 +15,7 @@
 
 #include "cavg/common/files.hpp"
 #include "../support/temp_dir.hpp"
-#include "cavg/rl/trainer.hpp"
+#include "cavg/rl/onpolicy/trainer.hpp"
 #include "small_config.hpp"
 
 namespace cavg::rl::test {

@@ -2,7 +2,7 @@
 // equality, truncation of rows after the last checkpoint, the Adam steps per update and the
 // benchmark's time split (bad inputs and failed updates: trainer_failures_test.cpp).
 
-#include "cavg/rl/trainer.hpp"
+#include "cavg/rl/onpolicy/trainer.hpp"
 
 #include <gtest/gtest.h>
 

@@ -13,7 +13,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/nn/checkpoint.hpp"
-#include "rl/training_loop.hpp"
+#include "rl/loop/training_loop.hpp"
 
 namespace cavg::rl {
 namespace {

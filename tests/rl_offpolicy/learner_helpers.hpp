@@ -7,9 +7,9 @@
 
 #include <string>
 
-#include "cavg/rl/ddpg.hpp"
+#include "cavg/rl/offpolicy/ddpg.hpp"
 #include "cavg/rl/methods.hpp"
-#include "cavg/rl/replay.hpp"
+#include "cavg/rl/offpolicy/replay.hpp"
 
 namespace cavg::rl::offtest {
 

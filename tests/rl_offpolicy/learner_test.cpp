@@ -7,8 +7,8 @@
 #include <unistd.h>
 
 #include "cavg/common/error.hpp"
-#include "cavg/rl/ddpg.hpp"
-#include "cavg/rl/replay.hpp"
+#include "cavg/rl/offpolicy/ddpg.hpp"
+#include "cavg/rl/offpolicy/replay.hpp"
 #include "learner_helpers.hpp"
 
 namespace cavg::rl {

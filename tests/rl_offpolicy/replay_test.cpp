@@ -8,7 +8,7 @@
 #include <stdexcept>
 
 #include "cavg/common/error.hpp"
-#include "cavg/rl/replay.hpp"
+#include "cavg/rl/offpolicy/replay.hpp"
 
 namespace cavg::rl {
 namespace {

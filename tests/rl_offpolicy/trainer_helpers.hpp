@@ -11,8 +11,8 @@
 
 #include "cavg/common/files.hpp"
 #include "../support/temp_dir.hpp"
-#include "cavg/rl/ddpg.hpp"
-#include "cavg/rl/trainer.hpp"
+#include "cavg/rl/offpolicy/ddpg.hpp"
+#include "cavg/rl/onpolicy/trainer.hpp"
 #include "small_config.hpp"
 
 namespace cavg::rl::offtest {

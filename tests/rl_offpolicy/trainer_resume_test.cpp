@@ -7,7 +7,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
-#include "cavg/rl/ddpg.hpp"
+#include "cavg/rl/offpolicy/ddpg.hpp"
 #include "small_config.hpp"
 #include "trainer_helpers.hpp"
 

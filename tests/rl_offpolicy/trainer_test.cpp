@@ -13,7 +13,7 @@
 #include "cavg/common/files.hpp"
 #include "cavg/common/seeds.hpp"
 #include "cavg/rl/bench.hpp"
-#include "cavg/rl/ddpg.hpp"
+#include "cavg/rl/offpolicy/ddpg.hpp"
 #include "small_config.hpp"
 #include "trainer_helpers.hpp"
 

@@ -6,7 +6,7 @@
 
 #include "cavg/common/config.hpp"
 #include "cavg/env/multi_agent_env.hpp"
-#include "cavg/rl/grad_reducer.hpp"
+#include "cavg/rl/parallel/grad_reducer.hpp"
 
 namespace cavg::rl {
 

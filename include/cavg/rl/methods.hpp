@@ -20,9 +20,9 @@
 
 #include "cavg/common/config.hpp"
 #include "cavg/env/multi_agent_env.hpp"
-#include "cavg/rl/ddpg.hpp"
-#include "cavg/rl/policy.hpp"
-#include "cavg/rl/trainer.hpp"
+#include "cavg/rl/offpolicy/ddpg.hpp"
+#include "cavg/rl/policies/policy.hpp"
+#include "cavg/rl/onpolicy/trainer.hpp"
 #include "cavg/run/episodes.hpp"
 
 namespace cavg::rl {

@@ -1,4 +1,4 @@
-#include "run_files.hpp"
+#include "rl/loop/run_files.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -11,7 +11,7 @@
 #include "cavg/common/files.hpp"
 #include "cavg/common/seeds.hpp"
 #include "cavg/nn/checkpoint.hpp"
-#include "cavg/rl/trainer.hpp"
+#include "cavg/rl/onpolicy/trainer.hpp"
 
 namespace cavg::rl {
 

@@ -4,7 +4,7 @@
 #include <random>
 #include <string>
 
-#include "cavg/rl/ddpg.hpp"
+#include "cavg/rl/offpolicy/ddpg.hpp"
 
 namespace cavg::rl {
 

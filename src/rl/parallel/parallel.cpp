@@ -1,10 +1,10 @@
-#include "cavg/rl/parallel.hpp"
+#include "cavg/rl/parallel/parallel.hpp"
 
 #include <cstdlib>
 #include <stdexcept>
 
 #ifdef CAVG_HAVE_MPI
-#include "cavg/rl/mpi_reducer.hpp"
+#include "cavg/rl/parallel/mpi_reducer.hpp"
 #endif
 
 namespace cavg::rl {

@@ -14,10 +14,10 @@
 
 #include "cavg/common/config.hpp"
 #include "cavg/env/multi_agent_env.hpp"
-#include "cavg/rl/ddpg.hpp"
-#include "cavg/rl/replay.hpp"
+#include "cavg/rl/offpolicy/ddpg.hpp"
+#include "cavg/rl/offpolicy/replay.hpp"
 #include "cavg/run/episodes.hpp"
-#include "training_loop.hpp"
+#include "rl/loop/training_loop.hpp"
 
 namespace cavg::rl {
 

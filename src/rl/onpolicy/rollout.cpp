@@ -1,4 +1,4 @@
-#include "cavg/rl/rollout.hpp"
+#include "cavg/rl/onpolicy/rollout.hpp"
 
 #include <string>
 

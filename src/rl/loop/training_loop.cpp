@@ -1,4 +1,4 @@
-#include "training_loop.hpp"
+#include "rl/loop/training_loop.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -8,7 +8,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/run_layout.hpp"
-#include "run_files.hpp"
+#include "rl/loop/run_files.hpp"
 
 namespace cavg::rl {
 

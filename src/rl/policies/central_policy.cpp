@@ -5,7 +5,7 @@
 
 #include "cavg/nn/heads.hpp"
 #include "cavg/nn/trunks.hpp"
-#include "rl/policies.hpp"
+#include "rl/policies/policies.hpp"
 
 namespace cavg::rl {
 

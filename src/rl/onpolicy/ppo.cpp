@@ -1,4 +1,4 @@
-#include "cavg/rl/ppo.hpp"
+#include "cavg/rl/onpolicy/ppo.hpp"
 
 
 #include <algorithm>

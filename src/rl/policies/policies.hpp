@@ -9,7 +9,7 @@
 #include <string>
 
 #include "cavg/nn/heads.hpp"
-#include "cavg/rl/policy.hpp"
+#include "cavg/rl/policies/policy.hpp"
 
 namespace cavg::rl::policies {
 

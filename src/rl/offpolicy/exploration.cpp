@@ -1,9 +1,9 @@
-// The exploration part of the off-policy methods (cavg/rl/ddpg.hpp).
+// The exploration part of the off-policy methods (cavg/rl/offpolicy/ddpg.hpp).
 #include <algorithm>
 #include <memory>
 
 #include "cavg/nn/noise.hpp"
-#include "cavg/rl/ddpg.hpp"
+#include "cavg/rl/offpolicy/ddpg.hpp"
 
 namespace cavg::rl {
 

@@ -10,9 +10,9 @@
 
 #include "cavg/common/config.hpp"
 #include "cavg/nn/adam.hpp"
-#include "cavg/rl/grad_reducer.hpp"
-#include "cavg/rl/policy.hpp"
-#include "cavg/rl/rollout.hpp"
+#include "cavg/rl/parallel/grad_reducer.hpp"
+#include "cavg/rl/policies/policy.hpp"
+#include "cavg/rl/onpolicy/rollout.hpp"
 
 namespace cavg::rl {
 

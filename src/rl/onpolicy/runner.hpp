@@ -10,9 +10,9 @@
 
 #include "cavg/common/config.hpp"
 #include "cavg/env/multi_agent_env.hpp"
-#include "cavg/rl/policy.hpp"
-#include "cavg/rl/ppo.hpp"
-#include "cavg/rl/rollout.hpp"
+#include "cavg/rl/policies/policy.hpp"
+#include "cavg/rl/onpolicy/ppo.hpp"
+#include "cavg/rl/onpolicy/rollout.hpp"
 #include "cavg/run/episodes.hpp"
 
 namespace cavg::rl {

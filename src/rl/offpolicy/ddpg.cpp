@@ -1,4 +1,4 @@
-#include "cavg/rl/ddpg.hpp"
+#include "cavg/rl/offpolicy/ddpg.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -6,7 +6,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/rl/methods.hpp"
-#include "cavg/rl/ppo.hpp"
+#include "cavg/rl/onpolicy/ppo.hpp"
 
 namespace cavg::rl {
 

@@ -1,5 +1,5 @@
 // MpiReducer: the MPI collectives of data-parallel training (compiled only with MPI).
-#include "cavg/rl/mpi_reducer.hpp"
+#include "cavg/rl/parallel/mpi_reducer.hpp"
 
 #ifdef CAVG_HAVE_MPI
 

@@ -1,4 +1,4 @@
-#include "cavg/rl/replay.hpp"
+#include "cavg/rl/offpolicy/replay.hpp"
 
 #include <algorithm>
 #include <cstring>

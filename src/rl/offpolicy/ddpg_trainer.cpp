@@ -22,11 +22,11 @@
 #include "cavg/nn/param_store.hpp"
 #include "cavg/nn/noise.hpp"
 #include "cavg/rl/bench.hpp"
-#include "cavg/rl/ddpg.hpp"
+#include "cavg/rl/offpolicy/ddpg.hpp"
 #include "cavg/rl/methods.hpp"
-#include "offpolicy_algorithm.hpp"
-#include "run_files.hpp"
-#include "training_loop.hpp"
+#include "rl/offpolicy/offpolicy_algorithm.hpp"
+#include "rl/loop/run_files.hpp"
+#include "rl/loop/training_loop.hpp"
 
 namespace cavg::rl {
 

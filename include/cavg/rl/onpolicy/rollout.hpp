@@ -10,7 +10,7 @@
 #include <Eigen/Core>
 
 #include "cavg/env/multi_agent_env.hpp"
-#include "cavg/rl/policy.hpp"
+#include "cavg/rl/policies/policy.hpp"
 
 namespace cavg::rl {
 

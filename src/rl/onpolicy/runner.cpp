@@ -1,4 +1,4 @@
-#include "runner.hpp"
+#include "rl/onpolicy/runner.hpp"
 
 #include <chrono>
 

@@ -1,4 +1,4 @@
-#include "cavg/rl/grad_reducer.hpp"
+#include "cavg/rl/parallel/grad_reducer.hpp"
 
 #include <cstring>
 #include <stdexcept>

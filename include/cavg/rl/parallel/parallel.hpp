@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "cavg/rl/grad_reducer.hpp"
+#include "cavg/rl/parallel/grad_reducer.hpp"
 
 namespace cavg::rl {
 

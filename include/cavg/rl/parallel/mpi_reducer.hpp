@@ -15,7 +15,7 @@
 #endif
 #include <mpi.h>
 
-#include "cavg/rl/grad_reducer.hpp"
+#include "cavg/rl/parallel/grad_reducer.hpp"
 
 namespace cavg::rl {
 

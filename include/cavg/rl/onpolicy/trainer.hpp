@@ -1,8 +1,8 @@
 // Training the on-policy methods (marl_cavg, mappo, ppo): rollouts of whole episodes and PPO
-// updates, run by the one training loop of the rl layer (src/rl/training_loop.hpp), which also
-// runs the off-policy methods (cavg/rl/ddpg.hpp) and owns metrics.csv, seeds.csv, the checkpoint
-// and the exact resume for both; loading a trained policy for evaluation. cavg/rl/methods.hpp
-// picks between the two by method.
+// updates, run by the one training loop of the rl layer (src/rl/loop/training_loop.hpp), which
+// also runs the off-policy methods (cavg/rl/offpolicy/ddpg.hpp) and owns metrics.csv, seeds.csv,
+// the checkpoint and the exact resume for both; loading a trained policy for evaluation. The
+// method registry (cavg/rl/methods.hpp) picks between the two by method.
 //
 // Run directory written by train() and train_off_policy() (interface.md):
 //   <out>/metrics.csv            one row per update, rewritten atomically after every update
@@ -23,7 +23,7 @@
 #include "cavg/common/config.hpp"
 #include "cavg/env/multi_agent_env.hpp"
 #include "cavg/nn/param_store.hpp"
-#include "cavg/rl/grad_reducer.hpp"
+#include "cavg/rl/parallel/grad_reducer.hpp"
 #include "cavg/run/episodes.hpp"
 
 namespace cavg::rl {

@@ -16,8 +16,8 @@
 #include "cavg/env/multi_agent_env.hpp"
 #include "cavg/nn/param_store.hpp"
 #include "cavg/nn/state_codec.hpp"
-#include "cavg/rl/grad_reducer.hpp"
-#include "cavg/rl/trainer.hpp"
+#include "cavg/rl/parallel/grad_reducer.hpp"
+#include "cavg/rl/onpolicy/trainer.hpp"
 #include "cavg/run/episodes.hpp"
 
 namespace cavg::rl {
@@ -103,7 +103,7 @@ std::unique_ptr<TrainingAlgorithm> make_off_policy_algorithm(const Config& cfg,
                                                              GradientReducer* reducer);
 
 /// Runs `algo` for train.episodes episodes into options.out_dir (resume, stop and the files as
-/// documented in cavg/rl/trainer.hpp).
+/// documented in cavg/rl/onpolicy/trainer.hpp).
 TrainResult run_training(const LoopSettings& settings, TrainingAlgorithm& algo,
                          const TrainOptions& options);
 

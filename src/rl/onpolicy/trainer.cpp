@@ -1,4 +1,4 @@
-#include "cavg/rl/trainer.hpp"
+#include "cavg/rl/onpolicy/trainer.hpp"
 
 #include <memory>
 
@@ -8,9 +8,9 @@
 #include "cavg/common/seeds.hpp"
 #include "cavg/nn/checkpoint.hpp"
 #include "cavg/rl/methods.hpp"
-#include "run_files.hpp"
-#include "runner.hpp"
-#include "training_loop.hpp"
+#include "rl/loop/run_files.hpp"
+#include "rl/onpolicy/runner.hpp"
+#include "rl/loop/training_loop.hpp"
 
 namespace cavg::rl {
 

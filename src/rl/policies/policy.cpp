@@ -1,4 +1,4 @@
-#include "cavg/rl/policy.hpp"
+#include "cavg/rl/policies/policy.hpp"
 
 #include <cmath>
 
@@ -6,7 +6,7 @@
 #include "cavg/nn/heads.hpp"
 #include "cavg/nn/trunks.hpp"
 #include "cavg/rl/methods.hpp"
-#include "rl/policies.hpp"
+#include "rl/policies/policies.hpp"
 
 namespace cavg::rl {
 

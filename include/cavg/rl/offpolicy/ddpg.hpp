@@ -39,9 +39,9 @@
 #include "cavg/nn/param_store.hpp"
 #include "cavg/nn/state_codec.hpp"
 #include "cavg/nn/trunks.hpp"
-#include "cavg/rl/grad_reducer.hpp"
-#include "cavg/rl/replay.hpp"
-#include "cavg/rl/trainer.hpp"
+#include "cavg/rl/parallel/grad_reducer.hpp"
+#include "cavg/rl/offpolicy/replay.hpp"
+#include "cavg/rl/onpolicy/trainer.hpp"
 #include "cavg/run/episodes.hpp"
 
 namespace cavg::rl {

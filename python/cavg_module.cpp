@@ -159,7 +159,9 @@ void register_errors(py::module_& m) {
   });
 }
 
-// cavg.Env: PyEnv's constructor, reset/step and read-only views of its latest output.
+void bind_env_views(py::class_<PyEnv>& cls);
+
+// cavg.Env: PyEnv's constructor, reset/step, info and the IDM switch (bind_env_views: the rest).
 void bind_env(py::class_<PyEnv>& cls) {
   cls.def(py::init([](const std::string& config, const std::vector<std::string>& sets,
                       std::string work_dir, bool gui, const std::string& gui_binary,
@@ -197,7 +199,14 @@ void bind_env(py::class_<PyEnv>& cls) {
                              "the GIL is released meanwhile).")
       .def("info", [](const PyEnv& e) { return info_dict(e.env().output()); },
            "Per-step information of the latest output (dict).")
-      .def_property_readonly("obs", [](py::object self) { return view2d(self.cast<PyEnv&>().env().output().obs, self); })
+      .def("set_cav_control", [](PyEnv& e, bool on) { e.env().set_cav_control(on); }, py::arg("enabled"),
+           "False: CAVs drive with the human IDM and the actions are ignored (the IDM baseline).");
+  bind_env_views(cls);
+}
+
+// cavg.Env's read-only views of its latest output, its dims and its network's facts.
+void bind_env_views(py::class_<PyEnv>& cls) {
+  cls.def_property_readonly("obs", [](py::object self) { return view2d(self.cast<PyEnv&>().env().output().obs, self); })
       .def_property_readonly("central_obs", [](py::object self) { return view2d(self.cast<PyEnv&>().env().output().central_obs, self); })
       .def_property_readonly("alive", [](py::object self) { return view1d(self.cast<PyEnv&>().env().output().alive, self); })
       .def_property_readonly("nbr_idx", [](py::object self) { return view2d(self.cast<PyEnv&>().env().output().nbr_idx, self); })
@@ -222,9 +231,7 @@ void bind_env(py::class_<PyEnv>& cls) {
       .def_property_readonly("arrived_total", [](const PyEnv& e) { return e.env().arrived_total(); },
                              "Vehicles that left the network since reset (the merge's outflow).")
       .def_property_readonly("sumo_version", [](const PyEnv& e) { return e.env().sumo_version(); })
-      .def_property_readonly("sumo_args", [](const PyEnv& e) { return e.env().sumo_args(); })
-      .def("set_cav_control", [](PyEnv& e, bool on) { e.env().set_cav_control(on); }, py::arg("enabled"),
-           "False: CAVs drive with the human IDM and the actions are ignored (the IDM baseline).");
+      .def_property_readonly("sumo_args", [](const PyEnv& e) { return e.env().sumo_args(); });
 }
 
 // cavg.Policy: PyPolicy, a run directory's trained policy.

@@ -259,7 +259,7 @@ if(CAVG_BUILD_TESTS)
       endif()
     endif()
   endforeach()
-  # The size limits of the sources: no file over 400 lines, no function over 80
+  # The size limits of the sources: no file over 400 lines, no function over 60
   # (tools/code_size.py, which measures functions with universal-ctags).
   add_test(NAME code.size COMMAND ${PROJECT_SOURCE_DIR}/tools/code_size.py
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Checks the size limits of the sources: no file over 400 lines, no function over 80 lines.
+"""Checks the size limits of the sources: no file over 400 lines, no function over 60 lines.
 
 usage: tools/code_size.py [--root DIR] [--max-file-lines N] [--max-function-lines N]
 
@@ -75,7 +75,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--root", default=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     ap.add_argument("--max-file-lines", type=int, default=400)
-    ap.add_argument("--max-function-lines", type=int, default=80)
+    ap.add_argument("--max-function-lines", type=int, default=60)
     args = ap.parse_args()
     files = source_files(args.root)
     over = 0

@@ -19,6 +19,7 @@
 #include "cavg/suite/sweep.hpp"
 #include "cli/args.hpp"
 #include "cli_util.hpp"
+#include "run_forked.hpp"
 
 using namespace cavg_test;
 namespace fs = std::filesystem;
@@ -40,35 +41,8 @@ const bool kRegistered = cavg::rl::register_method(
       }},
      &test_policy, {}, {}, {}});
 
-// cavg::cli::run_main(args) in a forked child: its exit code, stdout and stderr.
 CliResult run_forked(const std::vector<std::string>& args) {
-  const std::string o = fresh_dir("method_stdout"), e = fresh_dir("method_stderr");
-  std::fflush(nullptr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int fo = open(o.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int fe = open(e.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fo, 1);
-    dup2(fe, 2);
-    std::vector<std::string> copy = args;
-    std::vector<char*> argv;
-    static char name[] = "cavg";
-    argv.push_back(name);
-    for (auto& a : copy) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const int code = cavg::cli::run_main(static_cast<int>(copy.size()) + 1, argv.data());
-    std::fflush(nullptr);
-    _exit(code);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  CliResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(o);
-  r.err = slurp(e);
-  fs::remove(o);
-  fs::remove(e);
-  return r;
+  return cavg_test::run_forked(args, "method");
 }
 
 // A short ring run of the test method (2 episodes; evaluation 1 episode).

@@ -14,6 +14,7 @@
 
 #include "cavg/common/files.hpp"
 #include "cavg/suite/sweep.hpp"
+#include "test_files.hpp"
 
 namespace report_fixture {
 
@@ -22,16 +23,9 @@ using namespace cavg;
 
 
 inline std::string tmpdir(const std::string& name) {
-  const auto d = fs::temp_directory_path() / ("cavg_test_report_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
+  return suite_test_files::fresh_tmpdir("cavg_test_report_", name);
 }
-
-inline void write(const std::string& path, const std::string& text) {
-  fs::create_directories(fs::path(path).parent_path());
-  std::ofstream(path) << text;
-}
+using suite_test_files::write;
 
 struct FakeRun {
   std::string scenario_label, scenario, method, sweep_key, sweep_value, status = "complete";

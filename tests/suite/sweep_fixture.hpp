@@ -21,6 +21,7 @@
 #include "cavg/common/files.hpp"
 #include "cavg/common/json.hpp"
 #include "cavg/suite/sweep.hpp"
+#include "test_files.hpp"
 
 namespace sweep_test {
 
@@ -28,16 +29,9 @@ namespace fs = std::filesystem;
 using namespace cavg;
 
 inline std::string tmpdir(const std::string& name) {
-  const auto d = fs::temp_directory_path() / ("cavg_test_sweep_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
+  return suite_test_files::fresh_tmpdir("cavg_test_sweep_", name);
 }
-
-inline void write(const std::string& path, const std::string& text) {
-  fs::create_directories(fs::path(path).parent_path());
-  std::ofstream(path) << text;
-}
+using suite_test_files::write;
 
 inline std::vector<std::string> read_lines(const std::string& path) {
   std::vector<std::string> out;

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <string>
 
+#include "cavg/common/named_registry.hpp"
 #include "common/config_schema.hpp"
 
 namespace cavg::config_detail {
@@ -221,19 +222,13 @@ bool key_shown(const std::string& key, const Config& c) {
 namespace cavg {
 
 void register_scenario_config(ScenarioConfigEntry entry) {
-  auto& r = config_detail::registry();
-  for (auto& e : r)
-    if (e.name == entry.name) {
-      e = std::move(entry);
-      return;
-    }
-  r.push_back(std::move(entry));
+  put_by_name(config_detail::registry(), std::move(entry),
+              [](const ScenarioConfigEntry& e) { return e.name; });
 }
 
 const ScenarioConfigEntry* find_scenario_config(const std::string& name) {
-  for (const auto& e : config_detail::registry())
-    if (e.name == name) return &e;
-  return nullptr;
+  return find_by_name(config_detail::registry(), name,
+                      [](const ScenarioConfigEntry& e) { return e.name; });
 }
 
 std::vector<std::string> scenario_config_names() {

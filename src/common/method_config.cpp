@@ -4,6 +4,7 @@
 
 #include "cavg/common/config.hpp"
 #include "cavg/common/error.hpp"
+#include "cavg/common/named_registry.hpp"
 #include "common/config_schema.hpp"
 
 namespace cavg {
@@ -49,19 +50,11 @@ const char* to_string(MethodFamily v) {
 }
 
 void register_method_config(MethodConfigEntry entry) {
-  auto& r = registry();
-  for (auto& e : r)
-    if (e.name == entry.name) {
-      e = std::move(entry);
-      return;
-    }
-  r.push_back(std::move(entry));
+  put_by_name(registry(), std::move(entry), [](const MethodConfigEntry& e) { return e.name; });
 }
 
 const MethodConfigEntry* find_method_config(const std::string& name) {
-  for (const auto& e : registry())
-    if (e.name == name) return &e;
-  return nullptr;
+  return find_by_name(registry(), name, [](const MethodConfigEntry& e) { return e.name; });
 }
 
 const MethodConfigEntry& method_config(const Config& cfg) {

@@ -3,6 +3,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/json.hpp"
+#include "cavg/common/named_registry.hpp"
 #include "rl/policies/policies.hpp"
 #include "rl/loop/training_loop.hpp"
 
@@ -51,22 +52,17 @@ std::vector<MethodEntry>& registry() {
 
 }  // namespace
 
+constexpr auto kNameOf = [](const MethodEntry& e) { return e.config.name; };
+
 bool register_method(MethodEntry entry) {
   fill_family_defaults(entry);
   register_method_config(entry.config);
-  auto& r = registry();
-  for (auto& e : r)
-    if (e.config.name == entry.config.name) {
-      e = std::move(entry);
-      return true;
-    }
-  r.push_back(std::move(entry));
+  put_by_name(registry(), std::move(entry), kNameOf);
   return true;
 }
 
 const MethodEntry& method_entry(const Config& cfg) {
-  for (const MethodEntry& e : registry())
-    if (e.config.name == cfg.method.name) return e;
+  if (const MethodEntry* e = find_by_name(registry(), cfg.method.name, kNameOf)) return *e;
   throw ConfigError(cfg.source, "method.name", "unknown method '" + cfg.method.name + "'");
 }
 

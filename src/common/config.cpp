@@ -30,33 +30,16 @@
 namespace cavg {
 
 const char* to_string(AdjacencyMode v) {
-  switch (v) {
-    case AdjacencyMode::kBoth: return "both";
-    case AdjacencyMode::kPosition: return "position";
-    case AdjacencyMode::kVelocity: return "velocity";
-  }
-  return "?";
+  return config_detail::choice_name(config_detail::spellings().adjacency, v);
 }
 const char* to_string(NoiseScaling v) {
-  switch (v) {
-    case NoiseScaling::kPerStep: return "per_step";
-    case NoiseScaling::kSqrtDt: return "sqrt_dt";
-  }
-  return "?";
+  return config_detail::choice_name(config_detail::spellings().noise, v);
 }
 const char* to_string(HumanController v) {
-  switch (v) {
-    case HumanController::kIdm: return "idm";
-    case HumanController::kSumo: return "sumo";
-  }
-  return "?";
+  return config_detail::choice_name(config_detail::spellings().controller, v);
 }
 const char* to_string(ActionMode v) {
-  switch (v) {
-    case ActionMode::kAccel: return "accel";
-    case ActionMode::kIdmResidual: return "idm_residual";
-  }
-  return "?";
+  return config_detail::choice_name(config_detail::spellings().action, v);
 }
 const char* to_string(NnBackend v) { return v == NnBackend::kXsmm ? "xsmm" : "eigen"; }
 bool xsmm_built() {
@@ -67,11 +50,7 @@ bool xsmm_built() {
 #endif
 }
 const char* to_string(CarFollowModel v) {
-  switch (v) {
-    case CarFollowModel::kIdm: return "IDM";
-    case CarFollowModel::kKrauss: return "Krauss";
-  }
-  return "?";
+  return config_detail::choice_name(config_detail::spellings().car_follow, v);
 }
 
 namespace {

@@ -155,12 +155,9 @@ void add_human_keys(Schema& s) {
   s.add_double("human.noise_std", CAVG_REF(double, human.noise_std), 0, 10,
                "IDM acceleration noise std (m/s^2)");
   s.add_enum<NoiseScaling>("human.noise_scaling", CAVG_REF(NoiseScaling, human.noise_scaling),
-                           {{"per_step", NoiseScaling::kPerStep},
-                            {"sqrt_dt", NoiseScaling::kSqrtDt}},
-                           "noise form");
+                           spellings().noise, "noise form");
   s.add_enum<HumanController>("human.controller", CAVG_REF(HumanController, human.controller),
-                              {{"idm", HumanController::kIdm}, {"sumo", HumanController::kSumo}},
-                              "who drives vehicles no policy drives");
+                              spellings().controller, "who drives vehicles no policy drives");
   s.add_int("human.speed_mode", CAVG_REF(int, human.speed_mode), 0, 63,
             "SUMO speed mode of vehicles no policy drives");
   s.add_double("human.vtype.accel_mps2", CAVG_REF(double, human.vtype.accel_mps2), 0.01, 20,
@@ -177,8 +174,7 @@ void add_human_keys(Schema& s) {
                "SUMO vType sigma (Krauss)");
   s.add_enum<CarFollowModel>("human.vtype.car_follow_model",
                              CAVG_REF(CarFollowModel, human.vtype.car_follow_model),
-                             {{"IDM", CarFollowModel::kIdm}, {"Krauss", CarFollowModel::kKrauss}},
-                             "SUMO carFollowModel");
+                             spellings().car_follow, "SUMO carFollowModel");
 }
 
 /// The keys of env.*.
@@ -192,9 +188,7 @@ void add_env_keys(Schema& s) {
   s.add_double("env.action_min_mps2", CAVG_REF(double, env.action_min_mps2), -20, 0, "a_dec");
   s.add_double("env.action_max_mps2", CAVG_REF(double, env.action_max_mps2), 0, 20, "a_acc");
   s.add_enum<ActionMode>("env.action_mode", CAVG_REF(ActionMode, env.action_mode),
-                         {{"accel", ActionMode::kAccel},
-                          {"idm_residual", ActionMode::kIdmResidual}},
-                         "what a CAV's action means");
+                         spellings().action, "what a CAV's action means");
   s.add_double("env.residual_v0_mps", CAVG_REF(double, env.residual_v0_mps), 0, 100,
                "idm_residual base IDM v0 (0 = human.v0_mps)");
   s.add_double("env.residual_time_headway_s", CAVG_REF(double, env.residual_time_headway_s), 0,
@@ -222,10 +216,7 @@ void add_graph_keys(Schema& s) {
   s.add_double("graph.scan_scale_m", CAVG_REF(double, graph.scan_scale_m), 0, 10000, "SC");
   s.add_int("graph.max_neighbors", CAVG_REF(int, graph.max_neighbors), 0, 256, "m");
   s.add_enum<AdjacencyMode>("graph.adjacency", CAVG_REF(AdjacencyMode, graph.adjacency),
-                            {{"both", AdjacencyMode::kBoth},
-                             {"position", AdjacencyMode::kPosition},
-                             {"velocity", AdjacencyMode::kVelocity}},
-                            "adjacency information");
+                            spellings().adjacency, "adjacency information");
   s.add_double("graph.length_scale_m", CAVG_REF(double, graph.length_scale_m), 1e-3, 10000,
                "sigma");
   s.add_double("graph.amplitude", CAVG_REF(double, graph.amplitude), 1e-6, 1e6, "A");

@@ -78,6 +78,34 @@ struct EnumChoice {
   E value;
 };
 
+// Each config enum's spellings, once: the schema parses by them and to_string() prints by them.
+// One function-local static, so that no static initialiser can see them unconstructed.
+struct EnumSpellings {
+  std::vector<EnumChoice<AdjacencyMode>> adjacency = {{"both", AdjacencyMode::kBoth},
+                                                      {"position", AdjacencyMode::kPosition},
+                                                      {"velocity", AdjacencyMode::kVelocity}};
+  std::vector<EnumChoice<NoiseScaling>> noise = {{"per_step", NoiseScaling::kPerStep},
+                                                 {"sqrt_dt", NoiseScaling::kSqrtDt}};
+  std::vector<EnumChoice<HumanController>> controller = {{"idm", HumanController::kIdm},
+                                                         {"sumo", HumanController::kSumo}};
+  std::vector<EnumChoice<ActionMode>> action = {{"accel", ActionMode::kAccel},
+                                                {"idm_residual", ActionMode::kIdmResidual}};
+  std::vector<EnumChoice<CarFollowModel>> car_follow = {{"IDM", CarFollowModel::kIdm},
+                                                        {"Krauss", CarFollowModel::kKrauss}};
+};
+inline const EnumSpellings& spellings() {
+  static const EnumSpellings s;
+  return s;
+}
+
+// The spelling of v in choices ("?" for a value the table lacks).
+template <typename E>
+const char* choice_name(const std::vector<EnumChoice<E>>& choices, E v) {
+  for (const auto& c : choices)
+    if (c.value == v) return c.name;
+  return "?";
+}
+
 class Schema {
  public:
   using DoubleRef = std::function<double&(Config&)>;

@@ -41,12 +41,11 @@ std::vector<MethodConfigEntry>& registry() {
 }  // namespace
 
 const char* to_string(MethodFamily v) {
-  switch (v) {
-    case MethodFamily::kFixed: return "fixed";
-    case MethodFamily::kOnPolicy: return "on_policy";
-    case MethodFamily::kOffPolicy: return "off_policy";
-  }
-  return "?";
+  static const std::vector<config_detail::EnumChoice<MethodFamily>> kFamilies = {
+      {"fixed", MethodFamily::kFixed},
+      {"on_policy", MethodFamily::kOnPolicy},
+      {"off_policy", MethodFamily::kOffPolicy}};
+  return config_detail::choice_name(kFamilies, v);
 }
 
 void register_method_config(MethodConfigEntry entry) {

@@ -19,6 +19,7 @@
 #include "cavg/scenario/registry.hpp"
 #include "cli/args.hpp"
 #include "cli/common.hpp"
+#include "cli/error_line.hpp"
 #include "cli/run_identity.hpp"
 
 namespace cavg::cli {
@@ -313,10 +314,12 @@ int cmd_train(int argc, char** argv) {
   try {
     return train_in_group(argc, argv, group);
   } catch (const Error& e) {
-    std::fprintf(stderr, "cavg train (rank %d): error: %s\n", group.rank(), e.what());
+    std::fprintf(stderr, "cavg train (rank %d): error: %s\n", group.rank(),
+                 error_text(e.what(), "train").c_str());
     code = e.exit_code();
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "cavg train (rank %d): error: %s\n", group.rank(), e.what());
+    std::fprintf(stderr, "cavg train (rank %d): error: %s\n", group.rank(),
+                 error_text(e.what(), "train").c_str());
   }
   std::fflush(stderr);
   group.abort_group(code);

@@ -10,6 +10,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cli/args.hpp"
+#include "cli/error_line.hpp"
 
 namespace {
 
@@ -29,33 +30,6 @@ const char* kUsage =
     "  methods   [--json]                 list the registered methods\n"
     "\n"
     "Every command takes --help; commands with --config also take --set key=value.\n";
-
-// The message without a leading "cavg <command>: " (the flag parser names the command itself), so
-// that the line names it once.
-const char* unprefixed(const char* what, const std::string& cmd) {
-  const std::string prefix = "cavg " + cmd + ": ";
-  return std::strncmp(what, prefix.c_str(), prefix.size()) == 0 ? what + prefix.size() : what;
-}
-
-// The error as one line: control characters (a newline inside a quoted key, binary data echoed from
-// a file) are written as escapes, so that stderr holds exactly one line per error.
-std::string one_line(const char* what) {
-  std::string s;
-  for (const char* p = what; *p; ++p) {
-    const unsigned char c = static_cast<unsigned char>(*p);
-    if (c == '\n') s += "\\n";
-    else if (c == '\r') s += "\\r";
-    else if (c == '\t') s += "\\t";
-    else if (c < 0x20 || c == 0x7f) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\x%02x", c);
-      s += buf;
-    } else {
-      s += static_cast<char>(c);
-    }
-  }
-  return s;
-}
 
 }  // namespace
 
@@ -86,11 +60,11 @@ int run_main(int argc, char** argv) {
     return e.exit_code();
   } catch (const cavg::Error& e) {
     std::fprintf(stderr, "cavg %s: error: %s\n", one_line(cmd.c_str()).c_str(),
-                 one_line(unprefixed(e.what(), cmd)).c_str());
+                 error_text(e.what(), cmd).c_str());
     return e.exit_code();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cavg %s: error: %s\n", one_line(cmd.c_str()).c_str(),
-                 one_line(unprefixed(e.what(), cmd)).c_str());
+                 error_text(e.what(), cmd).c_str());
     return 1;
   }
 }

@@ -67,18 +67,17 @@ double metric(const std::map<std::string, double>& n, const std::string& id) {
   if (id == "velocity_mps") return num(n, "velocity_mean_mps");
   if (id == "acc_mps2") return num(n, "accel_abs_mean_mps2");
   if (id == "return") return num(n, "return_mean");
-  if (id == "collisions_per_episode") {
+  // A summary's count over its episodes (NaN when the count or the episodes are absent).
+  const auto per_episode = [&](const char* key) {
     const double e = num(n, "episodes");
-    return e > 0 ? num(n, "collisions") / e : kNaN;
-  }
+    return e > 0 ? num(n, key) / e : kNaN;
+  };
+  if (id == "collisions_per_episode") return per_episode("collisions");
   if (id == "outflow_vph") return num(n, "outflow_vph");
   if (id == "waiting_to_enter") return num(n, "waiting_to_enter_mean");  // absent before
   if (id == "velocity_with_waiting") return num(n, "velocity_with_waiting_mps");  // absent before
   if (id == "travel_time") return num(n, "travel_time_mean_s");  // absent before
-  if (id == "teleports_per_episode") {
-    const double e = num(n, "episodes");
-    return e > 0 ? num(n, "teleports") / e : kNaN;  // absent before: NaN
-  }
+  if (id == "teleports_per_episode") return per_episode("teleports");  // absent before
   return kNaN;
 }
 

@@ -12,8 +12,10 @@ Each part runs in its own process (libsumo allows one simulation per process); c
 alternate for --rounds rounds and the best round of each is reported (a busy machine slows
 rounds unevenly), so the ratio compares like with like.
 
+  loop    the array form's loop as a user runs it, its resets counted (a ring-v2 episode is
+          3000 steps; its reset runs 750 warm-up steps): the like-for-like single env of
   vector  cavg.VectorEnv with 1, 2, 4 worker processes (--vector), env steps/s summed over
-          the envs; the ratio to the single env (python arrays) is the speed-up
+          the envs, their auto-resets counted; "speed-up" is the ratio to the loop's figure
 
 usage: build/cavg-python tools/bench_python.py [--steps N] [--rounds R] [--traci-steps N]
                                               [--vector 1,2,4] [--json]
@@ -45,6 +47,7 @@ def part_python(steps, form):
         env.reset(1)
         busy, t, seed = 0.0, 0, 1
         clock = time.perf_counter
+        start = clock()
         while t < steps:
             t0 = clock()
             done = env.step(zeros)[5]
@@ -53,6 +56,9 @@ def part_python(steps, form):
             if done:
                 seed += 1
                 env.reset(seed)
+        wall = clock() - start
+        return {"env_step_us": busy / steps * 1e6, "env_steps_per_s": steps / busy,
+                "loop_steps_per_s": steps / wall}
     else:
         env = cavg.ParallelEnv(RING_V2, [], tempfile.mkdtemp(prefix="cavg-bench-"))
         env.reset(seed=1)
@@ -200,7 +206,7 @@ def main():
             res = part_python(int(a.part[1]), kind)
         print(json.dumps(res))
         return
-    best = {}
+    best, best_loop = {}, 0.0
     for _ in range(a.rounds):
         parts = [("cpp", lambda: run_cpp(a.steps)),
                  ("python_arrays", lambda: run_part(["arrays", str(a.steps)])),
@@ -209,20 +215,28 @@ def main():
             parts.append((f"vector_{n}", lambda n=n: run_part(["vector", str(a.steps), str(n)])))
         for name, fn in parts:
             r = fn()
+            if name == "python_arrays":
+                best_loop = max(best_loop, r["loop_steps_per_s"])
             if name not in best or r["env_steps_per_s"] > best[name]["env_steps_per_s"]:
                 best[name] = r
     best["traci_flow_like"] = run_part(["traci", str(a.traci_steps)])
+    best["python_loop"] = {"env_steps_per_s": best_loop, "env_step_us": 1e6 / best_loop}
+    loop = best["python_loop"]["env_steps_per_s"]
     cpp = best["cpp"]["env_steps_per_s"]
     arrays = best["python_arrays"]["env_steps_per_s"]
     result = {k: dict(v, ratio_to_cpp=v["env_steps_per_s"] / cpp,
                       ratio_to_python_arrays=v["env_steps_per_s"] / arrays)
               for k, v in best.items()}
+    for k, v in result.items():
+        if k.startswith("vector_") or k == "python_loop":
+            v["speedup_over_one_env"] = v["env_steps_per_s"] / loop
     if a.json:
         print(json.dumps(result, indent=1))
         return
     names = {"cpp": "C++ env step (libsumo)", "python_arrays": "Python cavg.Env.step (arrays)",
              "python_dicts": "Python cavg.ParallelEnv.step (dicts)",
-             "traci_flow_like": "Flow-like Python loop over TraCI"}
+             "traci_flow_like": "Flow-like Python loop over TraCI",
+             "python_loop": "Python cavg.Env loop, resets counted"}
     names.update({k: f"cavg.VectorEnv, {k[7:]} worker(s) (sum)" for k in result
                   if k.startswith("vector_")})
     print(f"ring-v2 env steps/s (best of {a.rounds} rounds, {a.steps} steps each; "
@@ -230,7 +244,9 @@ def main():
     for k, label in names.items():
         r = result[k]
         print(f"  {label:40s} {r['env_steps_per_s']:10.0f} /s  {r['env_step_us']:9.1f} us  "
-              f"x{r['ratio_to_cpp']:.3f} of C++  x{r['ratio_to_python_arrays']:.3f} of arrays")
+              f"x{r['ratio_to_cpp']:.3f} of C++  x{r['ratio_to_python_arrays']:.3f} of arrays"
+              + (f"  speed-up x{r['speedup_over_one_env']:.2f}" if "speedup_over_one_env" in r
+                 else ""))
 
 
 if __name__ == "__main__":

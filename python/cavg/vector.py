@@ -16,7 +16,9 @@ runs one simulation per process), stepped all at once through shared memory.
   b + i + k * num_envs.
 - Errors: a worker's exception (e.g. cavg.SumoError) or its death (a crash, SIGKILL) raises
   ``WorkerError`` naming the env index, at once (the parent waits on the workers' process
-  sentinels, never on a dead pipe); the VectorEnv is then closed.
+  sentinels whenever it sleeps, never on a dead pipe); the VectorEnv is then closed.
+- Hot path: shared-memory command and done words, polled for up to ``spin_us`` before sleeping
+  on the pipes (docs/python.md, "VectorEnv").
 - Workers start with the "spawn" method: a script that makes a VectorEnv needs the usual
   ``if __name__ == "__main__":`` guard.
 """
@@ -40,9 +42,18 @@ class WorkerError(RuntimeError):
         self.index = index
 
 
+# The control words of the shared block, one row of int64 per env: the parent's command number
+# and the worker's number of the last command it finished, the command (an _OP_*), its status
+# (0 done, 1 failed: the worker's message follows on its pipe), whether the worker is asleep on
+# its pipe. The last row's first word: whether the parent is asleep on the pipes.
+_CMD, _DONE, _OP, _STATUS, _ASLEEP = range(5)
+_OP_STEP, _OP_RESET, _OP_INFO, _OP_CLOSE = 1, 2, 3, 4
+
+
 def _layout(n, a, d, k):
     """name -> (dtype, shape, offset) of every buffer in the shared block, and its size."""
-    specs = [("obs", np.float32, (n, a, d)), ("nbr_idx", np.int32, (n, a, k)),
+    specs = [("ctrl", np.int64, (n + 1, 8)), ("seed", np.uint64, (n,)),
+             ("obs", np.float32, (n, a, d)), ("nbr_idx", np.int32, (n, a, k)),
              ("nbr_w", np.float32, (n, a, k)), ("alive", np.float32, (n, a)),
              ("reward", np.float32, (n,)), ("done", np.bool_, (n,)),
              ("collided", np.bool_, (n,)), ("final_obs", np.float32, (n, a, d)),
@@ -55,7 +66,9 @@ def _layout(n, a, d, k):
 
 
 def _views(buf, layout):
-    return {name: np.ndarray(shape, dtype=np.dtype(dt), buffer=buf, offset=off)
+    """The buffers as arrays that hold the block's mapping while they live (np.frombuffer takes
+    a buffer export: a view made with np.ndarray(buffer=...) would outlive an unmapping)."""
+    return {name: np.frombuffer(buf, np.dtype(dt), int(np.prod(shape)), off).reshape(shape)
             for name, (dt, shape, off) in layout.items()}
 
 
@@ -64,21 +77,30 @@ def _write(b, i, out):
     b["reward"][i], b["done"][i] = out[4], out[5]
 
 
-def _await(conns, spin_s):
-    """Polls `conns` for up to `spin_s` seconds, yielding the CPU between polls; returns those
-    that are ready (empty: the caller blocks). A sleeping process is slow to wake on a busy
-    machine, and the next message usually comes within an env step's time."""
+def _spin(ready, spin_s):
+    """Calls ready() until it is true or `spin_s` seconds have passed, yielding the CPU between
+    calls; returns its last value. The words it reads are in shared memory: no system call until
+    the caller gives up and sleeps on a pipe (a sleeping process is slow to wake, and the next
+    command or reply usually comes within an env step's time)."""
+    if ready() or spin_s <= 0.0:
+        return ready()
     clock, yield_cpu = time.perf_counter, os.sched_yield
     end = clock() + spin_s
-    while True:
-        ready = [c for c in conns if c.poll(0)]
-        if ready or clock() > end:
-            return ready
+    while clock() < end:
         yield_cpu()
+        if ready():
+            return True
+    return False
+
+
+# A sleeper re-checks its words at least this often: a wake-up lost between its flag and the
+# other side's check (the two are not ordered across processes) costs at most this long.
+_NAP_S = 0.002
+_NAP_MAX_S = 0.02  # an idle sleeper's naps double up to this
 
 
 def _worker(index, n_envs, config, sets, work_dir, conn, spin_s):
-    """One env: builds it, reports its dims, then serves reset/step/info until closed."""
+    """One env: builds it, reports its dims, then serves the parent's commands until closed."""
     import pickle
 
     from ._core import Env
@@ -88,14 +110,29 @@ def _worker(index, n_envs, config, sets, work_dir, conn, spin_s):
                                            env.horizon))
         name, layout = pickle.loads(conn.recv_bytes())
         shm = shared_memory.SharedMemory(name=name)
-        b = _views(shm.buf, layout)
-        seed = 0
+    except Exception as e:  # reported to the parent, which raises WorkerError
+        try:
+            conn.send_bytes(b"E" + f"{type(e).__name__}: {e}".encode())
+        except OSError:
+            pass
+        return
+    b = _views(shm.buf, layout)
+    ctrl, parent = b["ctrl"][index], b["ctrl"][n_envs]
+    seen, seed = 0, 0
+    try:
         while True:
-            if spin_s > 0.0:
-                _await((conn,), spin_s)
-            msg = conn.recv_bytes()
-            op = msg[:1]
-            if op == b"s":
+            nap = _NAP_S
+            while not _spin(lambda: ctrl[_CMD] != seen, spin_s):
+                ctrl[_ASLEEP] = 1
+                if ctrl[_CMD] == seen:
+                    conn.poll(nap)
+                    nap = min(2.0 * nap, _NAP_MAX_S)
+                ctrl[_ASLEEP] = 0
+                while conn.poll(0):
+                    conn.recv_bytes()  # wake-ups; EOFError: the parent is gone
+            seen = int(ctrl[_CMD])
+            op = ctrl[_OP]
+            if op == _OP_STEP:
                 out = env.step(b["actions"][index])
                 if out[5]:
                     b["final_obs"][index], b["final_alive"][index] = out[0], out[3]
@@ -106,28 +143,36 @@ def _worker(index, n_envs, config, sets, work_dir, conn, spin_s):
                 else:
                     _write(b, index, out)
                     b["collided"][index] = False
-            elif op == b"r":
-                (seed,) = struct.unpack("<Q", msg[1:9])
+            elif op == _OP_RESET:
+                seed = int(b["seed"][index])
                 _write(b, index, env.reset(seed))
                 b["collided"][index] = False
-            elif op == b"i":
+            elif op == _OP_INFO:
                 conn.send_bytes(b"I" + pickle.dumps(env.info()))
-                continue
-            elif op == b"c":
-                del b
-                shm.close()
-                conn.send_bytes(b"k")
+            elif op == _OP_CLOSE:
                 return
-            conn.send_bytes(b"k")
+            ctrl[_DONE] = seen
+            if parent[0]:
+                conn.send_bytes(b"d")
     except Exception as e:  # reported to the parent, which raises WorkerError
         try:
             conn.send_bytes(b"E" + f"{type(e).__name__}: {e}".encode())
-        except OSError:
+            ctrl[_STATUS] = 1
+            ctrl[_DONE] = seen
+            if parent[0]:
+                conn.send_bytes(b"d")
+        except (OSError, ValueError):
+            pass
+    finally:
+        del ctrl, parent, b
+        try:
+            shm.close()
+        except BufferError:
             pass
 
 
 class VectorEnv:
-    """``VectorEnv(config, num_envs, sets=(), work_dir="", timeout=600, spin_us=0)``; see the
+    """``VectorEnv(config, num_envs, sets=(), work_dir="", timeout=600, spin_us=200)``; see the
     module's docstring. ``work_dir``: where each env compiles its network (``<work_dir>/env<i>``;
     default a temporary directory each). ``timeout``: seconds a step or reset may take before
     WorkerError. ``spin_us``: the parent and the workers poll for a reply or the next command for
@@ -135,7 +180,7 @@ class VectorEnv:
     sleeping process where the cores are free for it, and costs CPU where they are not (0: always
     block)."""
 
-    def __init__(self, config, num_envs, sets=(), work_dir="", timeout=600.0, spin_us=0.0):
+    def __init__(self, config, num_envs, sets=(), work_dir="", timeout=600.0, spin_us=200.0):
         if (isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer))
                 or num_envs < 1):
             raise ValueError(f"VectorEnv: num_envs: expected an integer >= 1, got {num_envs!r}")
@@ -145,6 +190,7 @@ class VectorEnv:
         self._closed = False
         self._shm = None
         self._procs, self._conns = [], []
+        self._inbox = [[] for _ in range(self.num_envs)]
         ctx = mp.get_context("spawn")
         try:
             for i in range(self.num_envs):
@@ -164,49 +210,123 @@ class VectorEnv:
 
     def _start(self):
         import pickle
-        dims = [struct.unpack("<4i", m[1:]) for m in self._gather(b"D")]
+        dims = [struct.unpack("<4i", m[1:]) for m in self._handshake()]
         if len(set(dims)) != 1:
             raise ValueError(f"VectorEnv: the envs differ in their dims: {dims}")
         self.max_agents, self.obs_dim, self.neighbor_slots, self.horizon = dims[0]
         layout, size = _layout(self.num_envs, self.max_agents, self.obs_dim, self.neighbor_slots)
         self._shm = shared_memory.SharedMemory(create=True, size=max(size, 1))
         self._b = _views(self._shm.buf, layout)
+        self._ctrl = self._b["ctrl"]
+        self._seq = 0
         msg = pickle.dumps((self._shm.name, layout))
         for c in self._conns:
             c.send_bytes(msg)
 
-    def _gather(self, expect):
-        """Each worker's next message (starting with `expect`); WorkerError naming the first env
-        that failed or died, as soon as it does."""
+    def _handshake(self):
+        """Each worker's first message, its dims; WorkerError naming the first env that failed
+        (its message) or died."""
         replies = [None] * self.num_envs
         waiting = {c: i for i, c in enumerate(self._conns)}
         while waiting:
             sentinels = {self._procs[i].sentinel: i for i in waiting.values()}
-            ready = _await(list(waiting), self.spin_s) if self.spin_s > 0.0 else []
-            if not ready:
-                ready = connection.wait(list(waiting) + list(sentinels), self.timeout)
+            ready = connection.wait(list(waiting) + list(sentinels), self.timeout)
             if not ready:
                 self._fail(min(waiting.values()), f"no reply within {self.timeout:g} s")
             for r in ready:
                 if r in waiting:
                     i = waiting.pop(r)
-                    try:
-                        msg = r.recv_bytes()
-                    except (EOFError, OSError):
-                        self._fail(i, self._death(i))
-                    if msg[:1] == b"E":
-                        self._fail(i, msg[1:].decode(errors="replace"))
+                    msg = self._recv(i)
+                    if msg[:1] != b"D":
+                        self._fail(i, f"unexpected reply {msg[:1]!r}")
                     replies[i] = msg
-                elif sentinels[r] in waiting.values():
-                    i = sentinels[r]
-                    c = self._conns[i]
-                    if c.poll():  # it answered before it exited
-                        continue
-                    self._fail(i, self._death(i))
-        for i, m in enumerate(replies):
-            if m[:1] != expect:
-                self._fail(i, f"unexpected reply {m[:1]!r}")
+                elif sentinels[r] in waiting.values() and not self._conns[sentinels[r]].poll():
+                    self._fail(sentinels[r], self._death(sentinels[r]))
         return replies
+
+    def _recv(self, i):
+        """Worker i's next message other than a wake-up; WorkerError with its message if it
+        reports an error, or if its pipe is closed."""
+        if self._inbox[i]:
+            return self._inbox[i].pop(0)
+        c = self._conns[i]
+        while True:
+            try:
+                msg = c.recv_bytes()
+            except (EOFError, OSError):
+                self._fail(i, self._death(i))
+            if msg[:1] == b"E":
+                self._fail(i, msg[1:].decode(errors="replace"))
+            if msg != b"d":
+                return msg
+
+    def _command(self, op):
+        """Posts command `op` to every worker and waits until each has done it."""
+        self._check_open()
+        ctrl = self._ctrl
+        self._seq += 1
+        seq = self._seq
+        for i in range(self.num_envs):
+            ctrl[i, _OP] = op
+            ctrl[i, _CMD] = seq
+        for i in range(self.num_envs):
+            if ctrl[i, _ASLEEP]:
+                try:
+                    self._conns[i].send_bytes(b"w")
+                except OSError:
+                    self._fail(i, self._death(i))
+        pending = list(range(self.num_envs))
+
+        def all_done():
+            pending[:] = [i for i in pending if ctrl[i, _DONE] != seq]
+            return not pending
+        if not _spin(all_done, self.spin_s):
+            self._sleep_until(all_done, pending)
+        for i in range(self.num_envs):
+            if ctrl[i, _STATUS]:
+                self._recv(i)  # raises with its message
+                self._fail(i, "failed with no message")
+
+    def _sleep_until(self, all_done, pending):
+        """Sleeps on the pending workers' pipes and process sentinels until all_done(); a dead
+        worker or the timeout is a WorkerError naming the env."""
+        flag = self._ctrl[self.num_envs]
+        deadline = time.monotonic() + self.timeout
+        nap = _NAP_S
+        try:
+            while True:
+                flag[0] = 1
+                if all_done():
+                    return
+                conns = {self._conns[i]: i for i in pending}
+                sentinels = {self._procs[i].sentinel: i for i in pending}
+                for r in connection.wait(list(conns) + list(sentinels), nap):
+                    if r in conns:
+                        i = conns[r]
+                        while r.poll(0):
+                            self._recv_wake(i)
+                    elif not all_done() and sentinels[r] in pending:
+                        self._fail(sentinels[r], self._death(sentinels[r]))
+                if all_done():
+                    return
+                nap = min(2.0 * nap, _NAP_MAX_S)
+                if time.monotonic() > deadline:
+                    self._fail(min(pending), f"no reply within {self.timeout:g} s")
+        finally:
+            if not self._closed:
+                flag[0] = 0
+
+    def _recv_wake(self, i):
+        """Takes one message of worker i's while it works: a wake-up (dropped), a reply (kept
+        for _recv) or an error (raised)."""
+        try:
+            msg = self._conns[i].recv_bytes()
+        except (EOFError, OSError):
+            self._fail(i, self._death(i))
+        if msg[:1] == b"E":
+            self._fail(i, msg[1:].decode(errors="replace"))
+        if msg != b"d":
+            self._inbox[i].append(msg)  # a reply that came before its done word was seen
 
     def _death(self, i):
         p = self._procs[i]
@@ -223,14 +343,6 @@ class VectorEnv:
         if self._closed:
             raise RuntimeError("VectorEnv: closed (after close() or a worker's failure)")
 
-    def _send_all(self, msg):
-        self._check_open()
-        for i, c in enumerate(self._conns):
-            try:
-                c.send_bytes(msg if isinstance(msg, bytes) else msg(i))
-            except OSError:
-                self._fail(i, self._death(i))
-
     def _outputs(self):
         b = self._b
         return b["obs"], b["nbr_idx"], b["nbr_w"], b["alive"]
@@ -243,8 +355,9 @@ class VectorEnv:
             seed = int(np.random.default_rng().integers(0, 2**62))
         if seed + self.num_envs > 2**64:
             raise ValueError(f"VectorEnv.reset: seed {seed} + {self.num_envs} exceeds 2^64")
-        self._send_all(lambda i: b"r" + struct.pack("<Q", seed + i))
-        self._gather(b"k")
+        self._check_open()
+        self._b["seed"][...] = np.arange(self.num_envs, dtype=np.uint64) + np.uint64(seed)
+        self._command(_OP_RESET)
         return self._outputs()
 
     def step(self, actions):
@@ -261,16 +374,15 @@ class VectorEnv:
             i, s = np.argwhere(~np.isfinite(a))[0]
             raise ValueError(f"VectorEnv.step: actions[{i}, {s}] (env {i}, slot {s}) is not finite")
         self._b["actions"][...] = a
-        self._send_all(b"s")
-        self._gather(b"k")
+        self._command(_OP_STEP)
         b = self._b
         return b["obs"], b["nbr_idx"], b["nbr_w"], b["alive"], b["reward"], b["done"]
 
     def infos(self):
         """Each env's per-step information (Env.info()), a list of dicts."""
         import pickle
-        self._send_all(b"i")
-        return [pickle.loads(m[1:]) for m in self._gather(b"I")]
+        self._command(_OP_INFO)
+        return [pickle.loads(self._recv(i)[1:]) for i in range(self.num_envs)]
 
     @property
     def final_obs(self):
@@ -293,9 +405,13 @@ class VectorEnv:
         if self._closed:
             return
         self._closed = True
+        if self._shm is not None:
+            self._seq += 1
+            self._ctrl[:self.num_envs, _OP] = _OP_CLOSE
+            self._ctrl[:self.num_envs, _CMD] = self._seq
         for c in self._conns:
             try:
-                c.send_bytes(b"c")
+                c.send_bytes(b"w")
             except OSError:
                 pass
         for p in self._procs:
@@ -305,12 +421,14 @@ class VectorEnv:
                 p.join(2.0)
         for c in self._conns:
             c.close()
-        self._b = None
+        self._b = self._ctrl = None
         if self._shm is not None:
             try:
                 self._shm.close()
-            except BufferError:  # the caller still holds views: the block lives on with them
-                pass
+            except BufferError:
+                # The caller still holds arrays of the block: the mapping lives on with them
+                # (their base holds it) and is unmapped with the last one; the name goes now.
+                self._shm._mmap = None
             self._shm.unlink()
             self._shm = None
 

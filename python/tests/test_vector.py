@@ -47,6 +47,25 @@ class Vector(unittest.TestCase):
                 outs.append(np.array(out[0]))
         np.testing.assert_array_equal(outs[0], outs[1])
 
+    def test_arrays_outlive_close(self):
+        # The returned arrays are views of the shared block; after close() they keep it mapped
+        # (reading them must not fault) and hold the last output.
+        with cavg.VectorEnv(RING_V2, 1, sets=SHORT) as v:
+            v.reset(seed=3)
+            out = v.step(np.zeros((1, 17), np.float32))
+            kept = np.array(out[0])
+        self.assertTrue(v._closed)
+        np.testing.assert_array_equal(out[0], kept)
+        self.assertEqual(out[4].shape, (1,))
+
+    def test_info_between_steps(self):
+        # infos() is answered on the pipe while the steps go through shared memory; both orders.
+        v = self.venv
+        v.reset(seed=5)
+        for t in range(3):
+            self.assertEqual([i["step"] for i in v.infos()], [t, t])
+            v.step(np.zeros((2, 17), np.float32))
+
     def test_env_i_is_seeded_base_plus_i_and_auto_resets(self):
         v, env = self.venv, self.env
         acts = actions_for(35, 17, 3)

@@ -263,29 +263,34 @@ class VectorEnv:
     def _command(self, op):
         """Posts command `op` to every worker and waits until each has done it."""
         self._check_open()
-        ctrl = self._ctrl
+        n, ctrl = self.num_envs, self._ctrl
         self._seq += 1
         seq = self._seq
-        for i in range(self.num_envs):
-            ctrl[i, _OP] = op
-            ctrl[i, _CMD] = seq
-        for i in range(self.num_envs):
-            if ctrl[i, _ASLEEP]:
+        ctrl[:n, _OP] = op  # before the command number: a worker reads them in that order
+        ctrl[:n, _CMD] = seq
+        if ctrl[:n, _ASLEEP].any():
+            for i in np.flatnonzero(ctrl[:n, _ASLEEP]):
                 try:
                     self._conns[i].send_bytes(b"w")
                 except OSError:
-                    self._fail(i, self._death(i))
-        pending = list(range(self.num_envs))
+                    self._fail(int(i), self._death(int(i)))
+        done = ctrl[:n, _DONE]
+        pending = []
 
         def all_done():
-            pending[:] = [i for i in pending if ctrl[i, _DONE] != seq]
-            return not pending
+            if pending:
+                pending[:] = [i for i in pending if done[i] != seq]
+                return not pending
+            if (done == seq).all():
+                return True
+            pending[:] = [i for i in range(n) if done[i] != seq]
+            return False
         if not _spin(all_done, self.spin_s):
             self._sleep_until(all_done, pending)
-        for i in range(self.num_envs):
-            if ctrl[i, _STATUS]:
-                self._recv(i)  # raises with its message
-                self._fail(i, "failed with no message")
+        if ctrl[:n, _STATUS].any():
+            i = int(np.flatnonzero(ctrl[:n, _STATUS])[0])
+            self._recv(i)  # raises with its message
+            self._fail(i, "failed with no message")
 
     def _sleep_until(self, all_done, pending):
         """Sleeps on the pending workers' pipes and process sentinels until all_done(); a dead

@@ -190,15 +190,20 @@ const Mat& MultiHeadAttention::forward(const Eigen::Ref<const Mat>& h,
   // takes parameter column/row p = h*hd + t.
   wqkv_il_.resize(in_dim_, 3 * a);
   wo_il_.resize(a, out_dim_);
+  // Loops over (t, head) instead of c = t * nh + head: no division per element.
   for (Eigen::Index blk = 0; blk < 3; ++blk) {
-    for (Eigen::Index c = 0; c < a; ++c) {
-      wqkv_il_.col(blk * a + c) = wqkv_->value.col(blk * a + (c % nh) * hd + c / nh);
+    for (Eigen::Index t = 0; t < hd; ++t) {
+      for (Eigen::Index hh = 0; hh < nh; ++hh) {
+        wqkv_il_.col(blk * a + t * nh + hh) = wqkv_->value.col(blk * a + hh * hd + t);
+      }
     }
   }
   for (Eigen::Index j = 0; j < out_dim_; ++j) {
     const float* src = wo_->value.col(j).data();
     float* dst = wo_il_.col(j).data();
-    for (Eigen::Index c = 0; c < a; ++c) dst[c] = src[(c % nh) * hd + c / nh];
+    for (Eigen::Index t = 0; t < hd; ++t) {
+      for (Eigen::Index hh = 0; hh < nh; ++hh) dst[t * nh + hh] = src[hh * hd + t];
+    }
   }
   h_ = h;
   qkv_.resize(n, 3 * a);
@@ -245,14 +250,18 @@ const Mat& MultiHeadAttention::backward(const Eigen::Ref<const Mat>& dy, bool ne
   gwqkv_il_.setZero(in_dim_, 3 * a);
   gemm_at_b_acc(gwqkv_il_, h_, dqkv_);
   for (Eigen::Index blk = 0; blk < 3; ++blk) {
-    for (Eigen::Index c = 0; c < a; ++c) {
-      wqkv_->grad.col(blk * a + (c % nh) * hd + c / nh) += gwqkv_il_.col(blk * a + c);
+    for (Eigen::Index t = 0; t < hd; ++t) {
+      for (Eigen::Index hh = 0; hh < nh; ++hh) {
+        wqkv_->grad.col(blk * a + hh * hd + t) += gwqkv_il_.col(blk * a + t * nh + hh);
+      }
     }
   }
   for (Eigen::Index j = 0; j < out_dim_; ++j) {
     const float* src = gwo_il_.col(j).data();
     float* dst = wo_->grad.col(j).data();
-    for (Eigen::Index c = 0; c < a; ++c) dst[(c % nh) * hd + c / nh] += src[c];
+    for (Eigen::Index t = 0; t < hd; ++t) {
+      for (Eigen::Index hh = 0; hh < nh; ++hh) dst[hh * hd + t] += src[t * nh + hh];
+    }
   }
   if (need_dh) {
     dh_.resize(n, in_dim_);

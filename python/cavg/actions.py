@@ -48,43 +48,12 @@ class ActionEncoder:
                              "already terminated or truncated); agents lists the present ones")
         raise ValueError(f"actions: unknown agent {agent!r} (not in possible_agents)")
 
-    def _encode_arrays(self, actions, live):
-        """The common case in whole-array operations: every present agent has a floating array
-        of shape (1,). None when any action is otherwise (encode's loop then names it)."""
-        vals = list(actions.values())
-        ndarray = np.ndarray
-        for a in vals:
-            if type(a) is not ndarray or a.shape != (1,) or a.dtype.kind != "f":
-                return None
-        try:
-            slots = [live[a] for a in actions]
-        except (KeyError, TypeError):
-            return None
-        v = np.concatenate(vals).astype(np.float64)  # compared and clipped as the loop does
-        if not np.isfinite(v).all():
-            return None
-        acts = self.actions
-        acts.fill(0.0)
-        out = (v < self.low) | (v > self.high)
-        if out.any():
-            clipped = {slots[k] for k in np.flatnonzero(out)}
-            v = np.clip(v, self.low, self.high)
-        else:
-            clipped = set()
-        acts[slots] = v
-        self.clipped = len(clipped)
-        return acts, clipped
-
     def encode(self, actions, live):
         """(array, set of slots whose action was clipped) for ``actions`` given the present
         agents ``live`` ({name: slot})."""
         if not isinstance(actions, dict):
             raise ValueError(f"actions: expected a dict {{agent: action}}, got "
                              f"{type(actions).__name__}")
-        if len(actions) == len(live):
-            fast = self._encode_arrays(actions, live)
-            if fast is not None:
-                return fast
         acts = self.actions
         acts.fill(0.0)
         lo, hi = self.low, self.high

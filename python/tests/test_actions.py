@@ -90,32 +90,6 @@ class Actions(unittest.TestCase):
         for k in a:
             np.testing.assert_array_equal(a[k], b[k])
 
-    def test_all_arrays_and_mixed_forms_agree(self):
-        # A dict of float arrays of shape (1,) only is encoded in whole-array operations, any
-        # other dict per agent: the two give the same step, clipping and counts.
-        env = self.env
-        vals = {f"cav_{k}": v for k, v in enumerate(np.linspace(-2.0, 2.0, 17))}
-        as_arrays = {a: np.array([v], np.float32) for a, v in vals.items()}
-        mixed = dict(as_arrays, cav_0=float(np.float32(vals["cav_0"])))
-        steps = []
-        for acts in (as_arrays, mixed):
-            env.reset(seed=21)
-            steps.append(env.step(acts))
-        (obs_a, rew_a, _, _, inf_a), (obs_m, rew_m, _, _, inf_m) = steps
-        for k in obs_a:
-            np.testing.assert_array_equal(obs_a[k], obs_m[k])
-        self.assertEqual(rew_a, rew_m)
-        clipped = {a for a in inf_a if inf_a[a]["action_clipped"]}
-        self.assertEqual(clipped, {a for a in inf_m if inf_m[a]["action_clipped"]})
-        self.assertEqual(clipped, {"cav_0", "cav_1", "cav_2", "cav_3", "cav_13", "cav_14",
-                                   "cav_15", "cav_16"})  # |v| > 1 m/s^2 (the action bounds)
-        self.assertEqual(inf_a["cav_5"]["env"]["actions_clipped"], 8)
-        self.assertEqual(inf_m["cav_5"]["env"]["actions_clipped"], 8)
-        # A NaN among arrays falls to the checked loop, which names the agent.
-        env.reset(seed=21)
-        self.refused(r"actions\['cav_3'\]: not finite \(nan\)",
-                     dict(as_arrays, cav_3=np.array([np.nan], np.float32)))
-
 
 class Seeds(unittest.TestCase):
     @classmethod

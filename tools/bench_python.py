@@ -186,6 +186,18 @@ def run_cpp(steps):
     return {"env_step_us": float(f[1]), "env_steps_per_s": float(f[3])}
 
 
+def round_ratios(r):
+    """The ratios of one round's parts: dicts / arrays, and each VectorEnv over the single env's
+    loop with its resets."""
+    out = {"dicts / arrays": r["python_dicts"]["env_steps_per_s"]
+           / r["python_arrays"]["env_steps_per_s"]}
+    for k in r:
+        if k.startswith("vector_"):
+            out[f"VectorEnv {k[7:]} worker(s) / one env's loop"] = (
+                r[k]["env_steps_per_s"] / r["python_arrays"]["loop_steps_per_s"])
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--steps", type=int, default=5000)
@@ -206,8 +218,9 @@ def main():
             res = part_python(int(a.part[1]), kind)
         print(json.dumps(res))
         return
-    best, best_loop = {}, 0.0
+    best, best_loop, per_round = {}, 0.0, []
     for _ in range(a.rounds):
+        this = {}
         parts = [("cpp", lambda: run_cpp(a.steps)),
                  ("python_arrays", lambda: run_part(["arrays", str(a.steps)])),
                  ("python_dicts", lambda: run_part(["dicts", str(a.steps)]))]
@@ -215,10 +228,12 @@ def main():
             parts.append((f"vector_{n}", lambda n=n: run_part(["vector", str(a.steps), str(n)])))
         for name, fn in parts:
             r = fn()
+            this[name] = r
             if name == "python_arrays":
                 best_loop = max(best_loop, r["loop_steps_per_s"])
             if name not in best or r["env_steps_per_s"] > best[name]["env_steps_per_s"]:
                 best[name] = r
+        per_round.append(round_ratios(this))
     best["traci_flow_like"] = run_part(["traci", str(a.traci_steps)])
     best["python_loop"] = {"env_steps_per_s": best_loop, "env_step_us": 1e6 / best_loop}
     loop = best["python_loop"]["env_steps_per_s"]
@@ -230,8 +245,11 @@ def main():
     for k, v in result.items():
         if k.startswith("vector_") or k == "python_loop":
             v["speedup_over_one_env"] = v["env_steps_per_s"] / loop
+    spread = {k: sorted(r[k] for r in per_round) for k in per_round[0]}
+    summary = {k: {"median": v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2]),
+                   "min": v[0], "max": v[-1]} for k, v in spread.items()}
     if a.json:
-        print(json.dumps(result, indent=1))
+        print(json.dumps({"best": result, "per_round_ratios": summary}, indent=1))
         return
     names = {"cpp": "C++ env step (libsumo)", "python_arrays": "Python cavg.Env.step (arrays)",
              "python_dicts": "Python cavg.ParallelEnv.step (dicts)",
@@ -247,6 +265,10 @@ def main():
               f"x{r['ratio_to_cpp']:.3f} of C++  x{r['ratio_to_python_arrays']:.3f} of arrays"
               + (f"  speed-up x{r['speedup_over_one_env']:.2f}" if "speedup_over_one_env" in r
                  else ""))
+    print(f"ratios within each round (median, min-max of {a.rounds}; the machine's speed drifts "
+          "between rounds, a ratio of parts run seconds apart does not):")
+    for k, v in summary.items():
+        print(f"  {k:40s} x{v['median']:.3f} ({v['min']:.3f}-{v['max']:.3f})")
 
 
 if __name__ == "__main__":

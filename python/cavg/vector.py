@@ -93,6 +93,20 @@ def _spin(ready, spin_s):
     return False
 
 
+def _running_tasks():
+    """The number of runnable tasks on the machine now (/proc/loadavg's fourth field), or None
+    where it cannot be read."""
+    try:
+        with open("/proc/loadavg") as f:
+            return int(f.read().split()[3].split("/")[0])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+# How often the parent re-reads the machine's load to decide whether polling pays.
+_LOAD_EVERY_S = 0.05
+
+
 # A sleeper re-checks its words at least this often: a wake-up lost between its flag and the
 # other side's check (the two are not ordered across processes) costs at most this long.
 _NAP_S = 0.002
@@ -122,7 +136,7 @@ def _worker(index, n_envs, config, sets, work_dir, conn, spin_s):
     try:
         while True:
             nap = _NAP_S
-            while not _spin(lambda: ctrl[_CMD] != seen, spin_s):
+            while not _spin(lambda: ctrl[_CMD] != seen, spin_s if parent[1] else 0.0):
                 ctrl[_ASLEEP] = 1
                 if ctrl[_CMD] == seen:
                     conn.poll(nap)
@@ -219,6 +233,8 @@ class VectorEnv:
         self._b = _views(self._shm.buf, layout)
         self._ctrl = self._b["ctrl"]
         self._seq = 0
+        self._load_t = -1.0
+        self._may_spin()
         msg = pickle.dumps((self._shm.name, layout))
         for c in self._conns:
             c.send_bytes(msg)
@@ -285,12 +301,35 @@ class VectorEnv:
                 return True
             pending[:] = [i for i in range(n) if done[i] != seq]
             return False
-        if not _spin(all_done, self.spin_s):
+        if not _spin(all_done, self.spin_s if self._may_spin() else 0.0):
             self._sleep_until(all_done, pending)
         if ctrl[:n, _STATUS].any():
             i = int(np.flatnonzero(ctrl[:n, _STATUS])[0])
             self._recv(i)  # raises with its message
             self._fail(i, "failed with no message")
+
+    def _may_spin(self):
+        """Whether polling pays: the workers and every other runnable task fit the cores (the
+        parent's own polls yield to its workers). On an oversubscribed machine a poll that yields
+        hands the core to another task for a whole time slice, so everyone sleeps at once.
+        Re-read every _LOAD_EVERY_S; the verdict is shared with the workers through the block."""
+        if self.spin_s <= 0.0:
+            return False
+        now = time.perf_counter()
+        if now - self._load_t > _LOAD_EVERY_S:
+            self._load_t = now
+            running = _running_tasks()
+            if running is None:
+                ok = True
+            else:
+                others = max(0, running - 1 - self._spinning_workers())
+                ok = others + self.num_envs <= (os.cpu_count() or 1)
+            self._ctrl[self.num_envs, 1] = int(ok)
+        return bool(self._ctrl[self.num_envs, 1])
+
+    def _spinning_workers(self):
+        """Workers that may be runnable now only because they poll (awake, not stepping)."""
+        return int(self.num_envs - self._ctrl[:self.num_envs, _ASLEEP].sum())
 
     def _sleep_until(self, all_done, pending):
         """Sleeps on the pending workers' pipes and process sentinels until all_done(); a dead

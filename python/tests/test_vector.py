@@ -47,6 +47,22 @@ class Vector(unittest.TestCase):
                 outs.append(np.array(out[0]))
         np.testing.assert_array_equal(outs[0], outs[1])
 
+    def test_polls_only_where_the_cores_are_free(self):
+        # The parent's verdict (the block's word the workers read) follows the machine's count
+        # of runnable tasks: 1000 others on any machine here is oversubscribed, none is not.
+        import cavg.vector as cv
+        saved = cv._running_tasks
+        try:
+            for running, verdict in ((1000, 0), (1, 1)):
+                cv._running_tasks = lambda r=running: r
+                with cavg.VectorEnv(RING_V2, 1, sets=SHORT) as v:
+                    v.reset(seed=2)
+                    v.step(np.zeros((1, 17), np.float32))
+                    self.assertEqual(int(v._ctrl[1, 1]), verdict, f"{running} running")
+                    self.assertEqual(v._may_spin(), bool(verdict))
+        finally:
+            cv._running_tasks = saved
+
     def test_arrays_outlive_close(self):
         # The returned arrays are views of the shared block; after close() they keep it mapped
         # (reading them must not fault) and hold the last output.

@@ -1,6 +1,7 @@
 """Array form of cavg.Env: shapes, views, determinism by seed."""
 
 import threading
+import time
 import unittest
 
 import numpy as np
@@ -90,25 +91,36 @@ class EnvArrays(unittest.TestCase):
 
     def test_gil_released_during_step(self):
         # Python code in this thread observes env.busy == True only if it runs while another
-        # thread is inside the C++ step, i.e. only if the step released the GIL.
-        self.env.reset(31)
+        # thread is inside the C++ step, i.e. only if the step released the GIL. The other
+        # thread steps (resetting at the horizon) until this one has seen it busy, for at most
+        # 20 s: on a loaded machine a single short episode can pass unobserved.
+        # Only busy seen while the other thread is in step() counts (reset() marks busy too).
         zeros = np.zeros(17, dtype=np.float32)
-        steps = self.env.horizon - 1
+        stop = threading.Event()
+        counts = {"steps": 0}
+        in_step = [False]
 
         def worker():
-            for _ in range(steps):
-                self.env.step(zeros)
+            self.env.reset(31)
+            while not stop.is_set():
+                in_step[0] = True
+                done = self.env.step(zeros)[5]
+                in_step[0] = False
+                counts["steps"] += 1
+                if done:
+                    self.env.reset(31)
 
         t = threading.Thread(target=worker)
         seen = 0
         t.start()
-        while t.is_alive():
-            seen += self.env.busy
+        deadline = time.monotonic() + 20.0
+        while seen < 3 and time.monotonic() < deadline and t.is_alive():
+            seen += in_step[0] and self.env.busy
+        stop.set()
         t.join()
-        self.assertEqual(self.env.step_count, steps)
-        self.assertGreater(seen, 0)
+        self.assertGreater(counts["steps"], 0)
+        self.assertGreaterEqual(seen, 3, f"never saw the env busy in {counts['steps']} steps")
         self.assertFalse(self.env.busy)
-
 
 if __name__ == "__main__":
     unittest.main()

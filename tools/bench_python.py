@@ -16,6 +16,8 @@ rounds unevenly), so the ratio compares like with like.
           3000 steps; its reset runs 750 warm-up steps): the like-for-like single env of
   vector  cavg.VectorEnv with 1, 2, 4 worker processes (--vector), env steps/s summed over
           the envs, their auto-resets counted; "speed-up" is the ratio to the loop's figure
+  side by side  two of the loops in two processes at once (with --vector including 2): the
+          machine's own ceiling for 2 workers
 
 usage: build/cavg-python tools/bench_python.py [--steps N] [--rounds R] [--traci-steps N]
                                               [--vector 1,2,4] [--json]
@@ -173,6 +175,21 @@ def run_part(args):
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
+def run_side_by_side(steps, n):
+    """n single-env loops (the array form, resets counted) in n processes at once: the sum of
+    their steps/s, the machine's own ceiling for a VectorEnv of n workers."""
+    cmd = [sys.executable, os.path.abspath(__file__), "--part", "arrays", str(steps)]
+    procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for _ in range(n)]
+    total = 0.0
+    for p in procs:
+        out, err = p.communicate()
+        if p.returncode != 0:
+            sys.exit(f"bench_python: part side_by_side failed: {err.strip()}")
+        total += json.loads(out.strip().splitlines()[-1])["loop_steps_per_s"]
+    return {"env_steps_per_s": total, "env_step_us": 1e6 / total}
+
+
 def run_cpp(steps):
     probe = os.environ.get("CAVG_ENV_PROBE") or os.path.join(ROOT, "build", "cavg_env_probe")
     if not os.path.exists(probe):
@@ -195,6 +212,9 @@ def round_ratios(r):
         if k.startswith("vector_"):
             out[f"VectorEnv {k[7:]} worker(s) / one env's loop"] = (
                 r[k]["env_steps_per_s"] / r["python_arrays"]["loop_steps_per_s"])
+    if "side_by_side_2" in r:
+        out["2 loops side by side / one env's loop"] = (
+            r["side_by_side_2"]["env_steps_per_s"] / r["python_arrays"]["loop_steps_per_s"])
     return out
 
 
@@ -226,6 +246,8 @@ def main():
                  ("python_dicts", lambda: run_part(["dicts", str(a.steps)]))]
         for n in [int(x) for x in a.vector.split(",") if x]:
             parts.append((f"vector_{n}", lambda n=n: run_part(["vector", str(a.steps), str(n)])))
+        if 2 in [int(x) for x in a.vector.split(",") if x]:
+            parts.append(("side_by_side_2", lambda: run_side_by_side(a.steps, 2)))
         for name, fn in parts:
             r = fn()
             this[name] = r
@@ -243,7 +265,7 @@ def main():
                       ratio_to_python_arrays=v["env_steps_per_s"] / arrays)
               for k, v in best.items()}
     for k, v in result.items():
-        if k.startswith("vector_") or k == "python_loop":
+        if k.startswith("vector_") or k in ("python_loop", "side_by_side_2"):
             v["speedup_over_one_env"] = v["env_steps_per_s"] / loop
     spread = {k: sorted(r[k] for r in per_round) for k in per_round[0]}
     summary = {k: {"median": v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2]),
@@ -254,12 +276,15 @@ def main():
     names = {"cpp": "C++ env step (libsumo)", "python_arrays": "Python cavg.Env.step (arrays)",
              "python_dicts": "Python cavg.ParallelEnv.step (dicts)",
              "traci_flow_like": "Flow-like Python loop over TraCI",
-             "python_loop": "Python cavg.Env loop, resets counted"}
+             "python_loop": "Python cavg.Env loop, resets counted",
+             "side_by_side_2": "2 such loops in 2 processes at once (sum)"}
     names.update({k: f"cavg.VectorEnv, {k[7:]} worker(s) (sum)" for k in result
                   if k.startswith("vector_")})
     print(f"ring-v2 env steps/s (best of {a.rounds} rounds, {a.steps} steps each; "
           f"TraCI {a.traci_steps} steps)")
     for k, label in names.items():
+        if k not in result:
+            continue
         r = result[k]
         print(f"  {label:40s} {r['env_steps_per_s']:10.0f} /s  {r['env_step_us']:9.1f} us  "
               f"x{r['ratio_to_cpp']:.3f} of C++  x{r['ratio_to_python_arrays']:.3f} of arrays"

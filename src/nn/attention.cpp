@@ -43,6 +43,15 @@ namespace {
 // The parameters keep their head-major layout; the forward builds interleaved copies of Wqkv and
 // Wo (a few KB) and the backward scatters the gradients back.
 
+// Calls f(c, p) for every working index c = t * nh + h and its parameter index p = h * hd + t,
+// in ascending c, by loops over (t, h): no division per element.
+template <typename F>
+void for_each_interleaved(Eigen::Index nh, Eigen::Index hd, F&& f) {
+  for (Eigen::Index t = 0; t < hd; ++t) {
+    for (Eigen::Index hh = 0; hh < nh; ++hh) f(t * nh + hh, hh * hd + t);
+  }
+}
+
 // Largest head count with stack accumulators (the config allows at most 64 heads).
 constexpr Eigen::Index kMaxHeads = 64;
 
@@ -190,20 +199,15 @@ const Mat& MultiHeadAttention::forward(const Eigen::Ref<const Mat>& h,
   // takes parameter column/row p = h*hd + t.
   wqkv_il_.resize(in_dim_, 3 * a);
   wo_il_.resize(a, out_dim_);
-  // Loops over (t, head) instead of c = t * nh + head: no division per element.
   for (Eigen::Index blk = 0; blk < 3; ++blk) {
-    for (Eigen::Index t = 0; t < hd; ++t) {
-      for (Eigen::Index hh = 0; hh < nh; ++hh) {
-        wqkv_il_.col(blk * a + t * nh + hh) = wqkv_->value.col(blk * a + hh * hd + t);
-      }
-    }
+    for_each_interleaved(nh, hd, [&](Eigen::Index c, Eigen::Index p) {
+      wqkv_il_.col(blk * a + c) = wqkv_->value.col(blk * a + p);
+    });
   }
   for (Eigen::Index j = 0; j < out_dim_; ++j) {
     const float* src = wo_->value.col(j).data();
     float* dst = wo_il_.col(j).data();
-    for (Eigen::Index t = 0; t < hd; ++t) {
-      for (Eigen::Index hh = 0; hh < nh; ++hh) dst[t * nh + hh] = src[hh * hd + t];
-    }
+    for_each_interleaved(nh, hd, [&](Eigen::Index c, Eigen::Index p) { dst[c] = src[p]; });
   }
   h_ = h;
   qkv_.resize(n, 3 * a);
@@ -250,18 +254,14 @@ const Mat& MultiHeadAttention::backward(const Eigen::Ref<const Mat>& dy, bool ne
   gwqkv_il_.setZero(in_dim_, 3 * a);
   gemm_at_b_acc(gwqkv_il_, h_, dqkv_);
   for (Eigen::Index blk = 0; blk < 3; ++blk) {
-    for (Eigen::Index t = 0; t < hd; ++t) {
-      for (Eigen::Index hh = 0; hh < nh; ++hh) {
-        wqkv_->grad.col(blk * a + hh * hd + t) += gwqkv_il_.col(blk * a + t * nh + hh);
-      }
-    }
+    for_each_interleaved(nh, hd, [&](Eigen::Index c, Eigen::Index p) {
+      wqkv_->grad.col(blk * a + p) += gwqkv_il_.col(blk * a + c);
+    });
   }
   for (Eigen::Index j = 0; j < out_dim_; ++j) {
     const float* src = gwo_il_.col(j).data();
     float* dst = wo_->grad.col(j).data();
-    for (Eigen::Index t = 0; t < hd; ++t) {
-      for (Eigen::Index hh = 0; hh < nh; ++hh) dst[hh * hd + t] += src[t * nh + hh];
-    }
+    for_each_interleaved(nh, hd, [&](Eigen::Index c, Eigen::Index p) { dst[p] += src[c]; });
   }
   if (need_dh) {
     dh_.resize(n, in_dim_);

@@ -2,6 +2,7 @@
 process per env, serving the parent's commands through words of shared memory."""
 
 import os
+import pickle
 import struct
 import time
 from multiprocessing import shared_memory
@@ -81,8 +82,6 @@ _NAP_MAX_S = 0.02  # an idle sleeper's naps double up to this
 
 def _worker(index, n_envs, config, sets, work_dir, conn, spin_s):
     """One env: builds it, reports its dims, then serves the parent's commands until closed."""
-    import pickle
-
     from ._core import Env
     try:
         env = Env(config, list(sets), work_dir)
@@ -146,7 +145,6 @@ def _next_command(ctrl, parent, seen, conn, spin_s):
 
 def _serve(env, b, index, n_envs, op, seed, conn):
     """Runs one step, reset or info command of env `index`; returns the env's seed."""
-    import pickle
     if op == _OP_STEP:
         out = env.step(b["actions"][index])
         if out[5]:

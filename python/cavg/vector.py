@@ -125,16 +125,21 @@ class VectorEnv:
         reports an error, or if its pipe is closed."""
         if self._inbox[i]:
             return self._inbox[i].pop(0)
-        c = self._conns[i]
         while True:
-            try:
-                msg = c.recv_bytes()
-            except (EOFError, OSError):
-                self._fail(i, self._death(i))
-            if msg[:1] == b"E":
-                self._fail(i, msg[1:].decode(errors="replace"))
-            if msg != b"d":
+            msg = self._take(i)
+            if msg is not None:
                 return msg
+
+    def _take(self, i):
+        """Worker i's next message, None for a wake-up; WorkerError with its message if it
+        reports an error, or if its pipe is closed."""
+        try:
+            msg = self._conns[i].recv_bytes()
+        except (EOFError, OSError):
+            self._fail(i, self._death(i))
+        if msg[:1] == b"E":
+            self._fail(i, msg[1:].decode(errors="replace"))
+        return None if msg == b"d" else msg
 
     def _command(self, op):
         """Posts command `op` to every worker and waits until each has done it."""
@@ -223,13 +228,8 @@ class VectorEnv:
     def _recv_wake(self, i):
         """Takes one message of worker i's while it works: a wake-up (dropped), a reply (kept
         for _recv) or an error (raised)."""
-        try:
-            msg = self._conns[i].recv_bytes()
-        except (EOFError, OSError):
-            self._fail(i, self._death(i))
-        if msg[:1] == b"E":
-            self._fail(i, msg[1:].decode(errors="replace"))
-        if msg != b"d":
+        msg = self._take(i)
+        if msg is not None:
             self._inbox[i].append(msg)  # a reply that came before its done word was seen
 
     def _death(self, i):

@@ -27,6 +27,7 @@
 #include "cavg/run/episodes.hpp"
 #include "cavg/run/run_dir.hpp"
 #include "py_env.hpp"
+#include "py_vector.hpp"
 
 namespace py = pybind11;
 using cavg::py_env::PyEnv;
@@ -297,4 +298,5 @@ PYBIND11_MODULE(_core, m) {
   bind_env(env);
   bind_env_extra(env);
   bind_policy(m);
+  cavg::py_vector::bind(m);
 }

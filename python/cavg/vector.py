@@ -18,7 +18,8 @@ runs one simulation per process), stepped all at once through shared memory.
   ``WorkerError`` naming the env index, at once (the parent waits on the workers' process
   sentinels whenever it sleeps, never on a dead pipe); the VectorEnv is then closed.
 - Hot path: shared-memory command and done words, polled for up to ``spin_us`` before sleeping
-  on the pipes (docs/python.md, "VectorEnv").
+  on a futex of the word; the workers step and reset their envs in C++ straight into the block
+  (docs/python.md, "VectorEnv").
 - Workers start with the "spawn" method: a script that makes a VectorEnv needs the usual
   ``if __name__ == "__main__":`` guard.
 """
@@ -31,10 +32,16 @@ from multiprocessing import connection, shared_memory
 
 import numpy as np
 
-from ._vector_worker import (_ASLEEP, _CMD, _DONE, _LOAD_EVERY_S, _NAP_MAX_S, _NAP_S, _OP,
-                             _OP_CLOSE, _OP_INFO, _OP_RESET, _OP_STEP, _STATUS, _layout,
-                             _running_tasks, _spin, _views, _worker)
+from ._core import _VectorBlock
+from ._vector_worker import (_ASLEEP, _DONE, _LOAD_EVERY_S, _MAY_SPIN, _OP_CLOSE, _OP_INFO,
+                             _OP_RESET, _OP_STEP, _STATUS, _layout, _running_tasks, _views,
+                             _worker)
 from .spaces import check_seed
+
+
+# The parent waits in slices this long, watching its workers' processes between them: a killed
+# worker is found within about one slice.
+_SLICE_S = 0.05
 
 
 class WorkerError(RuntimeError):
@@ -46,32 +53,41 @@ class WorkerError(RuntimeError):
 
 
 class VectorEnv:
-    """``VectorEnv(config, num_envs, sets=(), work_dir="", timeout=600, spin_us=200)``; see the
+    """``VectorEnv(config, num_envs, sets=(), work_dir="", timeout=600, spin_us=200, pin=None)``;
+    see the
     module's docstring. ``work_dir``: where each env compiles its network (``<work_dir>/env<i>``;
     default a temporary directory each). ``timeout``: seconds a step or reset may take before
     WorkerError. ``spin_us``: the parent and the workers poll for a reply or the next command for
     up to this long (yielding the CPU between polls) before they block: it saves the wake-up of a
     sleeping process where the cores are free for it, and costs CPU where they are not (0: always
-    block)."""
+    block). ``pin``: worker i runs only on the i-th CPU this process may use (None: where the
+    workers fit those CPUs one each); an unpinned worker may be moved onto its sibling's CPU
+    after a wait, and then both step on one core."""
 
-    def __init__(self, config, num_envs, sets=(), work_dir="", timeout=600.0, spin_us=200.0):
+    def __init__(self, config, num_envs, sets=(), work_dir="", timeout=600.0, spin_us=200.0,
+                 pin=None):
         if (isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer))
                 or num_envs < 1):
             raise ValueError(f"VectorEnv: num_envs: expected an integer >= 1, got {num_envs!r}")
         self.num_envs = int(num_envs)
         self.timeout = float(timeout)
         self.spin_s = max(float(spin_us), 0.0) * 1e-6
+        cpus = sorted(os.sched_getaffinity(0))
+        if pin is None:
+            pin = self.num_envs <= len(cpus)
+        self.pinned = bool(pin)
         self._closed = False
         self._shm = None
+        self._blk = None
         self._procs, self._conns = [], []
-        self._inbox = [[] for _ in range(self.num_envs)]
         ctx = mp.get_context("spawn")
         try:
             for i in range(self.num_envs):
                 parent, child = ctx.Pipe()
                 wd = f"{work_dir}/env{i}" if work_dir else ""
                 p = ctx.Process(target=_worker, args=(i, self.num_envs, str(config), list(sets),
-                                                      wd, child, self.spin_s),
+                                                      wd, child, self.spin_s,
+                                                      cpus[i % len(cpus)] if pin else -1),
                                 daemon=True, name=f"cavg-env{i}")
                 p.start()
                 child.close()
@@ -92,6 +108,7 @@ class VectorEnv:
         self._shm = shared_memory.SharedMemory(create=True, size=max(size, 1))
         self._b = _views(self._shm.buf, layout)
         self._ctrl = self._b["ctrl"]
+        self._blk = _VectorBlock(self._shm.buf, layout, self.num_envs)
         self._seq = 0
         self._load_t = -1.0
         self._may_spin()
@@ -121,57 +138,52 @@ class VectorEnv:
         return replies
 
     def _recv(self, i):
-        """Worker i's next message other than a wake-up; WorkerError with its message if it
-        reports an error, or if its pipe is closed."""
-        if self._inbox[i]:
-            return self._inbox[i].pop(0)
-        while True:
-            msg = self._take(i)
-            if msg is not None:
-                return msg
-
-    def _take(self, i):
-        """Worker i's next message, None for a wake-up; WorkerError with its message if it
-        reports an error, or if its pipe is closed."""
+        """Worker i's next message; WorkerError with its message if it reports an error, or if
+        its pipe is closed."""
         try:
             msg = self._conns[i].recv_bytes()
         except (EOFError, OSError):
             self._fail(i, self._death(i))
         if msg[:1] == b"E":
             self._fail(i, msg[1:].decode(errors="replace"))
-        return None if msg == b"d" else msg
+        return msg
 
-    def _command(self, op):
-        """Posts command `op` to every worker and waits until each has done it."""
+    def _command(self, op, actions=None):
+        """Posts command `op` (a step of `actions`) to every worker and waits until each has
+        done it."""
         self._check_open()
-        n, ctrl = self.num_envs, self._ctrl
-        self._seq += 1
+        self._seq = self._seq % 0x7FFFFFFF + 1  # the words are int32
         seq = self._seq
-        ctrl[:n, _OP] = op  # before the command number: a worker reads them in that order
-        ctrl[:n, _CMD] = seq
-        if ctrl[:n, _ASLEEP].any():
-            for i in np.flatnonzero(ctrl[:n, _ASLEEP]):
-                try:
-                    self._conns[i].send_bytes(b"w")
-                except OSError:
-                    self._fail(int(i), self._death(int(i)))
-        done = ctrl[:n, _DONE]
-        pending = []
-
-        def all_done():
-            if pending:
-                pending[:] = [i for i in pending if done[i] != seq]
-                return not pending
-            if (done == seq).all():
-                return True
-            pending[:] = [i for i in range(n) if done[i] != seq]
-            return False
-        if not _spin(all_done, self.spin_s if self._may_spin() else 0.0):
-            self._sleep_until(all_done, pending)
+        if actions is None:
+            self._blk.post(op, seq)
+        else:
+            self._blk.post_step(actions, seq)
+        if not self._blk.wait(seq, self.spin_s if self._may_spin() else 0.0, _SLICE_S):
+            self._wait_watching(seq)
+        n, ctrl = self.num_envs, self._ctrl
         if ctrl[:n, _STATUS].any():
             i = int(np.flatnonzero(ctrl[:n, _STATUS])[0])
             self._recv(i)  # raises with its message
             self._fail(i, "failed with no message")
+
+    def _wait_watching(self, seq):
+        """Waits for command `seq` in slices of _SLICE_S, between them watching the pending
+        workers' process sentinels; a dead worker or the timeout is a WorkerError naming the
+        env."""
+        done = self._ctrl[:self.num_envs, _DONE]
+        deadline = time.monotonic() + self.timeout
+        while True:
+            pending = [i for i in range(self.num_envs) if done[i] != seq]
+            if not pending:
+                return
+            sentinels = {self._procs[i].sentinel: i for i in pending}
+            for r in connection.wait(list(sentinels), 0):
+                if done[sentinels[r]] != seq:
+                    self._fail(sentinels[r], self._death(sentinels[r]))
+            if time.monotonic() > deadline:
+                self._fail(min(pending), f"no reply within {self.timeout:g} s")
+            if self._blk.wait(seq, 0.0, _SLICE_S):
+                return
 
     def _may_spin(self):
         """Whether polling pays: the workers and every other runnable task fit the cores (the
@@ -189,48 +201,12 @@ class VectorEnv:
             else:
                 others = max(0, running - 1 - self._spinning_workers())
                 ok = others + self.num_envs <= (os.cpu_count() or 1)
-            self._ctrl[self.num_envs, 1] = int(ok)
-        return bool(self._ctrl[self.num_envs, 1])
+            self._ctrl[self.num_envs, _MAY_SPIN] = int(ok)
+        return bool(self._ctrl[self.num_envs, _MAY_SPIN])
 
     def _spinning_workers(self):
         """Workers that may be runnable now only because they poll (awake, not stepping)."""
         return int(self.num_envs - self._ctrl[:self.num_envs, _ASLEEP].sum())
-
-    def _sleep_until(self, all_done, pending):
-        """Sleeps on the pending workers' pipes and process sentinels until all_done(); a dead
-        worker or the timeout is a WorkerError naming the env."""
-        flag = self._ctrl[self.num_envs]
-        deadline = time.monotonic() + self.timeout
-        nap = _NAP_S
-        try:
-            while True:
-                flag[0] = 1
-                if all_done():
-                    return
-                conns = {self._conns[i]: i for i in pending}
-                sentinels = {self._procs[i].sentinel: i for i in pending}
-                for r in connection.wait(list(conns) + list(sentinels), nap):
-                    if r in conns:
-                        i = conns[r]
-                        while r.poll(0):
-                            self._recv_wake(i)
-                    elif not all_done() and sentinels[r] in pending:
-                        self._fail(sentinels[r], self._death(sentinels[r]))
-                if all_done():
-                    return
-                nap = min(2.0 * nap, _NAP_MAX_S)
-                if time.monotonic() > deadline:
-                    self._fail(min(pending), f"no reply within {self.timeout:g} s")
-        finally:
-            if not self._closed:
-                flag[0] = 0
-
-    def _recv_wake(self, i):
-        """Takes one message of worker i's while it works: a wake-up (dropped), a reply (kept
-        for _recv) or an error (raised)."""
-        msg = self._take(i)
-        if msg is not None:
-            self._inbox[i].append(msg)  # a reply that came before its done word was seen
 
     def _death(self, i):
         p = self._procs[i]
@@ -248,6 +224,26 @@ class VectorEnv:
             raise RuntimeError("VectorEnv: closed (after close() or a worker's failure)")
 
     def _outputs(self):
+        b = self._b
+        return b["obs"], b["nbr_idx"], b["nbr_w"], b["alive"]
+
+    def reset(self, seed=None):
+        """Resets every env, env i with seed + i (seed None: a random base); returns
+        (obs, nbr_idx, nbr_w, alive)."""
+        seed = check_seed(seed, "VectorEnv.reset: seed")
+        if seed is None:
+            seed = int(np.random.default_rng().integers(0, 2**62))
+        if seed + self.num_envs > 2**64:
+            raise ValueError(f"VectorEnv.reset: seed {seed} + {self.num_envs} exceeds 2^64")
+        self._check_open()
+        self._b["seed"][...] = np.arange(self.num_envs, dtype=np.uint64) + np.uint64(seed)
+        self._command(_OP_RESET)
+        return self._outputs()
+
+    def step(self, actions):
+        """Applies actions (num_envs, max_agents) float (m/s^2) and steps every env; returns
+        (obs, nbr_idx, nbr_w, alive, reward, done) (auto-reset: see the module's docstring)."""
+        self._command(_OP_STEP, np.asarray(actions))  # checked in C++ (a ValueError)
         b = self._b
         return b["obs"], b["nbr_idx"], b["nbr_w"], b["alive"]
 
@@ -309,15 +305,9 @@ class VectorEnv:
         if self._closed:
             return
         self._closed = True
-        if self._shm is not None:
-            self._seq += 1
-            self._ctrl[:self.num_envs, _OP] = _OP_CLOSE
-            self._ctrl[:self.num_envs, _CMD] = self._seq
-        for c in self._conns:
-            try:
-                c.send_bytes(b"w")
-            except OSError:
-                pass
+        if self._blk is not None:
+            self._seq = self._seq % 0x7FFFFFFF + 1
+            self._blk.post(_OP_CLOSE, self._seq)
         for p in self._procs:
             p.join(2.0)
             if p.is_alive():
@@ -325,7 +315,7 @@ class VectorEnv:
                 p.join(2.0)
         for c in self._conns:
             c.close()
-        self._b = self._ctrl = None
+        self._b = self._ctrl = self._blk = None
         if self._shm is not None:
             try:
                 self._shm.close()

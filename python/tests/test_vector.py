@@ -119,8 +119,33 @@ class Vector(unittest.TestCase):
         bad[1, 4] = np.nan
         with self.assertRaisesRegex(ValueError, r"actions\[1, 4\] \(env 1, slot 4\) is not finite"):
             v.step(bad)
+        with self.assertRaisesRegex(ValueError, "expected a float array, got bool"):
+            v.step(np.zeros((2, 17), bool))
         with self.assertRaisesRegex(ValueError, "seed"):
             v.reset(seed=0.5)
+        v.step(np.zeros((2, 17), np.int64))  # integers are converted, as a float array would be
+
+    def test_pinning(self):
+        # pin=None pins worker i to the i-th allowed CPU where the workers fit them one each.
+        cpus = sorted(os.sched_getaffinity(0))
+        self.assertEqual(self.venv.pinned, len(cpus) >= 2)
+        if self.venv.pinned:
+            self.assertEqual([os.sched_getaffinity(p) for p in self.venv.pids],
+                             [{cpus[0]}, {cpus[1]}])
+        with cavg.VectorEnv(RING_V2, 1, sets=SHORT, pin=False) as v:
+            self.assertFalse(v.pinned)
+            self.assertEqual(os.sched_getaffinity(v.pids[0]), set(cpus))
+        with cavg.VectorEnv(RING_V2, len(cpus) + 1, sets=SHORT) as v:
+            self.assertFalse(v.pinned)  # more workers than CPUs: the scheduler places them
+
+
+def _running(pid):
+    """Whether process `pid` exists and is not a zombie."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
 
 
 class Failures(unittest.TestCase):
@@ -152,6 +177,30 @@ class Failures(unittest.TestCase):
                 v.step(np.zeros((2, 17), np.float32))
         self.assertLess(time.monotonic() - t0, 5.5)
         self.assertEqual(cm.exception.index, 0)
+
+    def test_workers_exit_when_the_parent_dies(self):
+        # A parent killed while its workers sleep on their command words: they notice within
+        # their 0.1 s re-check of the parent and exit.
+        import subprocess
+        import sys
+        code = ("import os, signal, sys\n"
+                "sys.path[:0] = " + repr(sys.path) + "\n"
+                "import cavg\n"
+                "if __name__ == '__main__':\n"
+                "    v = cavg.VectorEnv(" + repr(RING_V2) + ", 2, sets=" + repr(SHORT) + ")\n"
+                "    v.reset(seed=1)\n"
+                "    print(*v.pids, flush=True)\n"
+                "    os.kill(os.getpid(), signal.SIGKILL)\n")
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+        self.assertEqual(r.returncode, -signal.SIGKILL, r.stderr)
+        pids = [int(p) for p in r.stdout.split()]
+        self.assertEqual(len(pids), 2)
+        deadline = time.monotonic() + 5.0
+        alive = pids
+        while alive and time.monotonic() < deadline:
+            time.sleep(0.05)
+            alive = [p for p in pids if _running(p)]
+        self.assertEqual(alive, [], "workers still running 5 s after their parent died")
 
     def test_worker_error_names_the_env(self):
         with self.assertRaises(cavg.WorkerError) as cm:

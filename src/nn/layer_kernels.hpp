@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -20,9 +21,31 @@ namespace cavg::nn::kernels {
 // cost more than a quarter of the pass in page faults.
 constexpr Eigen::Index kPanelRows = 128;
 
+// Times one product into product_seconds() while product timing is on (the outermost of nested
+// ones only).
+class ProductTimer {
+ public:
+  ProductTimer() : on_(product_timing() && depth_++ == 0) {
+    if (on_) t0_ = std::chrono::steady_clock::now();
+  }
+  ~ProductTimer() {
+    if (!on_) return;
+    add_product_seconds(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count());
+    depth_ = 0;
+  }
+  ProductTimer(const ProductTimer&) = delete;
+  ProductTimer& operator=(const ProductTimer&) = delete;
+
+ private:
+  static inline thread_local int depth_ = 0;
+  bool on_;
+  std::chrono::steady_clock::time_point t0_{};
+};
+
 // dst = lhs * rhs (accumulate = false) or dst += lhs * rhs, lhs and dst (N x .) split by rows.
 template <typename Dst, typename Lhs, typename Rhs>
 void gemm_rows(Dst& dst, const Lhs& lhs, const Rhs& rhs, bool accumulate) {
+  const ProductTimer timer;
   if (use_xsmm()) return xsmm_gemm(dst, lhs, rhs, accumulate);
   const Eigen::Index n = lhs.rows();
   for (Eigen::Index r0 = 0; r0 < n; r0 += kPanelRows) {
@@ -45,6 +68,7 @@ void gemm_rows(Dst& dst, const Lhs& lhs, const Rhs& rhs, bool accumulate) {
 // writes the bias and accumulates the product onto it (its kernels add in one rounding too).
 template <typename Dst, typename Lhs, typename Rhs>
 void gemm_rows_bias(Dst& dst, const Lhs& lhs, const Rhs& rhs, const Mat& bias) {
+  const ProductTimer timer;
   if (use_xsmm()) {
     dst.rowwise() = bias.row(0);
     return xsmm_gemm(dst, lhs, rhs, true);
@@ -65,6 +89,7 @@ void gemm_rows_bias(Dst& dst, const Lhs& lhs, const Rhs& rhs, const Mat& bias) {
 // grad += a^T b, with a (N x p) and b (N x q) split along the batch dimension N.
 template <typename A, typename B>
 void gemm_at_b_acc(Mat& grad, const A& a, const B& b) {
+  const ProductTimer timer;
   const Eigen::Index n = a.rows();
   if (use_xsmm()) {
     for (Eigen::Index r0 = 0, m = 0; r0 < n; r0 += m) {

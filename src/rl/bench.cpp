@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "cavg/nn/backend.hpp"
 #include "cavg/nn/bench.hpp"
 #include "rl/onpolicy/runner.hpp"
 
@@ -99,14 +100,19 @@ TrainBenchResult bench_training(const Config& cfg, env::MultiAgentEnv& env,
   const auto t0 = std::chrono::steady_clock::now();
   for (int k = 0; k < settings.updates; ++k) {
     runner.collect(k * per_update, per_update, settings.max_steps_per_episode);
-    const double c0 = nn::thread_cpu_seconds();
+    const double c0 = nn::thread_cpu_seconds(), p0 = nn::product_seconds();
+    nn::set_product_timing(true);
     r.update_gemm_flops += runner.update(k + 1).gemm_flops;
+    nn::set_product_timing(false);
     r.update_cpu_s += nn::thread_cpu_seconds() - c0;
+    r.update_product_s += nn::product_seconds() - p0;
   }
   r.total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.update_gflops = r.update_cpu_s > 0 ? r.update_gemm_flops / r.update_cpu_s * 1e-9 : 0.0;
   r.gemm_gflops = nn::plain_gemm_gflops(4096, 128, 64, 0.5, 1, /*thread_cpu_clock=*/true);
   r.update_gemm_ratio = r.gemm_gflops > 0 ? r.update_gflops / r.gemm_gflops : 0.0;
+  r.update_product_share = r.update_cpu_s > 0 ? r.update_product_s / r.update_cpu_s : 0.0;
+  r.product_gflops = r.update_product_s > 0 ? r.update_gemm_flops / r.update_product_s * 1e-9 : 0.0;
   env.set_sim_timing(false);
   r.collective_s = timed.seconds;
   r.updates = settings.updates;

@@ -223,3 +223,29 @@ TEST(GemmBackend, AgreesWithEigenAndIsBitReproducible) {
 
 }  // namespace
 }  // namespace cavg::nn
+
+namespace cavg::nn {
+namespace {
+
+TEST(GemmBackend, ProductTimingCountsOnlyWhileOn) {
+  for (GemmBackend b : built_backends()) {
+    ScopedGemmBackend scope(b);
+    const Mat a = Mat::Random(300, 64), w = Mat::Random(64, 64), bias = Mat::Random(1, 64);
+    Mat c(300, 64), g = Mat::Zero(64, 64);
+    ASSERT_FALSE(product_timing());
+    const double s0 = product_seconds();
+    kernels::gemm_rows_bias(c, a, w, bias);
+    EXPECT_EQ(product_seconds(), s0) << "timing is off by default";
+    set_product_timing(true);
+    kernels::gemm_rows_bias(c, a, w, bias);
+    kernels::gemm_at_b_acc(g, a, a);
+    set_product_timing(false);
+    const double s1 = product_seconds();
+    EXPECT_GT(s1, s0) << backend_name(b);
+    kernels::gemm_rows(c, a, w, false);
+    EXPECT_EQ(product_seconds(), s1) << "off again";
+  }
+}
+
+}  // namespace
+}  // namespace cavg::nn

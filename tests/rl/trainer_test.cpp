@@ -13,6 +13,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
+#include "cavg/nn/backend.hpp"
 #include "cavg/rl/bench.hpp"
 #include "small_config.hpp"
 #include "trainer_helpers.hpp"
@@ -184,6 +185,14 @@ TEST(Bench, SplitsTimeIntoSimulationInferenceAndUpdate) {
   EXPECT_NEAR(r.update_gflops, r.update_gemm_flops / r.update_cpu_s * 1e-9, 1e-9 * r.update_gflops);
   EXPECT_GT(r.gemm_gflops, 0.0);
   EXPECT_NEAR(r.update_gemm_ratio, r.update_gflops / r.gemm_gflops, 1e-9);
+  // The products' own time: inside the update, a real part of it, and the rate over it.
+  EXPECT_GT(r.update_product_s, 0.0);
+  EXPECT_GT(r.update_product_share, 0.0);
+  EXPECT_LE(r.update_product_s, r.update_s * 1.01 + 1e-3);
+  EXPECT_NEAR(r.update_product_share, r.update_product_s / r.update_cpu_s, 1e-12);
+  EXPECT_NEAR(r.product_gflops, r.update_gemm_flops / r.update_product_s * 1e-9,
+              1e-9 * r.product_gflops);
+  EXPECT_FALSE(nn::product_timing());  // off again after the bench
 }
 
 /// The adam_steps column of every metrics.csv row of `run`.

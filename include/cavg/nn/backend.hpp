@@ -31,6 +31,15 @@ GemmBackend gemm_backend();
 /// The ISA libxsmm generates its kernels for on this CPU (e.g. "cpx", "hsw"); "" when not built.
 std::string xsmm_target_arch();
 
+/// Product timing (a bench figure, off by default): while on, the wall time spent inside the
+/// layers' matrix products (Linear, GraphConv, MultiHeadAttention and the heads: the product,
+/// its bias epilogue and the backend's operand copies; not the MLP trunk's panels) is summed
+/// into product_seconds(). Process-wide; for single-threaded use.
+void set_product_timing(bool on);
+bool product_timing();
+double product_seconds();
+void add_product_seconds(double s);
+
 /// Sets the backend for the lifetime of the object and restores the previous one (tests).
 class ScopedGemmBackend {
  public:

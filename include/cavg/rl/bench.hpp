@@ -44,6 +44,11 @@ struct TrainBenchResult {
   /// update.
   double gemm_gflops = 0.0;
   double update_gemm_ratio = 0.0;
+  /// Wall time inside the layers' matrix products during the updates (nn::product_seconds),
+  /// its share of update_cpu_s, and update_gemm_flops over it: the rate of the products alone.
+  double update_product_s = 0.0;
+  double update_product_share = 0.0;
+  double product_gflops = 0.0;
   int ranks = 1;                 ///< worker processes
 };
 

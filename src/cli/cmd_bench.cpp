@@ -81,6 +81,22 @@ std::size_t median_index(const std::vector<double>& v) {
   return order[order.size() / 2];
 }
 
+// The update's matrix products on their own (TrainBenchResult::update_product_s): their share of
+// the update, their rate, and the time of the layers' other passes; printed unless json.
+void add_product_figures(JsonObject& out, const rl::TrainBenchResult& r, double peak, bool json) {
+  const double prod_peak = peak > 0 ? r.product_gflops / peak : 0.0;
+  const double per = r.env_steps > 0 ? 1e6 / r.env_steps : 0;
+  if (!json)
+    std::printf(
+        "  the update's matrix products (the median run): %.3f of its time, at %.1f GFLOP/s, %.3f "
+        "of the FMA peak; the layers' other passes: %.1f us per env step\n",
+        r.update_product_share, r.product_gflops, prod_peak,
+        r.update_cpu_s * (1.0 - r.update_product_share) * per);
+  out.set("update_product_share", r.update_product_share)
+      .set("product_gflops", r.product_gflops)
+      .set("product_peak_fraction", prod_peak);
+}
+
 JsonObject bench_train_scenario(const Config& cfg, const std::string& name, const std::string& work,
                                 bool json, int reps, double peak, rl::TrainBenchResult& r) {
   std::vector<rl::TrainBenchResult> all;
@@ -117,14 +133,7 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name, cons
         format_spread(gemm_rate, "%.1f").c_str(), peak > 0 ? gemm_rate.median / peak : 0.0,
         r.sumo_s * per, r.env_s * per, r.inference_s * per, r.update_s * per, r.reset_s * per,
         other_s * per, largest);
-  const double prod_peak = peak > 0 ? r.product_gflops / peak : 0.0;
-  if (!json)
-    std::printf(
-        "  the update's matrix products (the median run): %.3f of its time, at %.1f GFLOP/s, %.3f "
-        "of the FMA peak; the layers' other passes: %.1f us per env step\n",
-        r.update_product_share, r.product_gflops, prod_peak,
-        r.update_cpu_s * (1.0 - r.update_product_share) * per);
-  return JsonObject()
+  JsonObject out = JsonObject()
       .set("scenario", name)
       .set("updates", r.updates)
       .set("reps", static_cast<long long>(reps))
@@ -143,11 +152,10 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name, cons
       .set("update_gflops", r.update_gflops)
       .set("update_peak_fraction", upd_peak)
       .set("gemm_peak_fraction", peak > 0 ? gemm_rate.median / peak : 0.0)
-      .set("update_product_share", r.update_product_share)
-      .set("product_gflops", r.product_gflops)
-      .set("product_peak_fraction", prod_peak)
       .set("update_gemm_ratio", gemm_ratio.median)
       .set("update_gemm_ratio_spread", spread_json(gemm_ratio));
+  add_product_figures(out, r, peak, json);
+  return out;
 }
 
 // --only train-mpi: the training benchmark on every rank of this process group.

@@ -29,6 +29,10 @@
 #include "py_env.hpp"
 #include "py_vector.hpp"
 
+namespace cavg::py_agents {
+void bind(pybind11::module_& m);
+}
+
 namespace py = pybind11;
 using cavg::py_env::PyEnv;
 using cavg::py_env::view1d;
@@ -299,4 +303,5 @@ PYBIND11_MODULE(_core, m) {
   bind_env_extra(env);
   bind_policy(m);
   cavg::py_vector::bind(m);
+  cavg::py_agents::bind(m);
 }

@@ -50,7 +50,8 @@ if(CAVG_HAVE_PYTHON)
   set(cavg_py_dir ${PROJECT_BINARY_DIR}/python)
   pybind11_add_module(cavg_python MODULE ${PROJECT_SOURCE_DIR}/python/cavg_module.cpp
                       ${PROJECT_SOURCE_DIR}/python/py_env.cpp
-                      ${PROJECT_SOURCE_DIR}/python/py_vector.cpp)
+                      ${PROJECT_SOURCE_DIR}/python/py_vector.cpp
+                      ${PROJECT_SOURCE_DIR}/python/py_agents.cpp)
   target_link_libraries(cavg_python PRIVATE cavg_rl cavg_run cavg_sim_traci)
   set_target_properties(cavg_python PROPERTIES OUTPUT_NAME _core
                         LIBRARY_OUTPUT_DIRECTORY ${cavg_py_dir}/cavg)

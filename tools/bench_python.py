@@ -3,6 +3,8 @@
 
   cpp     the C++ env step (SumoMultiAgentEnv on libsumo, cavg_env_probe)
   python  the same env from Python (cavg.Env.step, array form; and cavg.ParallelEnv, dict form)
+  dict ratio  the dict form over the array form on one env in one process, in alternating
+          blocks of 100 steps (the ratio least disturbed by the machine's drift)
   traci   a Flow-like Python loop over TraCI: SUMO in its own process, per step every vehicle's
           speed, lane position, edge, position and leader read through traci, Flow's IDM (with
           noise) for the humans and the CAVs' accelerations applied with setSpeed, the CAVs'
@@ -77,6 +79,40 @@ def part_python(steps, form):
                 seed += 1
                 env.reset(seed=seed)
     return {"env_step_us": busy / steps * 1e6, "env_steps_per_s": steps / busy}
+
+
+def part_dict_ratio(steps, block=100):
+    """The dict form over the array form on one env in this process, in alternating blocks of
+    `block` steps (ParallelEnv.step with a constant action dict, then the same env's Env.step):
+    each block pair's ratio is measured under the same machine speed."""
+    import numpy as np
+    import cavg
+    penv = cavg.ParallelEnv(RING_V2, [], tempfile.mkdtemp(prefix="cavg-bench-"))
+    penv.reset(seed=1)
+    env = penv.env
+    zero, zeros = np.zeros(1, np.float32), np.zeros(env.max_agents, np.float32)
+    clock = time.perf_counter
+    ratios, t_dict, t_arr, seed = [], 0.0, 0.0, 1
+    for _ in range(max(1, steps // block)):
+        if env.step_count + 2 * block >= env.horizon or not penv.agents:
+            seed += 1
+            penv.reset(seed=seed)
+        actions = {a: zero for a in penv.agents}
+        t0 = clock()
+        for _ in range(block):
+            penv.step(actions)
+        t1 = clock()
+        for _ in range(block):
+            env.step(zeros)
+        t2 = clock()
+        ratios.append((t2 - t1) / (t1 - t0))
+        t_dict += t1 - t0
+        t_arr += t2 - t1
+    ratios.sort()
+    k = len(ratios)
+    return {"median": ratios[k // 2] if k % 2 else 0.5 * (ratios[k // 2 - 1] + ratios[k // 2]),
+            "min": ratios[0], "max": ratios[-1], "pairs": k,
+            "dict_step_us": t_dict / (k * block) * 1e6, "array_step_us": t_arr / (k * block) * 1e6}
 
 
 def part_vector(steps, n):
@@ -234,6 +270,8 @@ def main():
             res = part_traci(int(a.part[1]))
         elif kind == "vector":
             res = part_vector(int(a.part[1]), int(a.part[2]))
+        elif kind == "dict_ratio":
+            res = part_dict_ratio(int(a.part[1]))
         else:
             res = part_python(int(a.part[1]), kind)
         print(json.dumps(res))
@@ -257,6 +295,7 @@ def main():
                 best[name] = r
         per_round.append(round_ratios(this))
     best["traci_flow_like"] = run_part(["traci", str(a.traci_steps)])
+    result_dict_ratio = run_part(["dict_ratio", str(a.steps)])
     best["python_loop"] = {"env_steps_per_s": best_loop, "env_step_us": 1e6 / best_loop}
     loop = best["python_loop"]["env_steps_per_s"]
     cpp = best["cpp"]["env_steps_per_s"]
@@ -271,7 +310,8 @@ def main():
     summary = {k: {"median": v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2]),
                    "min": v[0], "max": v[-1]} for k, v in spread.items()}
     if a.json:
-        print(json.dumps({"best": result, "per_round_ratios": summary}, indent=1))
+        print(json.dumps({"best": result, "per_round_ratios": summary,
+                          "dict_ratio_interleaved": result_dict_ratio}, indent=1))
         return
     names = {"cpp": "C++ env step (libsumo)", "python_arrays": "Python cavg.Env.step (arrays)",
              "python_dicts": "Python cavg.ParallelEnv.step (dicts)",
@@ -290,6 +330,10 @@ def main():
               f"x{r['ratio_to_cpp']:.3f} of C++  x{r['ratio_to_python_arrays']:.3f} of arrays"
               + (f"  speed-up x{r['speedup_over_one_env']:.2f}" if "speedup_over_one_env" in r
                  else ""))
+    dr = result_dict_ratio
+    print(f"dict form / array form on one env, alternating blocks of 100 steps in one process: "
+          f"x{dr['median']:.3f} ({dr['min']:.3f}-{dr['max']:.3f} over {dr['pairs']} pairs; "
+          f"{dr['dict_step_us']:.1f} us against {dr['array_step_us']:.1f} us a step)")
     print(f"ratios within each round (median, min-max of {a.rounds}; the machine's speed drifts "
           "between rounds, a ratio of parts run seconds apart does not):")
     for k, v in summary.items():

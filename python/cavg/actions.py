@@ -16,6 +16,8 @@ Every error names the agent and is raised before the env steps.
 
 import numpy as np
 
+from ._core import _encode_fast
+
 
 class ActionEncoder:
     def __init__(self, n, low, high, known):
@@ -50,7 +52,16 @@ class ActionEncoder:
 
     def encode(self, actions, live):
         """(array, set of slots whose action was clipped) for ``actions`` given the present
-        agents ``live`` ({name: slot})."""
+        agents ``live`` ({name: slot}). The common case (float arrays of shape (1,) or floats,
+        all valid) runs in C++ (_core._encode_fast); anything else runs the checked loop below,
+        which raises the errors."""
+        clipped = _encode_fast(actions, live, self.actions, self.low, self.high)
+        if clipped is not None:
+            self.clipped = len(clipped)
+            return self.actions, clipped
+        return self._encode_checked(actions, live)
+
+    def _encode_checked(self, actions, live):
         if not isinstance(actions, dict):
             raise ValueError(f"actions: expected a dict {{agent: action}}, got "
                              f"{type(actions).__name__}")

@@ -25,7 +25,7 @@ import weakref
 import numpy as np
 
 from . import _png
-from ._core import Env
+from ._core import Env, _agent_entries
 from .actions import ActionEncoder
 from .spaces import check_seed, make_box
 
@@ -121,7 +121,7 @@ class ParallelEnv:
         self._next_uid = 0
         self._prev_obs = None
         self._live = {}
-        self._nb_cache, self._names_gen = [None] * n, 0
+        self._names_gen = 0
         self._prev_alive, self._live_gen = None, -1
         self._shots = tempfile.mkdtemp(prefix="cavg-render-") if gui else ""
         self._frame_file, self._frame, self._frames = "", None, 0
@@ -297,27 +297,8 @@ class ParallelEnv:
         if clipped is not None:
             info["actions_clipped"] = len(clipped)
         term, trunc = done and collided, done and not collided
-        idx_l = out[1].tolist()  # N_i fills the first columns of a row, -1 after
-        w_c = np.array(out[2])
-        name_of = names.__getitem__
-        cache, gen = self._nb_cache, self._names_gen
-        for name, s in live.items():
-            row = idx_l[s]
-            hit = cache[s]
-            if hit is not None and hit[0] == row and hit[1] == gen:
-                c, nb = hit[2], hit[3]  # nb: a tuple, shared between steps, immutable
-            else:
-                c = len(row) - row.count(-1)
-                nb = tuple(map(name_of, row[:c]))
-                cache[s] = (row, gen, c, nb)
-            obs_d[name] = obs_c[s]
-            info_d[name] = {"slot": s, "neighbors": nb, "weights": w_c[s, :c], "env": dict(info),
-                            "action_clipped": s in clipped if clipped is not None else False}
-        rew_d.update(dict.fromkeys(live, reward))
-        for s in new:  # a new agent's first reward is 0
-            rew_d[names[s]] = 0.0
-        term_d.update(dict.fromkeys(live, term))
-        trunc_d.update(dict.fromkeys(live, trunc))
+        _agent_entries(live, obs_c, np.array(out[2]), out[1], names, info, clipped, reward,
+                       term, trunc, new, dicts)
 
     def _name_new(self, new, live):
         """Names the CAVs new in slots `new`: the env's agent_uid when it has one, else the next

@@ -245,37 +245,6 @@ class VectorEnv:
         (obs, nbr_idx, nbr_w, alive, reward, done) (auto-reset: see the module's docstring)."""
         self._command(_OP_STEP, np.asarray(actions))  # checked in C++ (a ValueError)
         b = self._b
-        return b["obs"], b["nbr_idx"], b["nbr_w"], b["alive"]
-
-    def reset(self, seed=None):
-        """Resets every env, env i with seed + i (seed None: a random base); returns
-        (obs, nbr_idx, nbr_w, alive)."""
-        seed = check_seed(seed, "VectorEnv.reset: seed")
-        if seed is None:
-            seed = int(np.random.default_rng().integers(0, 2**62))
-        if seed + self.num_envs > 2**64:
-            raise ValueError(f"VectorEnv.reset: seed {seed} + {self.num_envs} exceeds 2^64")
-        self._check_open()
-        self._b["seed"][...] = np.arange(self.num_envs, dtype=np.uint64) + np.uint64(seed)
-        self._command(_OP_RESET)
-        return self._outputs()
-
-    def step(self, actions):
-        """Applies actions (num_envs, max_agents) float (m/s^2) and steps every env; returns
-        (obs, nbr_idx, nbr_w, alive, reward, done) (auto-reset: see the module's docstring)."""
-        self._check_open()
-        a = np.asarray(actions)
-        shape = (self.num_envs, self.max_agents)
-        if a.shape != shape:
-            raise ValueError(f"VectorEnv.step: actions: expected shape {shape}, got {a.shape}")
-        if a.dtype.kind not in "fiu":
-            raise ValueError(f"VectorEnv.step: actions: expected a float array, got {a.dtype}")
-        if not np.all(np.isfinite(a)):
-            i, s = np.argwhere(~np.isfinite(a))[0]
-            raise ValueError(f"VectorEnv.step: actions[{i}, {s}] (env {i}, slot {s}) is not finite")
-        self._b["actions"][...] = a
-        self._command(_OP_STEP)
-        b = self._b
         return b["obs"], b["nbr_idx"], b["nbr_w"], b["alive"], b["reward"], b["done"]
 
     def infos(self):

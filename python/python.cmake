@@ -100,3 +100,12 @@ if(CAVG_BUILD_TESTS AND CAVG_HAVE_PYTHON)
   # pip install . builds the whole module from the sources (ccache helps on a rerun).
   set_tests_properties(python.pip_install PROPERTIES TIMEOUT 3600)
 endif()
+
+# pyflakes over the Python sources (unused names, redefinitions, undefined names), with the
+# interpreter the module is built for (Debian's python3-pyflakes, installed by tools/setup.sh).
+if(CAVG_HAVE_PYTHON AND CAVG_BUILD_TESTS)
+  add_test(NAME code.pyflakes
+           COMMAND ${Python3_EXECUTABLE} -m pyflakes python/cavg python/tests tools tests/code
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(code.pyflakes PROPERTIES LABELS code)
+endif()

@@ -11,6 +11,7 @@ packages=(
   libcli11-dev                    # the command line's flag parser (header-only)
   nlohmann-json3-dev libpugixml-dev  # JSON reader, the .net.xml reader of the network layout
   python3 python3-matplotlib      # plots of `cavg report` (tools/plot_report.py)
+  python3-pyflakes                # the ctest code.pyflakes over the Python sources
   python3-venv python3-setuptools python3-wheel python3-pip  # `pip install .` of the module (offline)
   libopenmpi-dev openmpi-bin      # optional MPI data-parallel training (`mpirun -np K cavg train`)
   pybind11-dev python3-dev python3-numpy  # the Python module `cavg` (build/python)

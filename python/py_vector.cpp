@@ -185,11 +185,31 @@ bool Block::next_command(int index, double spin_s, long parent_pid) {
   return fresh();
 }
 
-int Block::serve(py_env::PyEnv& env, int index, double spin_s, long parent_pid) {
+void Block::check_env(const py_env::PyEnv& env, int index) const {
   if (index < 0 || index >= n_) throw py::value_error("VectorEnv block: env index out of range");
   if (env.env().dims().max_agents != agents_ || env.env().dims().obs_dim != obs_dim_ ||
       env.env().dims().neighbor_slots() != slots_)
     throw py::value_error("VectorEnv block: the env's dims differ from the block's");
+}
+
+int Block::run_here(py_env::PyEnv& env, int index) {
+  check_env(env, index);
+  const int op = load(row(index) + kOp);
+  if (op != kOpStep && op != kOpReset) return op;
+  {
+    py::gil_scoped_release nogil;
+    if (op == kOpStep) {
+      run_step(env, index);
+    } else {
+      run_reset(env, index);
+    }
+  }
+  finish(index, 0);
+  return op;
+}
+
+int Block::serve(py_env::PyEnv& env, int index, double spin_s, long parent_pid) {
+  check_env(env, index);
   py::gil_scoped_release nogil;
   while (true) {
     if (!next_command(index, spin_s, parent_pid)) return kOpClose;
@@ -257,6 +277,7 @@ void bind(py::module_& m) {
       .def("wait", &Block::wait, py::arg("seq"), py::arg("spin_s"), py::arg("slice_s"))
       .def("serve", &Block::serve, py::arg("env"), py::arg("index"), py::arg("spin_s"),
            py::arg("parent_pid"))
+      .def("run_here", &Block::run_here, py::arg("env"), py::arg("index"))
       .def("finish", &Block::finish, py::arg("index"), py::arg("status"));
 }
 

@@ -47,12 +47,17 @@ class Block {
   /// close) comes, which it returns, leaving it unfinished; returns kOpClose when the process
   /// `parent_pid` is no longer its parent. An error propagates with the command unfinished.
   int serve(py_env::PyEnv& env, int index, double spin_s, long parent_pid);
+  /// Host mode (env `index` stepped by the parent itself): runs the posted command of row
+  /// `index` on `env` (GIL released) and marks it finished if it is a step or a reset; returns
+  /// the command, unfinished if of another kind. An error propagates with it unfinished.
+  int run_here(py_env::PyEnv& env, int index);
   /// Worker `index`: marks the current command finished with `status`, waking the parent.
   void finish(int index, int status);
 
  private:
   std::int32_t* row(int i) const { return ctrl_ + static_cast<std::ptrdiff_t>(i) * kRowWords; }
   bool all_done(std::int32_t seq) const;
+  void check_env(const py_env::PyEnv& env, int index) const;
   bool next_command(int index, double spin_s, long parent_pid);
   void run_step(py_env::PyEnv& env, int index);
   void run_reset(py_env::PyEnv& env, int index);

@@ -16,6 +16,8 @@ rounds unevenly), so the ratio compares like with like.
 
   loop    the array form's loop as a user runs it, its resets counted (a ring-v2 episode is
           3000 steps; its reset runs 750 warm-up steps): the like-for-like single env of
+  two envs  the single env's loop, VectorEnv(2, host=True) and VectorEnv(2) in alternating
+          blocks of one process (the host env stepped alone is the loop), each pair's ratio
   vector  cavg.VectorEnv with 1, 2, 4 worker processes (--vector), env steps/s summed over
           the envs, their auto-resets counted; "speed-up" is the ratio to the loop's figure
   side by side  two of the loops in two processes at once (with --vector including 2): the
@@ -113,6 +115,47 @@ def part_dict_ratio(steps, block=100):
     return {"median": ratios[k // 2] if k % 2 else 0.5 * (ratios[k // 2 - 1] + ratios[k // 2]),
             "min": ratios[0], "max": ratios[-1], "pairs": k,
             "dict_step_us": t_dict / (k * block) * 1e6, "array_step_us": t_arr / (k * block) * 1e6}
+
+
+def part_interleaved(steps, block=300):
+    """2 envs against one, in one process and alternating blocks of `block` steps, so that each
+    ratio compares like with like under the same machine speed: the single env's loop (the
+    host-mode VectorEnv's own env 0 stepped alone, resets counted), that VectorEnv (env 0 here,
+    env 1 in a worker) and a VectorEnv of 2 workers."""
+    import numpy as np
+    import cavg
+    host = cavg.VectorEnv(RING_V2, 2, work_dir=tempfile.mkdtemp(prefix="cavg-bench-"), host=True)
+    workers = cavg.VectorEnv(RING_V2, 2, work_dir=tempfile.mkdtemp(prefix="cavg-bench-"))
+    env = host._host_env
+    z1, z2 = np.zeros(host.max_agents, np.float32), np.zeros((2, host.max_agents), np.float32)
+    host.reset(seed=1)
+    workers.reset(seed=1)
+    clock = time.perf_counter
+    seed, r_host, r_workers = 100, [], []
+    for _ in range(max(1, steps // block)):
+        t0 = clock()
+        for _ in range(block):
+            if env.step(z1)[5]:
+                seed += 1
+                env.reset(seed)
+        t1 = clock()
+        for _ in range(block):
+            host.step(z2)
+        t2 = clock()
+        for _ in range(block):
+            workers.step(z2)
+        t3 = clock()
+        r_host.append(2 * (t1 - t0) / (t2 - t1))
+        r_workers.append(2 * (t1 - t0) / (t3 - t2))
+    host.close()
+    workers.close()
+
+    def spread(r):
+        r = sorted(r)
+        k = len(r)
+        return {"median": r[k // 2] if k % 2 else 0.5 * (r[k // 2 - 1] + r[k // 2]),
+                "min": r[0], "max": r[-1], "pairs": k}
+    return {"host": spread(r_host), "workers": spread(r_workers)}
 
 
 def part_vector(steps, n):
@@ -270,6 +313,8 @@ def main():
             res = part_traci(int(a.part[1]))
         elif kind == "vector":
             res = part_vector(int(a.part[1]), int(a.part[2]))
+        elif kind == "interleaved":
+            res = part_interleaved(int(a.part[1]))
         elif kind == "dict_ratio":
             res = part_dict_ratio(int(a.part[1]))
         else:
@@ -296,6 +341,7 @@ def main():
         per_round.append(round_ratios(this))
     best["traci_flow_like"] = run_part(["traci", str(a.traci_steps)])
     result_dict_ratio = run_part(["dict_ratio", str(a.steps)])
+    result_two = run_part(["interleaved", str(2 * a.steps)])
     best["python_loop"] = {"env_steps_per_s": best_loop, "env_step_us": 1e6 / best_loop}
     loop = best["python_loop"]["env_steps_per_s"]
     cpp = best["cpp"]["env_steps_per_s"]
@@ -311,7 +357,8 @@ def main():
                    "min": v[0], "max": v[-1]} for k, v in spread.items()}
     if a.json:
         print(json.dumps({"best": result, "per_round_ratios": summary,
-                          "dict_ratio_interleaved": result_dict_ratio}, indent=1))
+                          "dict_ratio_interleaved": result_dict_ratio,
+                          "two_envs_interleaved": result_two}, indent=1))
         return
     names = {"cpp": "C++ env step (libsumo)", "python_arrays": "Python cavg.Env.step (arrays)",
              "python_dicts": "Python cavg.ParallelEnv.step (dicts)",
@@ -334,6 +381,11 @@ def main():
     print(f"dict form / array form on one env, alternating blocks of 100 steps in one process: "
           f"x{dr['median']:.3f} ({dr['min']:.3f}-{dr['max']:.3f} over {dr['pairs']} pairs; "
           f"{dr['dict_step_us']:.1f} us against {dr['array_step_us']:.1f} us a step)")
+    for k, label in (("host", "VectorEnv(2, host=True): env 0 here, env 1 in a worker"),
+                     ("workers", "VectorEnv(2): 2 workers")):
+        r = result_two[k]
+        print(f"{label}, over one env's loop, alternating blocks of 300 steps in one process: "
+              f"x{r['median']:.2f} ({r['min']:.2f}-{r['max']:.2f} over {r['pairs']} pairs)")
     print(f"ratios within each round (median, min-max of {a.rounds}; the machine's speed drifts "
           "between rounds, a ratio of parts run seconds apart does not):")
     for k, v in summary.items():

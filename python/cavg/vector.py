@@ -62,10 +62,12 @@ class VectorEnv:
     sleeping process where the cores are free for it, and costs CPU where they are not (0: always
     block). ``pin``: worker i runs only on the i-th CPU this process may use (None: where the
     workers fit those CPUs one each); an unpinned worker may be moved onto its sibling's CPU
-    after a wait, and then both step on one core."""
+    after a wait, and then both step on one core. ``host``: env 0 runs in this process (its
+    libsumo session, so no other cavg.Env here while the VectorEnv lives), stepped by the parent
+    while the workers step the others: one process fewer to share the cores with."""
 
     def __init__(self, config, num_envs, sets=(), work_dir="", timeout=600.0, spin_us=200.0,
-                 pin=None):
+                 pin=None, host=False):
         if (isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer))
                 or num_envs < 1):
             raise ValueError(f"VectorEnv: num_envs: expected an integer >= 1, got {num_envs!r}")
@@ -79,10 +81,17 @@ class VectorEnv:
         self._closed = False
         self._shm = None
         self._blk = None
+        self.host = bool(host)
+        self._host_env = None
         self._procs, self._conns = [], []
         ctx = mp.get_context("spawn")
         try:
-            for i in range(self.num_envs):
+            if self.host:
+                from ._core import Env
+                self._host_env = Env(str(config), list(sets), f"{work_dir}/env0" if work_dir else "")
+                self._procs.append(None)
+                self._conns.append(None)
+            for i in range(len(self._procs), self.num_envs):
                 parent, child = ctx.Pipe()
                 wd = f"{work_dir}/env{i}" if work_dir else ""
                 p = ctx.Process(target=_worker, args=(i, self.num_envs, str(config), list(sets),
@@ -100,7 +109,10 @@ class VectorEnv:
 
     def _start(self):
         import pickle
-        dims = [struct.unpack("<4i", m[1:]) for m in self._handshake()]
+        dims = [struct.unpack("<4i", m[1:]) for m in self._handshake() if m is not None]
+        if self._host_env is not None:
+            e = self._host_env
+            dims.insert(0, (e.max_agents, e.obs_dim, e.neighbor_slots, e.horizon))
         if len(set(dims)) != 1:
             raise ValueError(f"VectorEnv: the envs differ in their dims: {dims}")
         self.max_agents, self.obs_dim, self.neighbor_slots, self.horizon = dims[0]
@@ -113,14 +125,19 @@ class VectorEnv:
         self._load_t = -1.0
         self._may_spin()
         msg = pickle.dumps((self._shm.name, layout))
-        for c in self._conns:
+        for c in self._workers(self._conns):
             c.send_bytes(msg)
+
+    @staticmethod
+    def _workers(items):
+        """The entries of `items` that belong to worker processes (not to a host env)."""
+        return [x for x in items if x is not None]
 
     def _handshake(self):
         """Each worker's first message, its dims; WorkerError naming the first env that failed
         (its message) or died."""
         replies = [None] * self.num_envs
-        waiting = {c: i for i, c in enumerate(self._conns)}
+        waiting = {c: i for i, c in enumerate(self._conns) if c is not None}
         while waiting:
             sentinels = {self._procs[i].sentinel: i for i in waiting.values()}
             ready = connection.wait(list(waiting) + list(sentinels), self.timeout)
@@ -158,6 +175,8 @@ class VectorEnv:
             self._blk.post(op, seq)
         else:
             self._blk.post_step(actions, seq)
+        if self._host_env is not None:
+            self._run_host(op)
         if not self._blk.wait(seq, self.spin_s if self._may_spin() else 0.0, _SLICE_S):
             self._wait_watching(seq)
         n, ctrl = self.num_envs, self._ctrl
@@ -166,6 +185,15 @@ class VectorEnv:
             self._recv(i)  # raises with its message
             self._fail(i, "failed with no message")
 
+    def _run_host(self, op):
+        """Runs command `op` of env 0 in this process (host mode); its error is a WorkerError
+        naming env 0."""
+        try:
+            if self._blk.run_here(self._host_env, 0) not in (_OP_STEP, _OP_RESET):
+                self._blk.finish(0, 0)  # info: answered in infos(), close: nothing to do
+        except Exception as e:
+            self._fail(0, f"{type(e).__name__}: {e}")
+
     def _wait_watching(self, seq):
         """Waits for command `seq` in slices of _SLICE_S, between them watching the pending
         workers' process sentinels; a dead worker or the timeout is a WorkerError naming the
@@ -173,7 +201,7 @@ class VectorEnv:
         done = self._ctrl[:self.num_envs, _DONE]
         deadline = time.monotonic() + self.timeout
         while True:
-            pending = [i for i in range(self.num_envs) if done[i] != seq]
+            pending = [i for i in range(self.num_envs) if done[i] != seq and self._procs[i]]
             if not pending:
                 return
             sentinels = {self._procs[i].sentinel: i for i in pending}
@@ -206,7 +234,8 @@ class VectorEnv:
 
     def _spinning_workers(self):
         """Workers that may be runnable now only because they poll (awake, not stepping)."""
-        return int(self.num_envs - self._ctrl[:self.num_envs, _ASLEEP].sum())
+        rows = [i for i, p in enumerate(self._procs) if p is not None]
+        return len(rows) - int(self._ctrl[rows, _ASLEEP].sum())
 
     def _death(self, i):
         p = self._procs[i]
@@ -251,7 +280,8 @@ class VectorEnv:
         """Each env's per-step information (Env.info()), a list of dicts."""
         import pickle
         self._command(_OP_INFO)
-        return [pickle.loads(self._recv(i)[1:]) for i in range(self.num_envs)]
+        return [self._host_env.info() if self._procs[i] is None else
+                pickle.loads(self._recv(i)[1:]) for i in range(self.num_envs)]
 
     @property
     def final_obs(self):
@@ -267,7 +297,8 @@ class VectorEnv:
 
     @property
     def pids(self):
-        return [p.pid for p in self._procs]
+        """Each env's process id (this process's for a host env)."""
+        return [os.getpid() if p is None else p.pid for p in self._procs]
 
     def close(self):
         """Stops the workers and frees the shared memory (idempotent)."""
@@ -277,13 +308,14 @@ class VectorEnv:
         if self._blk is not None:
             self._seq = self._seq % 0x7FFFFFFF + 1
             self._blk.post(_OP_CLOSE, self._seq)
-        for p in self._procs:
+        for p in self._workers(self._procs):
             p.join(2.0)
             if p.is_alive():
                 p.kill()
                 p.join(2.0)
-        for c in self._conns:
+        for c in self._workers(self._conns):
             c.close()
+        self._host_env = None
         self._b = self._ctrl = self._blk = None
         if self._shm is not None:
             try:

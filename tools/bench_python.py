@@ -93,28 +93,39 @@ def part_dict_ratio(steps, block=100):
     penv.reset(seed=1)
     env = penv.env
     zero, zeros = np.zeros(1, np.float32), np.zeros(env.max_agents, np.float32)
-    clock = time.perf_counter
     ratios, t_dict, t_arr, seed = [], 0.0, 0.0, 1
     for _ in range(max(1, steps // block)):
         if env.step_count + 2 * block >= env.horizon or not penv.agents:
             seed += 1
             penv.reset(seed=seed)
         actions = {a: zero for a in penv.agents}
+        td, ta = block_times(block, lambda: penv.step(actions), lambda: env.step(zeros))
+        ratios.append(ta / td)
+        t_dict += td
+        t_arr += ta
+    k = len(ratios)
+    return dict(spread(ratios), dict_step_us=t_dict / (k * block) * 1e6,
+                array_step_us=t_arr / (k * block) * 1e6)
+
+
+def block_times(block, *steps):
+    """Runs each function of `steps` `block` times, one after the other; the seconds of each."""
+    clock = time.perf_counter
+    out = []
+    for f in steps:
         t0 = clock()
         for _ in range(block):
-            penv.step(actions)
-        t1 = clock()
-        for _ in range(block):
-            env.step(zeros)
-        t2 = clock()
-        ratios.append((t2 - t1) / (t1 - t0))
-        t_dict += t1 - t0
-        t_arr += t2 - t1
-    ratios.sort()
-    k = len(ratios)
-    return {"median": ratios[k // 2] if k % 2 else 0.5 * (ratios[k // 2 - 1] + ratios[k // 2]),
-            "min": ratios[0], "max": ratios[-1], "pairs": k,
-            "dict_step_us": t_dict / (k * block) * 1e6, "array_step_us": t_arr / (k * block) * 1e6}
+            f()
+        out.append(clock() - t0)
+    return out
+
+
+def spread(r):
+    """Median, min, max and count of the ratios r."""
+    r = sorted(r)
+    k = len(r)
+    return {"median": r[k // 2] if k % 2 else 0.5 * (r[k // 2 - 1] + r[k // 2]),
+            "min": r[0], "max": r[-1], "pairs": k}
 
 
 def part_interleaved(steps, block=300):
@@ -130,31 +141,19 @@ def part_interleaved(steps, block=300):
     z1, z2 = np.zeros(host.max_agents, np.float32), np.zeros((2, host.max_agents), np.float32)
     host.reset(seed=1)
     workers.reset(seed=1)
-    clock = time.perf_counter
-    seed, r_host, r_workers = 100, [], []
+    seed, r_host, r_workers = [100], [], []
+
+    def loop_step():
+        if env.step(z1)[5]:
+            seed[0] += 1
+            env.reset(seed[0])
     for _ in range(max(1, steps // block)):
-        t0 = clock()
-        for _ in range(block):
-            if env.step(z1)[5]:
-                seed += 1
-                env.reset(seed)
-        t1 = clock()
-        for _ in range(block):
-            host.step(z2)
-        t2 = clock()
-        for _ in range(block):
-            workers.step(z2)
-        t3 = clock()
-        r_host.append(2 * (t1 - t0) / (t2 - t1))
-        r_workers.append(2 * (t1 - t0) / (t3 - t2))
+        t_loop, t_host, t_workers = block_times(block, loop_step, lambda: host.step(z2),
+                                                lambda: workers.step(z2))
+        r_host.append(2 * t_loop / t_host)
+        r_workers.append(2 * t_loop / t_workers)
     host.close()
     workers.close()
-
-    def spread(r):
-        r = sorted(r)
-        k = len(r)
-        return {"median": r[k // 2] if k % 2 else 0.5 * (r[k // 2 - 1] + r[k // 2]),
-                "min": r[0], "max": r[-1], "pairs": k}
     return {"host": spread(r_host), "workers": spread(r_workers)}
 
 

@@ -27,11 +27,8 @@
 #include "cavg/run/episodes.hpp"
 #include "cavg/run/run_dir.hpp"
 #include "py_env.hpp"
+#include "py_agents.hpp"
 #include "py_vector.hpp"
-
-namespace cavg::py_agents {
-void bind(pybind11::module_& m);
-}
 
 namespace py = pybind11;
 using cavg::py_env::PyEnv;

@@ -2,8 +2,9 @@
 // parallel.py, ParallelEnv._present), built with the C API: the dict form's per-step cost is
 // these 17-odd entries of five dicts, and a loop in Python spends most of it in the
 // interpreter.
+#include "py_agents.hpp"
+
 #include <pybind11/numpy.h>
-#include <pybind11/pybind11.h>
 
 #include <algorithm>
 #include <cmath>

@@ -53,10 +53,9 @@ class WorkerError(RuntimeError):
 
 
 class VectorEnv:
-    """``VectorEnv(config, num_envs, sets=(), work_dir="", timeout=600, spin_us=200, pin=None)``;
-    see the
-    module's docstring. ``work_dir``: where each env compiles its network (``<work_dir>/env<i>``;
-    default a temporary directory each). ``timeout``: seconds a step or reset may take before
+    """``VectorEnv(config, num_envs, sets=(), work_dir="", timeout=600, spin_us=200, pin=None,
+    host=False)``; see the module's docstring. ``work_dir``: where each env compiles its network
+    (``<work_dir>/env<i>``; default a temporary directory each). ``timeout``: seconds a step or reset may take before
     WorkerError. ``spin_us``: the parent and the workers poll for a reply or the next command for
     up to this long (yielding the CPU between polls) before they block: it saves the wake-up of a
     sleeping process where the cores are free for it, and costs CPU where they are not (0: always

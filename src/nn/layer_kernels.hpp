@@ -25,19 +25,21 @@ constexpr Eigen::Index kPanelRows = 128;
 // ones only).
 class ProductTimer {
  public:
-  ProductTimer() : on_(product_timing() && depth_++ == 0) {
-    if (on_) t0_ = std::chrono::steady_clock::now();
+  ProductTimer() : on_(product_timing() && !active_) {
+    if (!on_) return;
+    active_ = true;
+    t0_ = std::chrono::steady_clock::now();
   }
   ~ProductTimer() {
     if (!on_) return;
     add_product_seconds(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count());
-    depth_ = 0;
+    active_ = false;
   }
   ProductTimer(const ProductTimer&) = delete;
   ProductTimer& operator=(const ProductTimer&) = delete;
 
  private:
-  static inline thread_local int depth_ = 0;
+  static inline thread_local bool active_ = false;  ///< an outer timer runs on this thread
   bool on_;
   std::chrono::steady_clock::time_point t0_{};
 };

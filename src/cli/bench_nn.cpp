@@ -6,10 +6,12 @@
 #include "cavg/nn/backend.hpp"
 #include "cavg/nn/bench.hpp"
 #include "cli/bench_figures.hpp"
+#include "cli/common.hpp"
 
 namespace cavg::cli {
 
 void use_bench_backend(const std::string& name) {
+  use_nn_threads();
   if (name.empty()) return;  // the default (eigen)
   const auto b = nn::parse_backend(name);
   if (!b) throw UsageError("cavg bench: --backend takes eigen or xsmm, not '" + name + "'");

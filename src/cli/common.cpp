@@ -5,11 +5,13 @@
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
+#include <stdexcept>
 
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/common/run_layout.hpp"
 #include "cavg/nn/backend.hpp"
+#include "cavg/nn/lanes.hpp"
 #include "cavg/scenario/registry.hpp"
 
 namespace cavg::cli {
@@ -37,6 +39,15 @@ int stop_exit_code() { return g_stop_signal.load() == SIGINT ? 128 + SIGINT : 12
 void use_nn_backend(const Config& cfg) {
   nn::set_gemm_backend(cfg.nn.backend == NnBackend::kXsmm ? nn::GemmBackend::kXsmm
                                                           : nn::GemmBackend::kEigen);
+  use_nn_threads();
+}
+
+void use_nn_threads() {
+  try {
+    nn::set_threads(nn::default_threads());
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string(e.what()) + " (the update's thread count; docs/performance.md)");
+  }
 }
 
 void check_sumo_inputs(const Config& cfg) {

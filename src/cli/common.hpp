@@ -24,6 +24,9 @@ void check_sumo_inputs(const Config& cfg);
 
 /// Sets the process's GEMM backend to cfg's nn.backend (every command that runs a policy).
 void use_nn_backend(const Config& cfg);
+/// Sets the update's thread count (nn/lanes.hpp) from CAVG_THREADS or the CPUs this process may
+/// use; a bad CAVG_THREADS is a UsageError naming it. use_nn_backend() calls it.
+void use_nn_threads();
 
 /// Checks what a SUMO run needs before anything is written (netconvert present -> else
 /// InputError naming it), creates `out_dir` and builds the env; generated networks go to

@@ -18,6 +18,10 @@
 
 namespace cavg {
 
+void children_share_cores(int jobs) {
+  if (jobs > 1) setenv("CAVG_THREADS", "1", /*overwrite=*/0);
+}
+
 namespace {
 
 // argv for execv/execvp; `storage` owns the strings.

@@ -13,13 +13,13 @@ namespace cavg::nn {
 namespace {
 std::atomic<GemmBackend> g_backend{GemmBackend::kEigen};
 std::atomic<bool> g_product_timing{false};
-double g_product_s = 0.0;
+std::atomic<double> g_product_s{0.0};
 }  // namespace
 
 void set_product_timing(bool on) { g_product_timing.store(on, std::memory_order_relaxed); }
 bool product_timing() { return g_product_timing.load(std::memory_order_relaxed); }
-double product_seconds() { return g_product_s; }
-void add_product_seconds(double s) { g_product_s += s; }
+double product_seconds() { return g_product_s.load(); }
+void add_product_seconds(double s) { g_product_s.fetch_add(s); }
 
 const char* backend_name(GemmBackend b) { return b == GemmBackend::kXsmm ? "xsmm" : "eigen"; }
 

@@ -141,6 +141,12 @@ double thread_cpu_seconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 double plain_gemm_gflops(int m, int k, int n, double seconds, std::uint64_t seed,
                          bool thread_cpu_clock) {
   std::mt19937_64 rng(seed);

@@ -100,11 +100,11 @@ TrainBenchResult bench_training(const Config& cfg, env::MultiAgentEnv& env,
   const auto t0 = std::chrono::steady_clock::now();
   for (int k = 0; k < settings.updates; ++k) {
     runner.collect(k * per_update, per_update, settings.max_steps_per_episode);
-    const double c0 = nn::thread_cpu_seconds(), p0 = nn::product_seconds();
+    const double c0 = nn::process_cpu_seconds(), p0 = nn::product_seconds();
     nn::set_product_timing(true);
     r.update_gemm_flops += runner.update(k + 1).gemm_flops;
     nn::set_product_timing(false);
-    r.update_cpu_s += nn::thread_cpu_seconds() - c0;
+    r.update_cpu_s += nn::process_cpu_seconds() - c0;  // both lanes (nn/lanes.hpp)
     r.update_product_s += nn::product_seconds() - p0;
   }
   r.total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -224,6 +224,7 @@ SuiteBenchResult bench_suite(const Suite& suite, const std::vector<RunSpec>& run
   std::vector<Probe> probes = make_probes(runs, opt, probe_of);
 
   const double t0 = now_s();
+  children_share_cores(res.jobs);
   run_probes(probes, exe, res.jobs, opt);
   res.probe_wall_s = now_s() - t0;
 

@@ -64,6 +64,7 @@ class SweepRunner {
     exe_ = opt.executable.empty() ? own_executable() : opt.executable;
     jobs_ = opt.jobs > 0 ? opt.jobs : static_cast<int>(std::thread::hardware_concurrency());
     if (jobs_ < 1) jobs_ = 1;
+    children_share_cores(jobs_);
     res_.runs = runs;
     res_.outcomes.assign(runs.size(), RunOutcome{});
   }

@@ -14,6 +14,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/nn/backend.hpp"
+#include "cavg/nn/lanes.hpp"
 #include "cavg/rl/bench.hpp"
 #include "small_config.hpp"
 #include "trainer_helpers.hpp"
@@ -160,6 +161,38 @@ TEST(Trainer, SameSeedSameMetricsAndResumeEqualsUninterrupted) {
     pa(o, xa);
     pd(o, xd);
     EXPECT_EQ(xa, xd);
+  }
+}
+
+// The update's two lanes (nn/lanes.hpp) keep each network's arithmetic: the same metrics and the
+// same checkpoint, byte for byte, with 1 and 2 threads.
+TEST(Trainer, UpdateThreadsDoNotChangeResults) {
+  for (const std::string m : {"marl_cavg", "mappo", "ppo"}) {
+    SCOPED_TRACE(m);
+    Config cfg = test::small_config(m);
+    cfg.model = ModelConfig{};  // full-width networks: lanes long enough to overlap
+    cfg.train.episodes = 4;
+    cfg.train.episodes_per_update = 2;
+    TempDir tmp(std::string("threads_") + m);
+    for (int n : {1, 2}) {
+      nn::set_threads(n);
+      test::FakeEnv env(churn_env());
+      train(cfg, env, opts(tmp.sub("t" + std::to_string(n))));
+    }
+    nn::set_threads(1);
+    EXPECT_EQ(deterministic_rows(tmp.sub("t1/metrics.csv")),
+              deterministic_rows(tmp.sub("t2/metrics.csv")));
+    // The same final parameters: the same deterministic actions.
+    test::FakeEnv env(churn_env());
+    const run::PolicyFn p1 = load_policy(tmp.sub("t1"), cfg, env.dims());
+    const run::PolicyFn p2 = load_policy(tmp.sub("t2"), cfg, env.dims());
+    for (std::uint64_t seed : {3u, 77u}) {
+      Eigen::VectorXf x1, x2;
+      const env::EnvOutput& o = env.reset(seed);
+      p1(o, x1);
+      p2(o, x2);
+      EXPECT_EQ(x1, x2);
+    }
   }
 }
 

@@ -12,6 +12,11 @@ namespace cavg {
 /// The absolute path of this process's executable (/proc/self/exe). RuntimeError if unknown.
 std::string own_executable();
 
+/// Before launching `jobs` training children at once (a sweep, a suite's probes): with more
+/// than one, each child's update runs on one thread (CAVG_THREADS=1, nn/lanes.hpp), so the
+/// children do not oversubscribe the cores; a CAVG_THREADS the user set is kept.
+void children_share_cores(int jobs);
+
 /// Starts `exe` with `args` (argv[1..]) as a child: stdin from /dev/null, stdout and stderr
 /// appended to `log_path` (created if missing), after a first line "$ exe args..." written to the
 /// log. `keep_fd` (>= 0) is inherited across exec; every other descriptor of ours is close-on-exec.

@@ -65,5 +65,8 @@ std::string eigen_build_isa();
 
 /// CPU time of the calling thread in seconds (CLOCK_THREAD_CPUTIME_ID).
 double thread_cpu_seconds();
+/// CPU time of the whole process in seconds (CLOCK_PROCESS_CPUTIME_ID): the update's clock, so
+/// that both of its lanes count (nn/lanes.hpp).
+double process_cpu_seconds();
 
 }  // namespace cavg::nn

@@ -34,7 +34,7 @@ struct TrainBenchResult {
   double collective_s = 0.0;     ///< inside the reducer's collectives during updates (part of update_s)
   double env_steps_per_s = 0.0;  ///< env_steps / total_s (including updates)
   double update_gemm_flops = 0.0;  ///< GEMM FLOPs of the updates (PpoStats::gemm_flops, summed)
-  double update_cpu_s = 0.0;       ///< this thread's CPU time inside the updates
+  double update_cpu_s = 0.0;       ///< the process's CPU time inside the updates (both lanes)
   /// update_gemm_flops / update_cpu_s * 1e-9: GFLOP/s per CPU-second of the update (this
   /// worker's). CPU time, not wall time, so that on a shared machine the figure does not count
   /// the time the process waited for a core.

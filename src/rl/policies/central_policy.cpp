@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "cavg/nn/heads.hpp"
+#include "cavg/nn/lanes.hpp"
 #include "cavg/nn/trunks.hpp"
 #include "rl/policies/policies.hpp"
 
@@ -84,6 +85,24 @@ class CentralPolicy final : public ActorCritic {
   }
 
   void evaluate(const FrameBatch& b, EvalOutput& result) override {
+    nn::lanes([&] { actor_evaluate(b, result); },
+              [&] { result.value = vhead_->forward(critic_->forward(b.central_obs)).col(0); });
+  }
+
+  void backward(const FrameBatch& b, const Eigen::Ref<const VectorXf>& d_log_prob,
+                const Eigen::Ref<const VectorXf>& d_value,
+                const Eigen::Ref<const VectorXf>& d_entropy) override {
+    (void)b;
+    nn::lanes(
+        [&] { actor_->backward(pi_->masked_backward(act_, alive_, d_log_prob, d_entropy, true), false); },
+        [&] {
+          d_v_ = d_value;
+          critic_->backward(vhead_->backward(d_v_, true), false);
+        });
+  }
+
+ private:
+  void actor_evaluate(const FrameBatch& b, EvalOutput& result) {
     const int f = b.frames, a = dims_.max_agents;
     pi_->forward(actor_->forward(b.central_obs));
     act_.resize(f, a);
@@ -100,22 +119,8 @@ class CentralPolicy final : public ActorCritic {
     lp_.resize(f, 1);
     pi_->masked_entropy(alive_, lp_);
     result.entropy = lp_.col(0);
-    const Mat& v = vhead_->forward(critic_->forward(b.central_obs));
-    result.value = v.col(0);
   }
 
-  void backward(const FrameBatch& b, const Eigen::Ref<const VectorXf>& d_log_prob,
-                const Eigen::Ref<const VectorXf>& d_value,
-                const Eigen::Ref<const VectorXf>& d_entropy) override {
-    (void)b;
-    const Mat& dx = pi_->masked_backward(act_, alive_, d_log_prob, d_entropy, true);
-    actor_->backward(dx, false);
-    d_v_ = d_value;
-    const Mat& dc = vhead_->backward(d_v_, true);
-    critic_->backward(dc, false);
-  }
-
- private:
   env::EnvDims dims_;
   nn::ParamStore store_;
   std::unique_ptr<nn::MlpTrunk> actor_, critic_;

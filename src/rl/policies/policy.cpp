@@ -4,6 +4,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/nn/heads.hpp"
+#include "cavg/nn/lanes.hpp"
 #include "cavg/nn/trunks.hpp"
 #include "cavg/rl/methods.hpp"
 #include "rl/policies/policies.hpp"
@@ -66,25 +67,30 @@ class MultiAgentBase : public ActorCritic {
   void evaluate(const FrameBatch& b, EvalOutput& result) override {
     const Eigen::Index n = b.obs.rows();
     load_batch(b);
-    const Mat& h = actor_forward(kBatch);
-    pi_->forward(h);
-    lp_.resize(n, 1);
-    pi_->log_prob(b.actions, lp_);
-    result.log_prob = lp_.col(0);
-    result.entropy.setConstant(n, pi_->entropy());
-    const Mat& v = critic_forward(kBatch);
-    result.value = v.col(0);
+    nn::lanes(
+        [&] {
+          const Mat& h = actor_forward(kBatch);
+          pi_->forward(h);
+          lp_.resize(n, 1);
+          pi_->log_prob(b.actions, lp_);
+          result.log_prob = lp_.col(0);
+          result.entropy.setConstant(n, pi_->entropy());
+        },
+        [&] { result.value = critic_forward(kBatch).col(0); });
   }
 
   void backward(const FrameBatch& b, const Eigen::Ref<const VectorXf>& d_log_prob,
                 const Eigen::Ref<const VectorXf>& d_value,
                 const Eigen::Ref<const VectorXf>& d_entropy) override {
-    d_lp_ = d_log_prob;
-    const Mat& dx = pi_->backward(b.actions, d_lp_, d_entropy.sum(), true);
-    actor_backward(dx);
-    d_v_ = d_value;
-    const Mat& dc = vhead_->backward(d_v_, true);
-    critic_backward(dc);
+    nn::lanes(
+        [&] {
+          d_lp_ = d_log_prob;
+          actor_backward(pi_->backward(b.actions, d_lp_, d_entropy.sum(), true));
+        },
+        [&] {
+          d_v_ = d_value;
+          critic_backward(vhead_->backward(d_v_, true));
+        });
   }
 
  protected:

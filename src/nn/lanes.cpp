@@ -1,0 +1,131 @@
+#include "cavg/nn/lanes.hpp"
+
+#include <sched.h>
+
+#include <condition_variable>
+#include <cstdlib>
+#include <exception>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+namespace cavg::nn {
+
+namespace {
+
+// The helper thread: waits for a job, runs it, reports it done. Joined at exit.
+class Helper {
+ public:
+  Helper() : thread_([this] { loop(); }) {}
+  ~Helper() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  void post(const std::function<void()>* job) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      job_ = job;
+      error_ = nullptr;
+      done_ = false;
+    }
+    cv_.notify_all();
+  }
+  std::exception_ptr wait() {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait(lock, [this] { return done_; });
+    return error_;
+  }
+
+ private:
+  void loop() {
+    std::unique_lock<std::mutex> lock(mu_);
+    while (true) {
+      cv_.wait(lock, [this] { return stop_ || job_ != nullptr; });
+      if (job_ == nullptr) return;  // stopped
+      const std::function<void()>* job = job_;
+      lock.unlock();
+      std::exception_ptr error;
+      try {
+        (*job)();
+      } catch (...) {
+        error = std::current_exception();
+      }
+      lock.lock();
+      job_ = nullptr;
+      error_ = error;
+      done_ = true;
+      cv_.notify_all();
+    }
+  }
+
+  std::mutex mu_;
+  std::condition_variable cv_;
+  const std::function<void()>* job_ = nullptr;
+  std::exception_ptr error_;
+  bool done_ = false, stop_ = false;
+  std::thread thread_;
+};
+
+int g_threads = 1;
+
+Helper& helper() {
+  static Helper h;
+  return h;
+}
+
+}  // namespace
+
+void set_threads(int n) {
+  if (n != 1 && n != 2)
+    throw std::invalid_argument("threads: " + std::to_string(n) + " (expected 1 or 2)");
+  g_threads = n;
+}
+
+int threads() { return g_threads; }
+
+int default_threads() {
+  if (const char* v = std::getenv("CAVG_THREADS"); v != nullptr && *v != '\0') {
+    const std::string s(v);
+    if (s == "1") return 1;
+    if (s == "2") return 2;
+    throw std::invalid_argument("CAVG_THREADS=" + s + ": expected 1 or 2");
+  }
+  // An MPI rank shares the machine with its peers: one thread each.
+  for (const char* size_var : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE"}) {
+    const char* v = std::getenv(size_var);
+    if (v != nullptr && std::atoi(v) > 1) return 1;
+  }
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) != 0) return 1;
+  return CPU_COUNT(&set) >= 2 ? 2 : 1;
+}
+
+void lanes(const std::function<void()>& a, const std::function<void()>& b) {
+  const bool two = g_threads >= 2;
+  if (two) helper().post(&b);
+  std::exception_ptr error_a, error_b;
+  try {
+    a();
+  } catch (...) {
+    error_a = std::current_exception();
+  }
+  if (two) {
+    error_b = helper().wait();
+  } else {
+    try {
+      b();
+    } catch (...) {
+      error_b = std::current_exception();
+    }
+  }
+  if (error_a) std::rethrow_exception(error_a);
+  if (error_b) std::rethrow_exception(error_b);
+}
+
+}  // namespace cavg::nn

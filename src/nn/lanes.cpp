@@ -2,6 +2,8 @@
 
 #include <sched.h>
 
+#include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdlib>
 #include <exception>
@@ -32,10 +34,13 @@ class Helper {
       job_ = job;
       error_ = nullptr;
       done_ = false;
+      pending_.store(true);
+      finished_.store(false);
     }
     cv_.notify_all();
   }
   std::exception_ptr wait() {
+    spin_until(finished_);
     std::unique_lock<std::mutex> lock(mu_);
     cv_.wait(lock, [this] { return done_; });
     return error_;
@@ -45,7 +50,13 @@ class Helper {
   void loop() {
     std::unique_lock<std::mutex> lock(mu_);
     while (true) {
+      if (job_ == nullptr && !stop_) {  // the next job usually follows within microseconds
+        lock.unlock();
+        spin_until(pending_);
+        lock.lock();
+      }
       cv_.wait(lock, [this] { return stop_ || job_ != nullptr; });
+      pending_.store(false);
       if (job_ == nullptr) return;  // stopped
       const std::function<void()>* job = job_;
       lock.unlock();
@@ -59,10 +70,26 @@ class Helper {
       job_ = nullptr;
       error_ = error;
       done_ = true;
+      finished_.store(true);
       cv_.notify_all();
     }
   }
 
+  // Polls `flag` for up to kSpin before the caller sleeps on the condition variable: a sleeping
+  // thread's wake-up costs tens of microseconds on some virtual machines, more than the gap
+  // between an update's two lanes calls.
+  static void spin_until(const std::atomic<bool>& flag) {
+    const auto end = std::chrono::steady_clock::now() + kSpin;
+    for (unsigned k = 1; !flag.load(); ++k) {
+#if defined(__x86_64__) || defined(__i386__)
+      __builtin_ia32_pause();
+#endif
+      if (k % 64 == 0 && std::chrono::steady_clock::now() >= end) return;
+    }
+  }
+  static constexpr std::chrono::microseconds kSpin{300};
+
+  std::atomic<bool> pending_{false}, finished_{false};
   std::mutex mu_;
   std::condition_variable cv_;
   const std::function<void()>* job_ = nullptr;

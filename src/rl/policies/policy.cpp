@@ -36,24 +36,27 @@ class MultiAgentBase : public ActorCritic {
   void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result) override {
     const int n = dims_.max_agents;
     load_frame(FrameInputs::of(out));
-    const Mat& h = actor_forward(kFrame);
-    const Mat& mean = pi_frame_->forward(h);
-    act_.resize(n, 1);
-    if (rng != nullptr) {
-      pi_frame_->sample(*rng, act_, &noise_);
-    } else {
-      act_ = mean;
-    }
-    lp_frame_.resize(n, 1);
-    pi_frame_->log_prob(act_, lp_frame_);
-    const Mat& v = critic_forward(kFrame);
+    const Mat* v = nullptr;
+    nn::lanes(
+        [&] {
+          const Mat& mean = pi_frame_->forward(actor_forward(kFrame));
+          act_.resize(n, 1);
+          if (rng != nullptr) {
+            pi_frame_->sample(*rng, act_, &noise_);
+          } else {
+            act_ = mean;
+          }
+          lp_frame_.resize(n, 1);
+          pi_frame_->log_prob(act_, lp_frame_);
+        },
+        [&] { v = &critic_forward(kFrame); });
     result.actions = act_.col(0);
     result.log_prob.resize(n);
     result.value.resize(n);
     for (int i = 0; i < n; ++i) {
       const bool alive = out.alive(i) > 0.5f;
       result.log_prob(i) = alive ? lp_frame_(i, 0) : 0.0f;
-      result.value(i) = alive ? v(i, 0) : 0.0f;
+      result.value(i) = alive ? (*v)(i, 0) : 0.0f;
     }
   }
 

@@ -4,6 +4,7 @@
 
 #include "cavg/common/error.hpp"
 #include "cavg/nn/backend.hpp"
+#include "cavg/nn/lanes.hpp"
 #include "cavg/nn/bench.hpp"
 #include "cli/bench_figures.hpp"
 #include "cli/common.hpp"
@@ -30,15 +31,16 @@ JsonObject bench_peak_figure(bool json, double& peak_gflops) {
   if (!json)
     std::printf(
         "fp32 FMA peak (%s, %d lanes, register-resident loop, per CPU second): %.1f GFLOP/s; "
-        "GEMM backend: %s (%s)\n",
-        p.isa.c_str(), p.lanes, p.gflops, nn::backend_name(b), kernels.c_str());
+        "GEMM backend: %s (%s); update threads: %d\n",
+        p.isa.c_str(), p.lanes, p.gflops, nn::backend_name(b), kernels.c_str(), nn::threads());
   return JsonObject()
       .set("fma_peak_gflops", p.gflops)
       .set("isa", p.isa)
       .set("lanes", static_cast<long long>(p.lanes))
       .set("backend", nn::backend_name(b))
       .set("eigen_isa", nn::eigen_build_isa())
-      .set("xsmm_arch", nn::xsmm_target_arch());
+      .set("xsmm_arch", nn::xsmm_target_arch())
+      .set("threads", static_cast<long long>(nn::threads()));
 }
 
 // The nn figure: the actor-critic's fwd+bwd against a plain GEMM and the FMA peak (printed unless

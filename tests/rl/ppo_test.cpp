@@ -229,6 +229,29 @@ TEST(Policy, CentralisedLogProbIgnoresDeadSlots) {
   EXPECT_NEAR(a.log_prob(0), lp, 1e-4);
 }
 
+// Evaluation acts without the critic: the same actions and log-probabilities, bit for bit, and
+// no values.
+TEST(Policy, ActingWithoutTheCriticKeepsTheActions) {
+  for (const std::string m : {"marl_cavg", "mappo", "ppo"}) {
+    SCOPED_TRACE(m);
+    test::FakeEnv env(test::FakeEnvSettings{});
+    auto policy = make_policy(test::small_config(m), env.dims(), 3);
+    const env::EnvOutput out = env.reset(9);
+    for (bool sample : {false, true}) {
+      std::mt19937_64 r1(4), r2(4);
+      ActOutput with, without;
+      policy->noise().reset();
+      policy->act(out, sample ? &r1 : nullptr, with, true);
+      policy->noise().reset();
+      policy->act(out, sample ? &r2 : nullptr, without, false);
+      EXPECT_EQ(with.actions, without.actions);
+      EXPECT_EQ(with.log_prob, without.log_prob);
+      EXPECT_EQ(with.value.size(), policy->units_per_frame());
+      EXPECT_EQ(without.value.size(), 0);
+    }
+  }
+}
+
 TEST(Policy, UnsupportedMethodsAreConfigErrors) {
   test::FakeEnv env(test::FakeEnvSettings{});
   for (const std::string m : {"idm", "ddpg", "maddpg"}) {

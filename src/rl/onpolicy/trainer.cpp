@@ -101,7 +101,7 @@ run::PolicyFn load_policy(const std::string& run_dir, const Config& cfg, const e
   auto scratch = std::make_shared<ActOutput>();
   const float lo = dims.action_min, hi = dims.action_max;
   return [policy, scratch, lo, hi](const env::EnvOutput& out, Eigen::VectorXf& actions) {
-    policy->act(out, nullptr, *scratch);
+    policy->act(out, nullptr, *scratch, /*with_value=*/false);  // evaluation needs no critic
     actions = scratch->actions.cwiseMax(lo).cwiseMin(hi);
   };
 }

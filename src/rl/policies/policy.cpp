@@ -33,7 +33,10 @@ class MultiAgentBase : public ActorCritic {
 
   using ActorCritic::values;
 
-  void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result) override {
+  using ActorCritic::act;
+
+  void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result,
+           bool with_value) override {
     const int n = dims_.max_agents;
     load_frame(FrameInputs::of(out));
     const Mat* v = nullptr;
@@ -49,14 +52,16 @@ class MultiAgentBase : public ActorCritic {
           lp_frame_.resize(n, 1);
           pi_frame_->log_prob(act_, lp_frame_);
         },
-        [&] { v = &critic_forward(kFrame); });
+        [&] {
+          if (with_value) v = &critic_forward(kFrame);
+        });
     result.actions = act_.col(0);
     result.log_prob.resize(n);
-    result.value.resize(n);
+    result.value.resize(with_value ? n : 0);
     for (int i = 0; i < n; ++i) {
       const bool alive = out.alive(i) > 0.5f;
       result.log_prob(i) = alive ? lp_frame_(i, 0) : 0.0f;
-      result.value(i) = alive ? (*v)(i, 0) : 0.0f;
+      if (with_value) result.value(i) = alive ? (*v)(i, 0) : 0.0f;
     }
   }
 

@@ -55,7 +55,7 @@ struct FrameInputs {
 struct ActOutput {
   Eigen::VectorXf actions;   ///< (max_agents) unclipped sample, or the mean when deterministic
   Eigen::VectorXf log_prob;  ///< (units_per_frame) log-prob of `actions` (masked, see above)
-  Eigen::VectorXf value;     ///< (units_per_frame) critic values
+  Eigen::VectorXf value;     ///< (units_per_frame) critic values (empty without with_value)
 };
 
 /// Result of evaluate() on a FrameBatch.
@@ -80,7 +80,13 @@ class ActorCritic {
                          Eigen::Ref<Eigen::VectorXf> mask) const = 0;
   /// Acts on one env output. `rng` null = deterministic (the mean action). Dead slots get the
   /// action of their (zero) observation; the env ignores them. out.nbr_idx holds agent slots.
-  virtual void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result) = 0;
+  /// With_value false skips the critic (evaluation needs no value): result.value is then empty,
+  /// and the actions and log-probabilities are the same bits.
+  virtual void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result,
+                   bool with_value) = 0;
+  void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result) {
+    act(out, rng, result, true);
+  }
   /// Critic values only (units_per_frame) of one env output (graph taken from out.nbr_idx/nbr_w).
   void values(const env::EnvOutput& out, Eigen::VectorXf& value) {
     values(FrameInputs::of(out), value);

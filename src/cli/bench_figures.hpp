@@ -14,6 +14,16 @@ namespace cavg::cli {
 /// warm-up, one episode per update; the off-policy methods (maddpg, ddpg) warm up for one
 /// episode and then take a gradient step at every env step.
 Config ring_v2_bench_config(const std::string& method);
+/// The merge training benchmark's config: MARL-CAVG on merge-v2 (experiments/merge-v2.yaml:
+/// highway 2000 veh/h, 25 % CAVs, 24 agent slots), its 1200-step warm-up and 600-step horizon,
+/// one episode per update.
+Config merge_train_bench_config();
+
+/// --only threads: the training benchmark of ring-v2 and merge-v2 in this process, alternately
+/// on 1 and 2 update threads (nn/lanes.hpp) for `reps` pairs, and per pair the ratios (2 over 1)
+/// of env steps/s, of the update's and of the acting pass's time per env step. Leaves the
+/// thread count as it found it. Printed unless `json`.
+JsonObject bench_threads_figure(const std::string& work, bool json, int reps);
 
 /// {median, min, max, n} of a spread.
 JsonObject spread_json(const Spread& s);

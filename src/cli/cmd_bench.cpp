@@ -26,7 +26,8 @@ namespace cavg::cli {
 
 namespace {
 const char* kBenchUsage =
-    "usage: cavg bench [--json] [--only env|nn|train|offpolicy|train-mpi] [--reps N] [--out DIR]\n"
+    "usage: cavg bench [--json] [--only env|nn|train|threads|offpolicy|train-mpi] [--reps N]\n"
+    "                  [--out DIR]\n"
     "                  [--backend eigen|xsmm]\n"
     "       cavg bench --scenario CONFIG [--reps N] [--json] [--out DIR]\n"
     "       cavg bench --suite FILE [--jobs N] [--out DIR] [--backend eigen|xsmm]\n"
@@ -46,6 +47,9 @@ const char* kBenchUsage =
     "         start and warm-up) and other (rollout bookkeeping), naming the largest; in builds\n"
     "         with MPI also the ring-v2 figure with 2 ranks (a child `mpirun -np 2 cavg bench\n"
     "         --only train-mpi`) and the speed-up of 2 ranks over 1\n"
+      "  threads  the same training runs alternately on 1 and 2 update threads in this process\n"
+    "         (--reps pairs, default 3): per pair, 2 over 1 for env steps/s and for the update's\n"
+    "         and the acting pass's time per env step (CAVG_THREADS, docs/performance.md)\n"
     "  offpolicy  MADDPG's and DDPG's training throughput on ring-v2 with one gradient step\n"
     "         per env step, and their cost per env step as a multiple of MARL-CAVG's (train)\n"
     "  train-mpi  the training figure of this process group; run it under mpirun (rank 0\n"
@@ -58,9 +62,8 @@ const char* kBenchUsage =
     "         against bare SUMO stepping the same files, 7 interleaved blocks of 1000 steps\n"
     "Generated networks and probe runs go to --out DIR (default: a temporary directory).\n";
 
-// The merge training benchmark's config: MARL-CAVG on merge-v2 (experiments/merge-v2.yaml:
-// highway 2000 veh/h, 25 % CAVs, 24 agent slots), its 1200-step warm-up and 600-step horizon, one
-// episode per update.
+}  // namespace
+
 Config merge_train_bench_config() {
   return parse_config(
       "scenario: {name: merge, merge: {inflow_vph: 2000, ramp_inflow_vph: 100}}\n"
@@ -69,6 +72,8 @@ Config merge_train_bench_config() {
       "train: {episodes_per_update: 1}\n",
       "bench:merge-v2");
 }
+
+namespace {
 
 // Runs the training benchmark of one scenario `reps` times, prints its line (unless json) and
 // returns its JSON object (medians of the per-env-step breakdown in microseconds, and the spread
@@ -292,9 +297,10 @@ int bench_suite_command(const Args& a, const std::string& work) {
 // The flags' combinations cmd_bench() refuses (UsageError).
 void check_bench_args(const Args& a) {
   if (!a.only.empty() && a.only != "env" && a.only != "nn" && a.only != "train" &&
-      a.only != "offpolicy" && a.only != "train-mpi")
-    throw UsageError("cavg bench: --only takes env, nn, train, offpolicy or train-mpi, not '" +
-                     a.only + "'");
+      a.only != "threads" && a.only != "offpolicy" && a.only != "train-mpi")
+    throw UsageError(
+        "cavg bench: --only takes env, nn, train, threads, offpolicy or train-mpi, not '" +
+        a.only + "'");
   if (!a.suite.empty() && !a.only.empty())
     throw UsageError("cavg bench: --suite and --only exclude each other");
   if (!a.scenario.empty() && (!a.only.empty() || !a.suite.empty()))
@@ -381,6 +387,9 @@ int cmd_bench(int argc, char** argv) {
   if (all || a.only == "env") j.set("env", bench_env_figure(a, work));
   if (all || a.only == "nn") j.set("nn", bench_nn_figure(a.json, reps, peak));
   if (all || a.only == "train") bench_train_figures(a, work, reps, peak, j);
+  if (a.only == "threads")
+    j.set("threads", bench_threads_figure(path_join(work, "threads"), a.json,
+                                          a.reps > 0 ? a.reps : 3));
   if (all || a.only == "offpolicy")
     j.set("offpolicy", bench_offpolicy_figure(path_join(work, "offpolicy"), a.json, reps));
   if (a.json) std::fputs(j.dump().c_str(), stdout);

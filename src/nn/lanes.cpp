@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 
 namespace cavg::nn {
 
@@ -105,12 +106,49 @@ Helper& helper() {
   return h;
 }
 
+// The background job (run_in_background): owned here while the helper runs it.
+std::function<void()> g_background;
+bool g_background_running = false;
+std::exception_ptr g_background_error;  // of a job run on the caller (1 thread)
+
+void check_no_background(const char* what) {
+  if (g_background_running)
+    throw std::logic_error(std::string(what) + " while a background job runs (wait_background)");
+}
+
 }  // namespace
 
 void set_threads(int n) {
   if (n != 1 && n != 2)
     throw std::invalid_argument("threads: " + std::to_string(n) + " (expected 1 or 2)");
+  check_no_background("set_threads");
   g_threads = n;
+}
+
+void run_in_background(std::function<void()> job) {
+  check_no_background("run_in_background");
+  if (g_background_error) std::rethrow_exception(std::exchange(g_background_error, nullptr));
+  if (g_threads < 2) {
+    try {
+      job();
+    } catch (...) {
+      g_background_error = std::current_exception();
+    }
+    return;
+  }
+  g_background = std::move(job);
+  g_background_running = true;
+  helper().post(&g_background);
+}
+
+void wait_background() {
+  std::exception_ptr error = std::exchange(g_background_error, nullptr);
+  if (g_background_running) {
+    error = helper().wait();
+    g_background_running = false;
+    g_background = nullptr;
+  }
+  if (error) std::rethrow_exception(error);
 }
 
 int threads() { return g_threads; }
@@ -134,6 +172,7 @@ int default_threads() {
 }
 
 void lanes(const std::function<void()>& a, const std::function<void()>& b) {
+  check_no_background("lanes");
   const bool two = g_threads >= 2;
   if (two) helper().post(&b);
   std::exception_ptr error_a, error_b;

@@ -1,6 +1,7 @@
 // nn/lanes.hpp: the two lanes of the update, their thread count and its default.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cstdlib>
 #include <optional>
 #include <stdexcept>
@@ -105,6 +106,48 @@ TEST(Lanes, ErrorsOfEitherLaneReachTheCallerAfterBothFinished) {
     lanes([&] { after += 1; }, [&] { after += 2; });  // still works
     EXPECT_EQ(after, 3);
   }
+}
+
+TEST(Lanes, BackgroundJobRunsBesideTheCallerAndIsWaitedFor) {
+  for (int n : {1, 2}) {
+    SCOPED_TRACE(n);
+    const ScopedThreads t(n);
+    for (int k = 0; k < 100; ++k) {
+      int got = 0;
+      std::thread::id id;
+      run_in_background([&, k] { got = k + 1, id = std::this_thread::get_id(); });
+      wait_background();
+      ASSERT_EQ(got, k + 1);
+      ASSERT_EQ(id == std::this_thread::get_id(), n == 1);  // 2 threads: the helper ran it
+    }
+    wait_background();  // nothing running: returns
+  }
+}
+
+TEST(Lanes, BackgroundErrorsReachTheWaitAndMisuseIsALogicError) {
+  for (int n : {1, 2}) {
+    SCOPED_TRACE(n);
+    const ScopedThreads t(n);
+    run_in_background([] { throw std::runtime_error("job failed"); });
+    try {
+      wait_background();
+      ADD_FAILURE() << "no error";
+    } catch (const std::runtime_error& e) {
+      EXPECT_STREQ(e.what(), "job failed");
+    }
+    wait_background();  // the error was delivered once
+  }
+  const ScopedThreads t(2);
+  std::atomic<bool> release{false};
+  run_in_background([&] {
+    while (!release.load()) std::this_thread::yield();
+  });
+  EXPECT_THROW(lanes([] {}, [] {}), std::logic_error);
+  EXPECT_THROW(run_in_background([] {}), std::logic_error);
+  EXPECT_THROW(set_threads(1), std::logic_error);
+  release.store(true);
+  wait_background();
+  lanes([] {}, [] {});  // usable again
 }
 
 TEST(Lanes, DefaultFromTheEnvironmentAndTheCpus) {

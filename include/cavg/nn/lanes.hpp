@@ -25,4 +25,12 @@ int default_threads();
 /// (a's first) after both have finished. Not re-entrant: lanes() may not be called from a lane.
 void lanes(const std::function<void()>& a, const std::function<void()>& b);
 
+/// Starts `job` on the helper thread (threads() == 2) and returns at once, or runs it right
+/// here (threads() == 1). wait_background() returns when it is done and rethrows its
+/// exception, in both cases. One job at a time: lanes(), set_threads() and another
+/// run_in_background() before wait_background() are std::logic_error. The rollout runs the
+/// critic's passes this way, beside the actor and SUMO.
+void run_in_background(std::function<void()> job);
+void wait_background();
+
 }  // namespace cavg::nn

@@ -69,7 +69,7 @@ int RolloutBuffer::add(const env::EnvOutput& out, const ActOutput& act,
   alive_.row(f) = out.alive.transpose();
   actions_.row(f) = act.actions.transpose();
   log_prob_.row(f) = act.log_prob.transpose();
-  value_.row(f) = act.value.transpose();
+  value_.row(f).setZero();
   mask_.row(f) = unit_mask.transpose();
   next_value_.row(f).setZero();
   next_mask_.row(f).setZero();
@@ -80,16 +80,22 @@ int RolloutBuffer::add(const env::EnvOutput& out, const ActOutput& act,
 }
 
 void RolloutBuffer::set_outcome(int frame, float reward, bool episode_end,
-                                const Eigen::Ref<const Eigen::VectorXf>& next_value,
                                 const Eigen::Ref<const Eigen::VectorXf>& next_mask) {
   reward_(frame) = reward;
   episode_end_(frame) = episode_end ? 1 : 0;
   for (int u = 0; u < units_; ++u) {
     const bool next_alive = next_mask(u) > 0.5f;
     next_mask_(frame, u) = next_alive ? 1.0f : 0.0f;
-    // An agent absent at t+1 (it left the network) bootstraps from 0.
-    next_value_(frame, u) = next_alive ? next_value(u) : 0.0f;
     cont_(frame, u) = (mask_(frame, u) > 0.5f && next_alive && !episode_end) ? 1.0f : 0.0f;
+  }
+}
+
+void RolloutBuffer::set_values(int frame, const Eigen::Ref<const Eigen::VectorXf>& value,
+                               const Eigen::Ref<const Eigen::VectorXf>& next_value) {
+  value_.row(frame) = value.transpose();
+  for (int u = 0; u < units_; ++u) {
+    // An agent absent at t+1 (it left the network) bootstraps from 0.
+    next_value_(frame, u) = next_mask_(frame, u) > 0.5f ? next_value(u) : 0.0f;
   }
 }
 

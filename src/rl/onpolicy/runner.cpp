@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "cavg/common/seeds.hpp"
+#include "cavg/nn/lanes.hpp"
 
 namespace cavg::rl {
 
@@ -39,6 +40,15 @@ std::vector<run::EpisodeMetrics> OnPolicyRunner::collect(int first_episode, int 
   const env::EnvDims& dims = env_.dims();
   const double step_s = cfg_.env.sim_step_s * cfg_.env.sims_per_step;
   buffer_->clear();
+  // A critic job still running when this returns or throws would outlive the frame it writes.
+  struct WaitOnExit {
+    ~WaitOnExit() {
+      try {
+        nn::wait_background();
+      } catch (...) {  // the error already propagates, or the caller's wait rethrows it
+      }
+    }
+  } wait_on_exit;
   std::vector<run::EpisodeMetrics> metrics;
   run::EpisodeAccumulator acc;
   for (int e = first_episode; e < first_episode + count; ++e) {
@@ -54,7 +64,7 @@ std::vector<run::EpisodeMetrics> OnPolicyRunner::collect(int first_episode, int 
     int ep_steps = 0;
     for (;;) {
       t0 = Clock::now();
-      policy_->act(cur_, &act_rng_, act_);
+      policy_->act(cur_, &act_rng_, act_, /*with_value=*/false);  // the critic: start_values()
       inference_s += seconds_since(t0);
       policy_->unit_mask(cur_.alive, umask_);
       samples += static_cast<std::int64_t>(umask_.sum());
@@ -73,32 +83,48 @@ std::vector<run::EpisodeMetrics> OnPolicyRunner::collect(int first_episode, int 
           nx.done || ep_steps >= dims.horizon || (max_steps > 0 && ep_steps >= max_steps);
       const bool terminal = nx.done && nx.collided;
       policy_->unit_mask(nx.alive, next_mask_);
-      next_values(nx, terminal);
-      buffer_->set_outcome(frame, nx.reward * static_cast<float>(cfg_.train.reward_scale), end, nv_, next_mask_);
+      buffer_->set_outcome(frame, nx.reward * static_cast<float>(cfg_.train.reward_scale), end,
+                           next_mask_);
+      t0 = Clock::now();
+      start_values(frame, nx, terminal);
+      inference_s += seconds_since(t0);
       if (end) break;
       cur_ = nx;
     }
     metrics.push_back(acc.finish(step_s));
   }
+  const Clock::time_point t0 = Clock::now();
+  nn::wait_background();  // the last frame's values
+  inference_s += seconds_since(t0);
   return metrics;
 }
 
-// V(s_(t+1)) into nv_ (0 after a terminal step), with the graph of s_t held fixed: agents present
-// at both steps only. A view: s_(t+1)'s observations with s_t's graph, nothing copied but the
-// alive mask.
-void OnPolicyRunner::next_values(const env::EnvOutput& nx, bool terminal) {
-  if (terminal) {
-    nv_.setZero();
-    return;
-  }
-  const Clock::time_point t0 = Clock::now();
+// The critic's passes of `frame` as a background job (nn/lanes.hpp): V(s_t) and V(s_(t+1)) with
+// the graph of s_t held fixed (agents present at both steps only; 0 after a terminal step), into
+// the buffer's row. They are not needed for the next action, so with 2 threads they run beside
+// the actor and SUMO. The job reads copies of s_t and s_(t+1), taken once the previous job is
+// done.
+void OnPolicyRunner::start_values(int frame, const env::EnvOutput& nx, bool terminal) {
+  nn::wait_background();
+  job_cur_.obs = cur_.obs;
+  job_cur_.central_obs = cur_.central_obs;
+  job_cur_.alive = cur_.alive;
+  job_cur_.nbr_idx = cur_.nbr_idx;
+  job_cur_.nbr_w = cur_.nbr_w;
+  job_next_obs_ = nx.obs;
+  job_next_central_ = nx.central_obs;
   next_alive_ = cur_.alive.cwiseProduct(nx.alive);
-  FrameInputs next_in = FrameInputs::of(nx);
-  next_in.alive = &next_alive_;
-  next_in.nbr_idx = &cur_.nbr_idx;
-  next_in.nbr_w = &cur_.nbr_w;
-  policy_->values(next_in, nv_);
-  inference_s += seconds_since(t0);
+  nn::run_in_background([this, frame, terminal] {
+    policy_->values(FrameInputs::of(job_cur_), value_);
+    if (terminal) {
+      nv_.setZero(policy_->units_per_frame());
+    } else {
+      const FrameInputs next{&job_next_obs_, &job_next_central_, &next_alive_, &job_cur_.nbr_idx,
+                             &job_cur_.nbr_w};
+      policy_->values(next, nv_);
+    }
+    buffer_->set_values(frame, value_, nv_);
+  });
 }
 
 PpoStats OnPolicyRunner::update(int update_index) {

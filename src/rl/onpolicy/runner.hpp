@@ -46,7 +46,7 @@ class OnPolicyRunner {
   std::int64_t steps = 0, samples = 0;
 
  private:
-  void next_values(const env::EnvOutput& nx, bool terminal);
+  void start_values(int frame, const env::EnvOutput& nx, bool terminal);
 
   const Config& cfg_;
   env::MultiAgentEnv& env_;
@@ -57,7 +57,11 @@ class OnPolicyRunner {
   std::mt19937_64 act_rng_;
   env::EnvOutput cur_;
   ActOutput act_;
-  Eigen::VectorXf applied_, umask_, next_mask_, nv_, next_alive_;
+  Eigen::VectorXf applied_, umask_, next_mask_;
+  // The background critic job's inputs (copies of s_t and s_(t+1)) and outputs.
+  env::EnvOutput job_cur_;
+  env::RowMatXf job_next_obs_, job_next_central_;
+  Eigen::VectorXf next_alive_, value_, nv_;
 };
 
 }  // namespace cavg::rl

@@ -84,9 +84,9 @@ class CentralPolicy final : public ActorCritic {
   using ActorCritic::values;
 
   void values(const FrameInputs& in, VectorXf& value) override {
-    x_.resize(1, dims_.central_obs_dim());
-    x_ = *in.central_obs;
-    const Mat& v = vhead_->forward(critic_->forward(x_));
+    xv_.resize(1, dims_.central_obs_dim());  // not act()'s x_: values() may run beside act()
+    xv_ = *in.central_obs;
+    const Mat& v = vhead_->forward(critic_->forward(xv_));
     value.resize(1);
     value(0) = v(0, 0);
   }
@@ -133,7 +133,7 @@ class CentralPolicy final : public ActorCritic {
   std::unique_ptr<nn::MlpTrunk> actor_, critic_;
   std::unique_ptr<nn::GaussianHead> pi_;
   std::unique_ptr<nn::ValueHead> vhead_;
-  Mat x_, act_, alive_, lp_, d_v_;
+  Mat x_, xv_, act_, alive_, lp_, d_v_;
 };
 
 }  // namespace

@@ -38,23 +38,25 @@ class MultiAgentBase : public ActorCritic {
   void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result,
            bool with_value) override {
     const int n = dims_.max_agents;
-    load_frame(FrameInputs::of(out));
+    load_frame(FrameInputs::of(out), kActorInputs);
+    if (with_value) load_frame(FrameInputs::of(out), kCriticInputs);
     const Mat* v = nullptr;
-    nn::lanes(
-        [&] {
-          const Mat& mean = pi_frame_->forward(actor_forward(kFrame));
-          act_.resize(n, 1);
-          if (rng != nullptr) {
-            pi_frame_->sample(*rng, act_, &noise_);
-          } else {
-            act_ = mean;
-          }
-          lp_frame_.resize(n, 1);
-          pi_frame_->log_prob(act_, lp_frame_);
-        },
-        [&] {
-          if (with_value) v = &critic_forward(kFrame);
-        });
+    const auto actor = [&] {
+      const Mat& mean = pi_frame_->forward(actor_forward(kFrame));
+      act_.resize(n, 1);
+      if (rng != nullptr) {
+        pi_frame_->sample(*rng, act_, &noise_);
+      } else {
+        act_ = mean;
+      }
+      lp_frame_.resize(n, 1);
+      pi_frame_->log_prob(act_, lp_frame_);
+    };
+    if (with_value) {
+      nn::lanes(actor, [&] { v = &critic_forward(kFrame); });
+    } else {
+      actor();  // (a background critic job may be running: no lanes)
+    }
     result.actions = act_.col(0);
     result.log_prob.resize(n);
     result.value.resize(with_value ? n : 0);
@@ -66,7 +68,7 @@ class MultiAgentBase : public ActorCritic {
   }
 
   void values(const FrameInputs& in, VectorXf& value) override {
-    load_frame(in);
+    load_frame(in, kCriticInputs);  // the actor's inputs stay as they are (see policy.hpp)
     const Mat& v = critic_forward(kFrame);
     value.resize(dims_.max_agents);
     for (int i = 0; i < dims_.max_agents; ++i) value(i) = (*in.alive)(i) > 0.5f ? v(i, 0) : 0.0f;
@@ -105,8 +107,11 @@ class MultiAgentBase : public ActorCritic {
   /// Which layer objects run: the minibatch ones (evaluate/backward) or the single-frame ones
   /// (act/values), which share the parameters but keep their own buffers.
   enum Pass { kBatch = 0, kFrame = 1 };
-  /// Fills the per-row inputs from one env frame.
-  virtual void load_frame(const FrameInputs& in) = 0;
+  /// The single-frame passes' inputs: the actor's and the critic's are kept apart, so that a
+  /// critic pass (values()) may run on another thread beside an actor pass (act()).
+  enum Inputs { kActorInputs = 0, kCriticInputs = 1 };
+  /// Fills the per-row inputs of `which` from one env frame.
+  virtual void load_frame(const FrameInputs& in, Inputs which) = 0;
   virtual void load_batch(const FrameBatch& b) = 0;
   virtual const Mat& actor_forward(Pass pass) = 0;
   virtual void actor_backward(const Mat& dx) = 0;
@@ -173,16 +178,14 @@ class CavgPolicy final : public MultiAgentBase {
   }
 
  protected:
-  void load_frame(const FrameInputs& in) override {
+  void load_frame(const FrameInputs& in, Inputs which) override {
     const int n = dims_.max_agents, k = dims_.neighbor_slots();
-    obs_.resize(n, dims_.obs_dim);
-    obs_ = *in.obs;
-    idx_.resize(n, k);
-    w_.resize(n, k);
-    slots_to_rows(*in.alive, *in.nbr_idx, *in.nbr_w, 0, idx_, w_);
-    src_obs_ = &obs_;
-    src_idx_ = &idx_;
-    src_w_ = &w_;
+    FrameRows& f = frame_[which];
+    f.obs.resize(n, dims_.obs_dim);
+    f.obs = *in.obs;
+    f.idx.resize(n, k);
+    f.w.resize(n, k);
+    slots_to_rows(*in.alive, *in.nbr_idx, *in.nbr_w, 0, f.idx, f.w);
   }
   void load_batch(const FrameBatch& b) override {
     src_obs_ = &b.obs;
@@ -190,22 +193,30 @@ class CavgPolicy final : public MultiAgentBase {
     src_w_ = &b.nbr_w;
   }
   const Mat& actor_forward(Pass pass) override {
-    nn::CavgTrunk& t = pass == kFrame ? *actor_frame_ : *actor_;
-    return t.forward(*src_obs_, *src_idx_, *src_w_);
+    if (pass == kFrame) {
+      const FrameRows& f = frame_[kActorInputs];
+      return actor_frame_->forward(f.obs, f.idx, f.w);
+    }
+    return actor_->forward(*src_obs_, *src_idx_, *src_w_);
   }
   void actor_backward(const Mat& dx) override { actor_->backward(dx); }
   const Mat& critic_forward(Pass pass) override {
-    if (pass == kFrame)
-      return vhead_frame_->forward(critic_frame_->forward(*src_obs_, *src_idx_, *src_w_));
+    if (pass == kFrame) {
+      const FrameRows& f = frame_[kCriticInputs];
+      return vhead_frame_->forward(critic_frame_->forward(f.obs, f.idx, f.w));
+    }
     return vhead_->forward(critic_->forward(*src_obs_, *src_idx_, *src_w_));
   }
   void critic_backward(const Mat& dx) override { critic_->backward(dx); }
 
  private:
   std::unique_ptr<nn::CavgTrunk> actor_, critic_, actor_frame_, critic_frame_;
-  Mat obs_, w_;
-  MatI idx_;
-  const Mat* src_obs_ = nullptr;
+  struct FrameRows {
+    Mat obs, w;
+    MatI idx;
+  };
+  FrameRows frame_[2];  // by Inputs
+  const Mat* src_obs_ = nullptr;  // the minibatch's (load_batch)
   const MatI* src_idx_ = nullptr;
   const Mat* src_w_ = nullptr;
 };
@@ -239,14 +250,16 @@ class MappoPolicy final : public MultiAgentBase {
   }
 
  protected:
-  void load_frame(const FrameInputs& in) override {
+  void load_frame(const FrameInputs& in, Inputs which) override {
     const int n = dims_.max_agents, od = dims_.obs_dim, cd = dims_.central_obs_dim();
-    obs_.resize(n, od);
-    obs_ = *in.obs;
+    if (which == kActorInputs) {
+      obs_.resize(n, od);
+      obs_ = *in.obs;
+      return;
+    }
     cin_frame_.resize(n, od + cd);
-    cin_frame_.leftCols(od) = obs_;
+    cin_frame_.leftCols(od) = *in.obs;
     for (int i = 0; i < n; ++i) cin_frame_.block(i, od, 1, cd) = in.central_obs->row(0);
-    src_obs_ = &obs_;
   }
   void load_batch(const FrameBatch& b) override {
     const int n = static_cast<int>(b.obs.rows()), od = dims_.obs_dim, cd = dims_.central_obs_dim(),
@@ -257,7 +270,7 @@ class MappoPolicy final : public MultiAgentBase {
     src_obs_ = &b.obs;
   }
   const Mat& actor_forward(Pass pass) override {
-    return (pass == kFrame ? *actor_frame_ : *actor_).forward(*src_obs_);
+    return pass == kFrame ? actor_frame_->forward(obs_) : actor_->forward(*src_obs_);
   }
   void actor_backward(const Mat& dx) override { actor_->backward(dx, false); }
   const Mat& critic_forward(Pass pass) override {

@@ -49,15 +49,19 @@ class RolloutBuffer {
   const env::EnvDims& dims() const { return dims_; }
 
   /// Appends the frame observed in `out` (before the step) with the policy's act() result and the
-  /// unit mask. Returns the frame index. RuntimeError when full.
+  /// unit mask; its values come later (set_values). Returns the frame index. RuntimeError when
+  /// full.
   int add(const env::EnvOutput& out, const ActOutput& act,
           const Eigen::Ref<const Eigen::VectorXf>& unit_mask);
   /// Records the step's outcome for `frame`: the shared reward, whether the episode ended after
-  /// it, the per-unit next values (see compute_gae; the caller zeroes them on a terminal) and the
-  /// unit mask of the next state (for cont = mask_t * next_mask * !episode_end).
+  /// it and the unit mask of the next state (for cont = mask_t * next_mask * !episode_end).
   void set_outcome(int frame, float reward, bool episode_end,
-                   const Eigen::Ref<const Eigen::VectorXf>& next_value,
                    const Eigen::Ref<const Eigen::VectorXf>& next_mask);
+  /// Records the critic's values of `frame` (after set_outcome): V(s_t) per unit and the next
+  /// values (see compute_gae; the caller zeroes them on a terminal; units absent at t+1 get 0).
+  /// Writes only row `frame`, so it may run on another thread while add() appends later frames.
+  void set_values(int frame, const Eigen::Ref<const Eigen::VectorXf>& value,
+                  const Eigen::Ref<const Eigen::VectorXf>& next_value);
 
   /// Runs compute_gae over the stored frames; fills advantages() and returns().
   void compute_advantages(double gamma, double lambda);

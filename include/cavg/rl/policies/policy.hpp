@@ -66,7 +66,9 @@ struct EvalOutput {
 };
 
 /// Shared-parameter actor-critic. One ParamStore holds actor and critic (one optimiser, one loss).
-/// Not thread-safe: forward/backward reuse internal buffers. The multi-agent policies run act()
+/// Not thread-safe, with one exception: the one-frame values() may run on another thread beside
+/// act(rng, result, with_value = false) (they touch disjoint layers and buffers; the rollout
+/// runs its critic passes so). Otherwise forward/backward reuse internal buffers. The multi-agent policies run act()
 /// and values() (one frame) on their own layer objects bound to the same parameters, so the
 /// minibatch-sized buffers of evaluate()/backward() are never resized by the rollout in between.
 class ActorCritic {

@@ -12,6 +12,19 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
+
+// A critic job still running when collect() returns or throws would outlive the frame it writes.
+struct WaitOnExit {
+  WaitOnExit() = default;
+  WaitOnExit(const WaitOnExit&) = delete;
+  WaitOnExit& operator=(const WaitOnExit&) = delete;
+  ~WaitOnExit() {
+    try {
+      nn::wait_background();
+    } catch (...) {  // the error already propagates, or the caller's wait rethrows it
+    }
+  }
+};
 }  // namespace
 
 OnPolicyRunner::OnPolicyRunner(const Config& cfg, env::MultiAgentEnv& env, int rank)
@@ -40,15 +53,7 @@ std::vector<run::EpisodeMetrics> OnPolicyRunner::collect(int first_episode, int 
   const env::EnvDims& dims = env_.dims();
   const double step_s = cfg_.env.sim_step_s * cfg_.env.sims_per_step;
   buffer_->clear();
-  // A critic job still running when this returns or throws would outlive the frame it writes.
-  struct WaitOnExit {
-    ~WaitOnExit() {
-      try {
-        nn::wait_background();
-      } catch (...) {  // the error already propagates, or the caller's wait rethrows it
-      }
-    }
-  } wait_on_exit;
+  const WaitOnExit wait_on_exit;
   std::vector<run::EpisodeMetrics> metrics;
   run::EpisodeAccumulator acc;
   for (int e = first_episode; e < first_episode + count; ++e) {

@@ -29,7 +29,8 @@ struct TrainBenchResult {
                                  ///< env.step() (SUMO's step, getters, setters; part of sim_s)
   double env_s = 0.0;            ///< "env": env.step()'s own code (observations, adjacency,
                                  ///< reward, human IDM) = sim_s - reset_s - sumo_s
-  double inference_s = 0.0;      ///< act() and the next-state critic pass
+  double inference_s = 0.0;      ///< the acting pass: act() and the critic's passes (with 2
+                                 ///< threads, only the wait for their background job)
   double update_s = 0.0;         ///< GAE and the PPO update
   double collective_s = 0.0;     ///< inside the reducer's collectives during updates (part of update_s)
   double env_steps_per_s = 0.0;  ///< env_steps / total_s (including updates)

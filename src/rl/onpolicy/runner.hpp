@@ -41,7 +41,8 @@ class OnPolicyRunner {
   // Cumulative timing (s) and counts since construction. sim_s: inside env.reset() and
   // env.step(); reset_s: the env.reset() part of it (warm-up included); sumo_s: inside the traffic
   // simulator's calls during env.step() (env.sim_busy_s(), 0 unless the env's sim timing is on),
-  // so env.step()'s own code took sim_s - reset_s - sumo_s.
+  // so env.step()'s own code took sim_s - reset_s - sumo_s. inference_s: act() and the critic's
+  // passes, of which only the waits count with 2 threads (they run in the background then).
   double sim_s = 0, reset_s = 0, sumo_s = 0, inference_s = 0, update_s = 0;
   std::int64_t steps = 0, samples = 0;
 

@@ -102,9 +102,9 @@ TEST(Lanes, ErrorsOfEitherLaneReachTheCallerAfterBothFinished) {
     } catch (const std::runtime_error& e) {
       EXPECT_STREQ(e.what(), "lane a");
     }
-    int after = 0;
-    lanes([&] { after += 1; }, [&] { after += 2; });  // still works
-    EXPECT_EQ(after, 3);
+    int after_a = 0, after_b = 0;
+    lanes([&] { after_a = 1; }, [&] { after_b = 2; });  // still works
+    EXPECT_EQ(after_a + after_b, 3);
   }
 }
 

@@ -264,3 +264,23 @@ TEST(BadInput, FlagErrorsNameTheFlagOrWord) {
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find(out), std::string::npos) << r.out;
 }
+
+// A bad CAVG_THREADS (the update's thread count, docs/performance.md) is a usage error that names
+// the variable, before anything is written; 1 and 2 are accepted.
+TEST(BadInput, ThreadCountFromTheEnvironment) {
+  const std::string out = fresh_dir("threads_out");
+  for (const char* bad : {"0", "3", "many"}) {
+    const CliResult r = run_cavg("train --config " + repo("experiments/ring-v0.yaml") + " --out " +
+                                     out + " --set train.episodes=1",
+                                 std::string("CAVG_THREADS=") + bad);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(std::string("CAVG_THREADS=") + bad), std::string::npos) << r.err;
+    expect_no_results(out);
+  }
+  for (const char* good : {"1", "2"}) {
+    const CliResult r = run_cavg("bench --only nn --reps 1 --json", std::string("CAVG_THREADS=") + good);
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find(std::string("\"threads\": ") + good), std::string::npos) << r.out;
+  }
+}

@@ -52,10 +52,8 @@ class CentralPolicy final : public ActorCritic {
            "|critic:" + critic_->architecture();
   }
 
-  using ActorCritic::act;
-
-  void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result,
-           bool with_value) override {
+  void sample_actions(const env::EnvOutput& out, std::mt19937_64* rng,
+                      ActOutput& result) override {
     const int a = dims_.max_agents;
     x_.resize(1, dims_.central_obs_dim());
     x_ = out.central_obs;
@@ -72,13 +70,6 @@ class CentralPolicy final : public ActorCritic {
     lp_.resize(1, 1);
     pi_->log_prob(act_, lp_, &alive_);
     result.log_prob = lp_.col(0);
-    if (!with_value) {
-      result.value.resize(0);
-      return;
-    }
-    const Mat& v = vhead_->forward(critic_->forward(x_));
-    result.value.resize(1);
-    result.value(0) = v(0, 0);
   }
 
   using ActorCritic::values;

@@ -33,38 +33,22 @@ class MultiAgentBase : public ActorCritic {
 
   using ActorCritic::values;
 
-  using ActorCritic::act;
-
-  void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result,
-           bool with_value) override {
+  void sample_actions(const env::EnvOutput& out, std::mt19937_64* rng,
+                      ActOutput& result) override {
     const int n = dims_.max_agents;
     load_frame(FrameInputs::of(out), kActorInputs);
-    if (with_value) load_frame(FrameInputs::of(out), kCriticInputs);
-    const Mat* v = nullptr;
-    const auto actor = [&] {
-      const Mat& mean = pi_frame_->forward(actor_forward(kFrame));
-      act_.resize(n, 1);
-      if (rng != nullptr) {
-        pi_frame_->sample(*rng, act_, &noise_);
-      } else {
-        act_ = mean;
-      }
-      lp_frame_.resize(n, 1);
-      pi_frame_->log_prob(act_, lp_frame_);
-    };
-    if (with_value) {
-      nn::lanes(actor, [&] { v = &critic_forward(kFrame); });
+    const Mat& mean = pi_frame_->forward(actor_forward(kFrame));
+    act_.resize(n, 1);
+    if (rng != nullptr) {
+      pi_frame_->sample(*rng, act_, &noise_);
     } else {
-      actor();  // (a background critic job may be running: no lanes)
+      act_ = mean;
     }
+    lp_frame_.resize(n, 1);
+    pi_frame_->log_prob(act_, lp_frame_);
     result.actions = act_.col(0);
     result.log_prob.resize(n);
-    result.value.resize(with_value ? n : 0);
-    for (int i = 0; i < n; ++i) {
-      const bool alive = out.alive(i) > 0.5f;
-      result.log_prob(i) = alive ? lp_frame_(i, 0) : 0.0f;
-      if (with_value) result.value(i) = alive ? (*v)(i, 0) : 0.0f;
-    }
+    for (int i = 0; i < n; ++i) result.log_prob(i) = out.alive(i) > 0.5f ? lp_frame_(i, 0) : 0.0f;
   }
 
   void values(const FrameInputs& in, VectorXf& value) override {

@@ -83,11 +83,15 @@ class ActorCritic {
   /// Acts on one env output. `rng` null = deterministic (the mean action). Dead slots get the
   /// action of their (zero) observation; the env ignores them. out.nbr_idx holds agent slots.
   /// With_value false skips the critic (evaluation needs no value): result.value is then empty,
-  /// and the actions and log-probabilities are the same bits.
-  virtual void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result,
-                   bool with_value) = 0;
-  void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result) {
-    act(out, rng, result, true);
+  /// and the actions and log-probabilities are the same bits. The values are values()'s.
+  void act(const env::EnvOutput& out, std::mt19937_64* rng, ActOutput& result,
+           bool with_value = true) {
+    sample_actions(out, rng, result);
+    if (with_value) {
+      values(out, result.value);
+    } else {
+      result.value.resize(0);
+    }
   }
   /// Critic values only (units_per_frame) of one env output (graph taken from out.nbr_idx/nbr_w).
   void values(const env::EnvOutput& out, Eigen::VectorXf& value) {
@@ -117,6 +121,9 @@ class ActorCritic {
   nn::TemporalNoise& noise() { return noise_; }
 
  protected:
+  /// act()'s actor part: result.actions and result.log_prob.
+  virtual void sample_actions(const env::EnvOutput& out, std::mt19937_64* rng,
+                              ActOutput& result) = 0;
   nn::TemporalNoise noise_;
 };
 

@@ -7,6 +7,8 @@
 #include "cavg/common/json.hpp"
 #include "cavg/common/spread.hpp"
 #include "cavg/env/bench.hpp"
+#include "cavg/rl/bench.hpp"
+#include "cavg/scenario/compiled.hpp"
 
 namespace cavg::cli {
 
@@ -18,6 +20,11 @@ Config ring_v2_bench_config(const std::string& method);
 /// highway 2000 veh/h, 25 % CAVs, 24 agent slots), its 1200-step warm-up and 600-step horizon,
 /// one episode per update.
 Config merge_train_bench_config();
+
+/// One run of the training benchmark (rl::bench_training, 2 updates of one episode) on a fresh
+/// env of `scenario`, which closes before the function returns.
+rl::TrainBenchResult train_bench_run(const Config& cfg,
+                                     const scenario::CompiledScenario& scenario);
 
 /// --only threads: the training benchmark of ring-v2 and merge-v2 in this process, alternately
 /// on 1 and 2 update threads (nn/lanes.hpp) for `reps` pairs, and per pair the ratios (2 over 1)

@@ -13,16 +13,20 @@
 
 namespace cavg::cli {
 
-namespace {
-
-// One training benchmark run (2 updates of one episode) on a fresh env with `threads` lanes.
-rl::TrainBenchResult train_once(const Config& cfg, const scenario::CompiledScenario& scenario,
-                                int threads) {
-  nn::set_threads(threads);
+rl::TrainBenchResult train_bench_run(const Config& cfg,
+                                     const scenario::CompiledScenario& scenario) {
   env::SumoMultiAgentEnv e(cfg, scenario);  // closes before the next run starts a simulation
   rl::TrainBenchSettings ts;
   ts.updates = 2;
   return rl::bench_training(cfg, e, ts);
+}
+
+namespace {
+
+rl::TrainBenchResult train_once(const Config& cfg, const scenario::CompiledScenario& scenario,
+                                int threads) {
+  nn::set_threads(threads);
+  return train_bench_run(cfg, scenario);
 }
 
 double per_step(double seconds, const rl::TrainBenchResult& r) {

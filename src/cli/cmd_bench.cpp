@@ -108,11 +108,7 @@ JsonObject bench_train_scenario(const Config& cfg, const std::string& name, cons
   std::vector<double> per_s, update_us, ratio, plain;
   const scenario::CompiledScenario scenario(cfg, work);  // netconvert once for every repetition
   for (int k = 0; k < reps; ++k) {
-    // the env (and its SUMO) closes before anything else starts a simulation
-    env::SumoMultiAgentEnv e(cfg, scenario);
-    rl::TrainBenchSettings ts;
-    ts.updates = 2;
-    all.push_back(rl::bench_training(cfg, e, ts));
+    all.push_back(train_bench_run(cfg, scenario));
     per_s.push_back(all.back().env_steps_per_s);
     update_us.push_back(all.back().env_steps > 0 ? 1e6 * all.back().update_s / all.back().env_steps
                                                  : 0.0);

@@ -162,6 +162,22 @@ bool Block::wait(std::int32_t seq, double spin_s, double slice_s) {
   return done;
 }
 
+int Block::run_and_wait(const py::object& host_env, std::int32_t seq, double spin_s,
+                        double slice_s) {
+  if (!host_env.is_none()) {
+    const int op = run_here(host_env.cast<py_env::PyEnv&>(), 0);
+    if (op != kOpStep && op != kOpReset) finish(0, 0);  // info: answered in Python; close
+  }
+  return wait(seq, spin_s, slice_s) ? first_failed() : -1;
+}
+
+int Block::first_failed() const {
+  for (int i = 0; i < n_; ++i) {
+    if (load(row(i) + kStatus) != 0) return i;
+  }
+  return n_;
+}
+
 void Block::finish(int index, int status) {
   std::int32_t* r = row(index);
   std::int32_t* parent = row(n_);
@@ -277,6 +293,9 @@ void bind(py::module_& m) {
       .def("wait", &Block::wait, py::arg("seq"), py::arg("spin_s"), py::arg("slice_s"))
       .def("serve", &Block::serve, py::arg("env"), py::arg("index"), py::arg("spin_s"),
            py::arg("parent_pid"))
+      .def("run_and_wait", &Block::run_and_wait, py::arg("host_env"), py::arg("seq"),
+           py::arg("spin_s"), py::arg("slice_s"))
+      .def("first_failed", &Block::first_failed)
       .def("run_here", &Block::run_here, py::arg("env"), py::arg("index"))
       .def("finish", &Block::finish, py::arg("index"), py::arg("status"));
 }

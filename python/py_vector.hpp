@@ -42,6 +42,14 @@ class Block {
   /// `spin_s` where the verdict allows, then sleeps on the finished count; returns false after
   /// `slice_s` without them all (the caller checks its workers and calls again).
   bool wait(std::int32_t seq, double spin_s, double slice_s);
+  /// Parent, after a post: in host mode (`host_env` not None) runs env 0's command here first,
+  /// as run_here() and finishing an info or close at once (an error of env 0 propagates), then
+  /// waits as wait() does. Returns -1 when not every env finished within `slice_s`, else
+  /// first_failed(). One call per step: the parent's Python between posting and the outputs is
+  /// the step's only serial part beside the envs' own.
+  int run_and_wait(const py::object& host_env, std::int32_t seq, double spin_s, double slice_s);
+  /// The first env whose last finished command failed, or num_envs when none did.
+  int first_failed() const;
 
   /// Worker `index`: serves steps and resets of `env` until a command of another kind (info,
   /// close) comes, which it returns, leaving it unfinished; returns kOpClose when the process

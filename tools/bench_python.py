@@ -16,8 +16,9 @@ rounds unevenly), so the ratio compares like with like.
 
   loop    the array form's loop as a user runs it, its resets counted (a ring-v2 episode is
           3000 steps; its reset runs 750 warm-up steps): the like-for-like single env of
-  two envs  the single env's loop, VectorEnv(2, host=True) and VectorEnv(2) in alternating
-          blocks of one process (the host env stepped alone is the loop), each pair's ratio
+  two envs  the single env's loop (a child process), VectorEnv(2, host=True) and VectorEnv(2)
+          in alternating blocks, each env's episodes in step with the blocks: the ratio over
+          all blocks (resets counted as in a long run), and each pair's
   vector  cavg.VectorEnv with 1, 2, 4 worker processes (--vector), env steps/s summed over
           the envs, their auto-resets counted; "speed-up" is the ratio to the loop's figure
   side by side  two of the loops in two processes at once (with --vector including 2): the
@@ -128,33 +129,59 @@ def spread(r):
             "min": r[0], "max": r[-1], "pairs": k}
 
 
+def part_loop_server():
+    """The single env's loop (the array form, resets counted) in its own process, a block at a
+    time: reads a step count per line from stdin and answers each with that block's seconds."""
+    import numpy as np
+    import cavg
+    env = cavg.Env(RING_V2, [], tempfile.mkdtemp(prefix="cavg-bench-"))
+    zeros = np.zeros(env.max_agents, dtype=np.float32)
+    seed = 1
+    env.reset(seed)
+    clock = time.perf_counter
+    for line in sys.stdin:
+        t0 = clock()
+        for _ in range(int(line)):
+            if env.step(zeros)[5]:
+                seed += 1
+                env.reset(seed)
+        print(clock() - t0, flush=True)
+
+
 def part_interleaved(steps, block=300):
-    """2 envs against one, in one process and alternating blocks of `block` steps, so that each
-    ratio compares like with like under the same machine speed: the single env's loop (the
-    host-mode VectorEnv's own env 0 stepped alone, resets counted), that VectorEnv (env 0 here,
-    env 1 in a worker) and a VectorEnv of 2 workers."""
+    """2 envs against one in alternating blocks of `block` steps, so that each ratio compares
+    like with like under the same machine speed: the single env's loop (in a child process,
+    one block at a time, the others idle meanwhile), VectorEnv(2, host=True) (env 0 here, env 1
+    in a worker) and VectorEnv(2) (2 workers). Every env starts its episode with the first
+    block and steps `block` times a block, so each side meets its resets (750 warm-up steps)
+    in the same blocks: the ratio over all blocks is the long run's, resets counted."""
     import numpy as np
     import cavg
     host = cavg.VectorEnv(RING_V2, 2, work_dir=tempfile.mkdtemp(prefix="cavg-bench-"), host=True)
     workers = cavg.VectorEnv(RING_V2, 2, work_dir=tempfile.mkdtemp(prefix="cavg-bench-"))
-    env = host._host_env
-    z1, z2 = np.zeros(host.max_agents, np.float32), np.zeros((2, host.max_agents), np.float32)
+    server = subprocess.Popen([sys.executable, os.path.abspath(__file__), "--part", "loop_server"],
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    z2 = np.zeros((2, host.max_agents), np.float32)
     host.reset(seed=1)
     workers.reset(seed=1)
-    seed, r_host, r_workers = [100], [], []
 
-    def loop_step():
-        if env.step(z1)[5]:
-            seed[0] += 1
-            env.reset(seed[0])
+    def loop_block():
+        server.stdin.write(f"{block}\n")
+        server.stdin.flush()
+        return float(server.stdout.readline())
+    r_host, r_workers, sums = [], [], [0.0, 0.0, 0.0]
     for _ in range(max(1, steps // block)):
-        t_loop, t_host, t_workers = block_times(block, loop_step, lambda: host.step(z2),
-                                                lambda: workers.step(z2))
+        t_loop = loop_block()
+        t_host, t_workers = block_times(block, lambda: host.step(z2), lambda: workers.step(z2))
         r_host.append(2 * t_loop / t_host)
         r_workers.append(2 * t_loop / t_workers)
+        sums = [a + b for a, b in zip(sums, (t_loop, t_host, t_workers))]
+    server.stdin.close()
+    server.wait()
     host.close()
     workers.close()
-    return {"host": spread(r_host), "workers": spread(r_workers)}
+    return {"host": dict(spread(r_host), pooled=2 * sums[0] / sums[1]),
+            "workers": dict(spread(r_workers), pooled=2 * sums[0] / sums[2])}
 
 
 def part_vector(steps, n):
@@ -312,6 +339,9 @@ def main():
             res = part_traci(int(a.part[1]))
         elif kind == "vector":
             res = part_vector(int(a.part[1]), int(a.part[2]))
+        elif kind == "loop_server":
+            part_loop_server()
+            return
         elif kind == "interleaved":
             res = part_interleaved(int(a.part[1]))
         elif kind == "dict_ratio":
@@ -384,7 +414,8 @@ def main():
                      ("workers", "VectorEnv(2): 2 workers")):
         r = result_two[k]
         print(f"{label}, over one env's loop, alternating blocks of 300 steps in one process: "
-              f"x{r['median']:.2f} ({r['min']:.2f}-{r['max']:.2f} over {r['pairs']} pairs)")
+              f"x{r['pooled']:.2f} over all blocks (pairs: median x{r['median']:.2f}, "
+              f"{r['min']:.2f}-{r['max']:.2f} over {r['pairs']})")
     print(f"ratios within each round (median, min-max of {a.rounds}; the machine's speed drifts "
           "between rounds, a ratio of parts run seconds apart does not):")
     for k, v in summary.items():

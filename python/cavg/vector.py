@@ -34,7 +34,7 @@ import numpy as np
 
 from ._core import _VectorBlock
 from ._vector_worker import (_ASLEEP, _DONE, _LOAD_EVERY_S, _MAY_SPIN, _OP_CLOSE, _OP_INFO,
-                             _OP_RESET, _OP_STEP, _STATUS, _layout, _running_tasks, _views,
+                             _OP_RESET, _OP_STEP, _layout, _running_tasks, _views,
                              _worker)
 from .spaces import check_seed
 
@@ -119,6 +119,8 @@ class VectorEnv:
         self._shm = shared_memory.SharedMemory(create=True, size=max(size, 1))
         self._b = _views(self._shm.buf, layout)
         self._ctrl = self._b["ctrl"]
+        b = self._b  # views of the block: one tuple serves every step
+        self._step_out = (b["obs"], b["nbr_idx"], b["nbr_w"], b["alive"], b["reward"], b["done"])
         self._blk = _VectorBlock(self._shm.buf, layout, self.num_envs)
         self._seq = 0
         self._load_t = -1.0
@@ -165,33 +167,27 @@ class VectorEnv:
         return msg
 
     def _command(self, op, actions=None):
-        """Posts command `op` (a step of `actions`) to every worker and waits until each has
-        done it."""
+        """Posts command `op` (a step of `actions`) to every worker, runs env 0's here in host
+        mode, and waits until each env has done it: one call into C++ after the post."""
         self._check_open()
         self._seq = self._seq % 0x7FFFFFFF + 1  # the words are int32
         seq = self._seq
+        blk = self._blk
         if actions is None:
-            self._blk.post(op, seq)
+            blk.post(op, seq)
         else:
-            self._blk.post_step(actions, seq)
-        if self._host_env is not None:
-            self._run_host(op)
-        if not self._blk.wait(seq, self.spin_s if self._may_spin() else 0.0, _SLICE_S):
-            self._wait_watching(seq)
-        n, ctrl = self.num_envs, self._ctrl
-        if ctrl[:n, _STATUS].any():
-            i = int(np.flatnonzero(ctrl[:n, _STATUS])[0])
-            self._recv(i)  # raises with its message
-            self._fail(i, "failed with no message")
-
-    def _run_host(self, op):
-        """Runs command `op` of env 0 in this process (host mode); its error is a WorkerError
-        naming env 0."""
+            blk.post_step(actions, seq)  # a bad action raises here, before anything is posted
         try:
-            if self._blk.run_here(self._host_env, 0) not in (_OP_STEP, _OP_RESET):
-                self._blk.finish(0, 0)  # info: answered in infos(), close: nothing to do
-        except Exception as e:
+            failed = blk.run_and_wait(self._host_env, seq,
+                                      self.spin_s if self._may_spin() else 0.0, _SLICE_S)
+        except Exception as e:  # only the host env's command runs code that can fail
             self._fail(0, f"{type(e).__name__}: {e}")
+        if failed < 0:
+            self._wait_watching(seq)
+            failed = blk.first_failed()
+        if failed < self.num_envs:
+            self._recv(failed)  # raises with its message
+            self._fail(failed, "failed with no message")
 
     def _wait_watching(self, seq):
         """Waits for command `seq` in slices of _SLICE_S, between them watching the pending
@@ -272,8 +268,7 @@ class VectorEnv:
         """Applies actions (num_envs, max_agents) float (m/s^2) and steps every env; returns
         (obs, nbr_idx, nbr_w, alive, reward, done) (auto-reset: see the module's docstring)."""
         self._command(_OP_STEP, np.asarray(actions))  # checked in C++ (a ValueError)
-        b = self._b
-        return b["obs"], b["nbr_idx"], b["nbr_w"], b["alive"], b["reward"], b["done"]
+        return self._step_out
 
     def infos(self):
         """Each env's per-step information (Env.info()), a list of dicts."""
@@ -315,7 +310,7 @@ class VectorEnv:
         for c in self._workers(self._conns):
             c.close()
         self._host_env = None
-        self._b = self._ctrl = self._blk = None
+        self._b = self._ctrl = self._blk = self._step_out = None
         if self._shm is not None:
             try:
                 self._shm.close()

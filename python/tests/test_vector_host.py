@@ -66,6 +66,21 @@ class Host(unittest.TestCase):
                 v.step(bad)
             v.step(np.zeros((2, 17), np.float32))  # still usable after a refused action
 
+    def test_host_env_failure_names_env_0(self):
+        # env 0's episode ended behind the VectorEnv's back: its next step fails in this process
+        # (run in C++ between the post and the wait) and is a WorkerError naming env 0.
+        v = cavg.VectorEnv(RING_V2, 2, sets=SHORT, host=True)
+        v.reset(seed=1)
+        zero = np.zeros(17, np.float32)
+        while not v._host_env.step(zero)[5]:
+            pass
+        with self.assertRaises(cavg.WorkerError) as cm:
+            v.step(np.zeros((2, 17), np.float32))
+        self.assertEqual(cm.exception.index, 0)
+        self.assertIn("after the episode ended", str(cm.exception))
+        with self.assertRaisesRegex(RuntimeError, "closed"):
+            v.step(np.zeros((2, 17), np.float32))
+
 
 if __name__ == "__main__":
     unittest.main()

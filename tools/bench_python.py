@@ -413,8 +413,8 @@ def main():
     for k, label in (("host", "VectorEnv(2, host=True): env 0 here, env 1 in a worker"),
                      ("workers", "VectorEnv(2): 2 workers")):
         r = result_two[k]
-        print(f"{label}, over one env's loop, alternating blocks of 300 steps in one process: "
-              f"x{r['pooled']:.2f} over all blocks (pairs: median x{r['median']:.2f}, "
+        print(f"{label}, over one env's loop (a child process), alternating blocks of 300 "
+              f"steps: x{r['pooled']:.2f} over all blocks (pairs: median x{r['median']:.2f}, "
               f"{r['min']:.2f}-{r['max']:.2f} over {r['pairs']})")
     print(f"ratios within each round (median, min-max of {a.rounds}; the machine's speed drifts "
           "between rounds, a ratio of parts run seconds apart does not):")

@@ -39,6 +39,9 @@ from ._vector_worker import (_ASLEEP, _DONE, _LOAD_EVERY_S, _MAY_SPIN, _OP_CLOSE
 from .spaces import check_seed
 
 
+# The polling verdict counts the other runnable tasks over this many reads of the load.
+_LOAD_READS = 3
+
 # The parent waits in slices this long, watching its workers' processes between them: a killed
 # worker is found within about one slice.
 _SLICE_S = 0.05
@@ -124,6 +127,7 @@ class VectorEnv:
         self._blk = _VectorBlock(self._shm.buf, layout, self.num_envs)
         self._seq = 0
         self._load_t = -1.0
+        self._others = []
         self._may_spin()
         msg = pickle.dumps((self._shm.name, layout))
         for c in self._workers(self._conns):
@@ -173,13 +177,14 @@ class VectorEnv:
         self._seq = self._seq % 0x7FFFFFFF + 1  # the words are int32
         seq = self._seq
         blk = self._blk
+        # Before the post: the load it reads must not count the workers the post wakes up.
+        spin_s = self.spin_s if self._may_spin() else 0.0
         if actions is None:
             blk.post(op, seq)
         else:
             blk.post_step(actions, seq)  # a bad action raises here, before anything is posted
         try:
-            failed = blk.run_and_wait(self._host_env, seq,
-                                      self.spin_s if self._may_spin() else 0.0, _SLICE_S)
+            failed = blk.run_and_wait(self._host_env, seq, spin_s, _SLICE_S)
         except Exception as e:  # only the host env's command runs code that can fail
             self._fail(0, f"{type(e).__name__}: {e}")
         if failed < 0:
@@ -212,7 +217,8 @@ class VectorEnv:
         """Whether polling pays: the workers and every other runnable task fit the cores (the
         parent's own polls yield to its workers). On an oversubscribed machine a poll that yields
         hands the core to another task for a whole time slice, so everyone sleeps at once.
-        Re-read every _LOAD_EVERY_S; the verdict is shared with the workers through the block."""
+        Re-read every _LOAD_EVERY_S and judged on the last _LOAD_READS reads; the verdict is
+        shared with the workers through the block."""
         if self.spin_s <= 0.0:
             return False
         now = time.perf_counter()
@@ -222,8 +228,11 @@ class VectorEnv:
             if running is None:
                 ok = True
             else:
+                # The fewest other tasks of the last few reads: a task that ran at one read (a
+                # kernel thread's tick) does not stop the polling, one that keeps running does.
                 others = max(0, running - 1 - self._spinning_workers())
-                ok = others + self.num_envs <= (os.cpu_count() or 1)
+                self._others = (self._others + [others])[-_LOAD_READS:]
+                ok = min(self._others) + self.num_envs <= (os.cpu_count() or 1)
             self._ctrl[self.num_envs, _MAY_SPIN] = int(ok)
         return bool(self._ctrl[self.num_envs, _MAY_SPIN])
 

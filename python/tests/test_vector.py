@@ -63,6 +63,23 @@ class Vector(unittest.TestCase):
         finally:
             cv._running_tasks = saved
 
+    def test_one_busy_read_does_not_stop_the_polling(self):
+        # The verdict takes the fewest other tasks of the last 3 reads of the load: a task seen
+        # at one read (a kernel thread's tick) leaves the polling on; 3 reads in a row stop it,
+        # and one quiet read turns it back on.
+        import cavg.vector as cv
+        saved = cv._running_tasks
+        try:
+            with cavg.VectorEnv(RING_V2, 1, sets=SHORT) as v:
+                verdicts = []
+                for running in (1, 1000, 1000, 1000, 1):
+                    cv._running_tasks = lambda r=running: r
+                    v._load_t = -1.0  # the next call reads the load
+                    verdicts.append(v._may_spin())
+                self.assertEqual(verdicts, [True, True, True, False, True])
+        finally:
+            cv._running_tasks = saved
+
     def test_arrays_outlive_close(self):
         # The returned arrays are views of the shared block; after close() they keep it mapped
         # (reading them must not fault) and hold the last output.

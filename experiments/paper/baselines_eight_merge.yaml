@@ -12,5 +12,6 @@ scenarios:
 methods: [ddpg, ppo, maddpg, mappo]
 seeds: 2
 set:
+  nn.backend: eigen         # the backend of the committed results (docs/performance.md)
   train.episodes: 100
   eval.episodes: 3

@@ -9,6 +9,7 @@ scenarios:
 methods: [ddpg, ppo, maddpg, mappo]
 seeds: 2
 set:
+  nn.backend: eigen         # the backend of the committed results (docs/performance.md)
   train.episodes: 100
   eval.episodes: 3
   train.gamma: 0.999

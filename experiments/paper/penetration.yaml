@@ -7,6 +7,7 @@ scenarios:
 methods: [ddpg, maddpg, marl_cavg]
 seeds: 10
 set:
+  nn.backend: eigen         # the backend of the committed results (docs/performance.md)
   train.episodes: 100
   eval.episodes: 3
 sweep:

@@ -10,5 +10,6 @@ scenarios:
 methods: [ppo, mappo, ddpg, maddpg]   # the cheapest first
 seeds: [3, 4, 5]
 set:
+  nn.backend: eigen         # the backend of the committed results (docs/performance.md)
   train.episodes: 100
   eval.episodes: 3

@@ -9,5 +9,6 @@ scenarios:
 methods: [idm, ddpg, ppo, maddpg, mappo, marl_cavg]
 seeds: 5
 set:
+  nn.backend: eigen         # the backend of the committed results (docs/performance.md)
   train.episodes: 100
   eval.episodes: 3

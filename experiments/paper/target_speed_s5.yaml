@@ -9,6 +9,7 @@ scenarios:
 methods: [ddpg, ppo, maddpg, mappo, marl_cavg]
 seeds: 5
 set:
+  nn.backend: eigen         # the backend of the committed results (docs/performance.md)
   train.episodes: 100
   eval.episodes: 3
 eval:

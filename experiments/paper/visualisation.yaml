@@ -13,6 +13,7 @@ scenarios:
 methods: [idm, marl_cavg]
 seeds: 1
 set:
+  nn.backend: eigen         # the backend of the committed results (docs/performance.md)
   train.episodes: 100
   model.heads: 8
   eval.episodes: 1

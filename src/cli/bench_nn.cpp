@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "cavg/common/config.hpp"
 #include "cavg/common/error.hpp"
 #include "cavg/nn/backend.hpp"
 #include "cavg/nn/lanes.hpp"
@@ -13,8 +14,8 @@ namespace cavg::cli {
 
 void use_bench_backend(const std::string& name) {
   use_nn_threads();
-  if (name.empty()) return;  // the default (eigen)
-  const auto b = nn::parse_backend(name);
+  // No --backend: the config's default (nn.backend), as a training run gets it.
+  const auto b = nn::parse_backend(name.empty() ? to_string(default_nn_backend()) : name);
   if (!b) throw UsageError("cavg bench: --backend takes eigen or xsmm, not '" + name + "'");
   if (!nn::backend_available(*b))
     throw UsageError("cavg bench: --backend xsmm: this cavg was built without libxsmm");

@@ -260,13 +260,13 @@ int train_in_group(int argc, char** argv, rl::ParallelSession& group) {
     id = verify_run(out, true);          // config.yaml unedited, the checkpoint the run's own
   }
   const std::string cfg_path = resume ? RunLayout(out).config() : a.config;
-  Config cfg = load_config(cfg_path, a.sets);
+  Config cfg = resume ? load_run_config(cfg_path, a.sets) : load_config(cfg_path, a.sets);
   if (a.spacetime_every >= 0) cfg.eval.spacetime_every = a.spacetime_every;
   rl::training_method(cfg);  // ConfigError for idm
   validate_for_training(cfg);
   scenario::check_scenario_inputs(cfg, true);
   // A resume changes only the keys that leave the training done so far as it was.
-  const Config stored = resume ? load_config(cfg_path) : cfg;
+  const Config stored = resume ? load_run_config(cfg_path) : cfg;
   if (resume) run::RunDir::check_resume_changes(stored, cfg);
   check_sumo_inputs(cfg);
   use_nn_backend(cfg);

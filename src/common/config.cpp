@@ -49,6 +49,7 @@ bool xsmm_built() {
   return false;
 #endif
 }
+NnBackend default_nn_backend() { return xsmm_built() ? NnBackend::kXsmm : NnBackend::kEigen; }
 const char* to_string(CarFollowModel v) {
   return config_detail::choice_name(config_detail::spellings().car_follow, v);
 }
@@ -239,6 +240,26 @@ std::string read_config_text(const std::string& path) {
 
 Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
   return parse_config(read_config_text(path), path, overrides);
+}
+
+Config load_run_config(const std::string& path, const std::vector<std::string>& overrides) {
+  const std::string text = read_config_text(path);
+  bool has_backend = true;
+  try {
+    const YAML::Node root = YAML::Load(text);
+    if (root.IsMap()) {  // IsDefined first: a missing key's node throws on IsMap()
+      const YAML::Node nn = root["nn"];
+      has_backend = nn.IsDefined() && nn.IsMap() && nn["backend"].IsDefined();
+    }
+  } catch (const YAML::Exception&) {
+    // parse_config reports the file's own error below
+  }
+  std::vector<std::string> sets = overrides;
+  const bool set_here = std::any_of(sets.begin(), sets.end(), [](const std::string& o) {
+    return o.rfind("nn.backend=", 0) == 0;
+  });
+  if (!has_backend && !set_here) sets.insert(sets.begin(), "nn.backend=eigen");
+  return parse_config(text, path, sets);
 }
 
 std::string to_yaml(const Config& cfg) {

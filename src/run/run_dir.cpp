@@ -142,14 +142,14 @@ Config with_policy_of(const Config& run_cfg, Config cfg) {
 }  // namespace
 
 Config policy_config(const std::string& run_dir, Config cfg) {
-  return with_policy_of(load_config(run_config_path(run_dir)), std::move(cfg));
+  return with_policy_of(load_run_config(run_config_path(run_dir)), std::move(cfg));
 }
 
 Config eval_config(const std::string& run_dir, const std::string& config,
                    const std::vector<std::string>& sets) {
   const std::string path = run_config_path(run_dir);
-  if (config.empty()) return load_config(path, sets);
-  const Config run_cfg = load_config(path);  // the run's first, as before
+  if (config.empty()) return load_run_config(path, sets);
+  const Config run_cfg = load_run_config(path);  // the run's first, as before
   return with_policy_of(run_cfg, load_config(config, sets));
 }
 

@@ -3,8 +3,11 @@
 // the products of every operand layout the layers use match a double-precision reference.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <vector>
 
+#include "../support/temp_dir.hpp"
 #include "cavg/common/config.hpp"
 #include "cavg/common/error.hpp"
 #include "cavg/nn/backend.hpp"
@@ -52,9 +55,14 @@ TEST(GemmBackend, NamesAvailabilityAndScope) {
 }
 
 TEST(GemmBackend, ConfigKeyIsValidatedAndRecorded) {
+  // The default is xsmm where the build has it (docs/performance.md, "The default backend").
   const Config def = parse_config("method: {name: marl_cavg}\n", "t.yaml");
-  EXPECT_EQ(def.nn.backend, NnBackend::kEigen);
-  EXPECT_NE(to_yaml(def).find("nn:\n  backend: eigen\n"), std::string::npos);
+  EXPECT_EQ(def.nn.backend, xsmm_built() ? NnBackend::kXsmm : NnBackend::kEigen);
+  EXPECT_EQ(default_nn_backend(), def.nn.backend);
+  EXPECT_NE(to_yaml(def).find(std::string("nn:\n  backend: ") +
+                              (xsmm_built() ? "xsmm" : "eigen") + "\n"),
+            std::string::npos);
+  EXPECT_EQ(parse_config("nn: {backend: eigen}\n", "t.yaml").nn.backend, NnBackend::kEigen);
   try {
     parse_config("nn: {backend: mkl}\n", "t.yaml");
     ADD_FAILURE() << "an unknown backend was accepted";
@@ -73,6 +81,26 @@ TEST(GemmBackend, ConfigKeyIsValidatedAndRecorded) {
       EXPECT_NE(std::string(e.what()).find("without libxsmm"), std::string::npos) << e.what();
     }
   }
+}
+
+// A run's stored config.yaml written before nn.backend existed ran Eigen: load_run_config gives it
+// eigen (a --set still wins); a stored backend is kept; load_config gives the default.
+TEST(GemmBackend, StoredRunConfigWithoutTheKeyIsEigen) {
+  cavg_test::TempDir t("backend", "stored");
+  std::filesystem::create_directories(t.sub(""));
+  const std::string legacy = t.sub("legacy.yaml"), xsmm = t.sub("xsmm.yaml");
+  std::ofstream(legacy) << "method:\n  name: marl_cavg\nmodel:\n  hidden: 32\n";
+  std::ofstream(xsmm) << "method:\n  name: marl_cavg\nnn:\n  backend: xsmm\n";
+  const Config old_run = load_run_config(legacy);
+  EXPECT_EQ(old_run.nn.backend, NnBackend::kEigen);
+  EXPECT_EQ(old_run.model.hidden, 32);
+  EXPECT_EQ(load_config(legacy).nn.backend, default_nn_backend());
+  if (xsmm_built()) {
+    EXPECT_EQ(load_run_config(legacy, {"nn.backend=xsmm"}).nn.backend, NnBackend::kXsmm);
+    EXPECT_EQ(load_run_config(xsmm).nn.backend, NnBackend::kXsmm);
+  }
+  std::ofstream(t.sub("bad.yaml")) << "method: [\n";
+  EXPECT_THROW(load_run_config(t.sub("bad.yaml")), ConfigError);
 }
 
 // Every operand layout of the layers' products (column- and row-major outputs and inputs,

@@ -7,6 +7,7 @@ scenarios:
 methods: [marl_cavg]
 seeds: 3
 set:
+  nn.backend: eigen         # the backend of the committed results (docs/performance.md)
   train.episodes: 15
   eval.episodes: 1
 sweep:

@@ -15,6 +15,7 @@ scenarios:
 methods: [idm, ddpg, ppo, maddpg, mappo, marl_cavg]
 seeds: 3
 set:
+  nn.backend: eigen         # the backend of the committed results (docs/performance.md)
   train.episodes: 15
   train.update_every_steps: 10   # DDPG/MADDPG: a gradient step every 10 env steps (budget)
   eval.episodes: 1

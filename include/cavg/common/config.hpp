@@ -38,6 +38,9 @@ const char* to_string(ActionMode v);
 const char* to_string(NnBackend v);
 /// True when this build has the libxsmm backend (nn.backend: xsmm).
 bool xsmm_built();
+/// nn.backend's default: xsmm in builds with libxsmm (measured faster on the ring and as fast on
+/// the merge, the ring's 10-seed claim unchanged: docs/performance.md), else eigen.
+NnBackend default_nn_backend();
 
 struct RingConfig {
   double length_min_m = 230.0;  ///< ring length L; equal to length_max_m for a fixed ring
@@ -173,7 +176,7 @@ struct ModelConfig {
 };
 
 struct NnConfig {
-  NnBackend backend = NnBackend::kEigen;  ///< xsmm only in builds with libxsmm
+  NnBackend backend = default_nn_backend();  ///< xsmm only in builds with libxsmm
 };
 
 struct MethodConfig {
@@ -329,6 +332,9 @@ std::string read_config_text(const std::string& path);
 /// plain scalar, a second YAML document and binary data are ConfigErrors naming the file (and
 /// line).
 Config load_config(const std::string& path, const std::vector<std::string>& overrides = {});
+/// A run's stored config.yaml, as load_config; a file written before nn.backend existed gets
+/// eigen, the backend that run had (the only one then), unless `overrides` set it.
+Config load_run_config(const std::string& path, const std::vector<std::string>& overrides = {});
 
 /// As load_config() but from YAML text (`source` names it in errors).
 Config parse_config(const std::string& yaml_text, const std::string& source,

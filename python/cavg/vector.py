@@ -63,8 +63,9 @@ class VectorEnv:
     up to this long (yielding the CPU between polls) before they block: it saves the wake-up of a
     sleeping process where the cores are free for it, and costs CPU where they are not (0: always
     block). ``pin``: worker i runs only on the i-th CPU this process may use (None: where the
-    workers fit those CPUs one each); an unpinned worker may be moved onto its sibling's CPU
-    after a wait, and then both step on one core. ``host``: env 0 runs in this process (its
+    workers fit those CPUs one each, and not in host mode); an unpinned worker may be moved onto
+    its sibling's CPU after a wait, and then both step on one core; a pinned host-mode worker
+    cannot move off the CPU the scheduler put the caller on. ``host``: env 0 runs in this process (its
     libsumo session, so no other cavg.Env here while the VectorEnv lives), stepped by the parent
     while the workers step the others: one process fewer to share the cores with."""
 
@@ -77,8 +78,8 @@ class VectorEnv:
         self.timeout = float(timeout)
         self.spin_s = max(float(spin_us), 0.0) * 1e-6
         cpus = sorted(os.sched_getaffinity(0))
-        if pin is None:
-            pin = self.num_envs <= len(cpus)
+        if pin is None:  # host mode: the caller is not pinned, so its worker is not either
+            pin = not host and self.num_envs <= len(cpus)
         self.pinned = bool(pin)
         self._closed = False
         self._shm = None

@@ -55,6 +55,17 @@ class Host(unittest.TestCase):
             self.assertEqual(v.pids, [os.getpid()])
             self.assertEqual(v.infos()[0]["step"], 1)
 
+    def test_host_mode_leaves_its_worker_unpinned(self):
+        # The caller is not pinned, so a pinned worker could not move off the CPU the scheduler
+        # puts the caller on: by default the host-mode worker may run on any allowed CPU.
+        cpus = set(os.sched_getaffinity(0))
+        with cavg.VectorEnv(RING_V2, 2, sets=SHORT, host=True) as v:
+            self.assertFalse(v.pinned)
+            self.assertEqual(os.sched_getaffinity(v.pids[1]), cpus)
+        if len(cpus) >= 2:
+            with cavg.VectorEnv(RING_V2, 2, sets=SHORT, host=True, pin=True) as v:
+                self.assertEqual(os.sched_getaffinity(v.pids[1]), {sorted(cpus)[1]})
+
     def test_host_errors(self):
         with self.assertRaises(cavg.ConfigError):
             cavg.VectorEnv(RING_V2, 2, sets=["env.horizn=3"], host=True)

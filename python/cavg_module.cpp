@@ -23,6 +23,7 @@
 #include "cavg/common/error.hpp"
 #include "cavg/common/files.hpp"
 #include "cavg/env/sumo_env.hpp"
+#include "cavg/nn/backend.hpp"
 #include "cavg/rl/methods.hpp"
 #include "cavg/run/episodes.hpp"
 #include "cavg/run/run_dir.hpp"
@@ -65,6 +66,9 @@ class PyPolicy {
     if (!cavg::method_config(cfg).trains)
       throw cavg::InputError(run_dir + ": method " + cfg.method.name + " has no policy");
     method_ = cfg.method.name;
+    // The run's own GEMM backend (process-wide, as in the CLI): the actions `cavg eval` takes.
+    const cavg::Config run_cfg = cavg::run::eval_config(run_dir, "", {});
+    cavg::nn::set_gemm_backend(*cavg::nn::parse_backend(cavg::to_string(run_cfg.nn.backend)));
     fn_ = cavg::rl::training_method(cfg).load(run_dir, cfg, dims_);
     scratch_.obs = cavg::env::RowMatXf::Zero(dims_.max_agents, dims_.obs_dim);
     scratch_.central_obs = cavg::env::RowMatXf::Zero(1, dims_.central_obs_dim());

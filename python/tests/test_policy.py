@@ -1,5 +1,5 @@
 """cavg.Policy: a trained run's deterministic policy from Python gives the episode return that
-`cavg eval` reports for the same run and seed."""
+`cavg eval` reports for the same run and seed, to the last bit."""
 
 import json
 import os
@@ -41,7 +41,9 @@ class PolicyFromRun(unittest.TestCase):
         while not out[5]:
             out = self.env.step(self.policy.act(self.env))
             total += out[4]
-        self.assertAlmostEqual(total, summary["return_mean"], places=3)
+        # The same actions as cavg eval's, bit for bit: the policy acts with the run's own GEMM
+        # backend (the config's default, xsmm where built), and the rewards add up in order.
+        self.assertEqual(total, summary["return_mean"])
 
     def test_act_deterministic_and_bounded(self):
         obs, idx, w, alive, _, _ = self.env.reset(3)

@@ -3,10 +3,11 @@
 // Every matrix product of the layers, the trunks and the heads (forward, the two backward
 // products, and the acting forward pass at the rollout's batch) goes through nn/'s kernels, which
 // dispatch on the process-wide backend set here:
-//  - kEigen: Eigen's GEMM, compiled for the build's ISA. The default, the fallback, and the
-//    reference of the finite-difference checks.
+//  - kEigen: Eigen's GEMM, compiled for the build's ISA. The process's initial backend (tests),
+//    the fallback, and the reference of the finite-difference checks.
 //  - kXsmm: libxsmm's JIT kernels, generated at run time for the widest ISA the CPU has
-//    (CPUID), whatever the build's -march. Only in builds where CMake found libxsmm.
+//    (CPUID), whatever the build's -march. Only in builds where CMake found libxsmm; there the
+//    config's default (nn.backend), which the CLI and cavg.Policy set.
 // Results at a fixed backend are bit-reproducible on one machine; the two backends sum in
 // different orders, so their results differ in the last bits.
 #pragma once

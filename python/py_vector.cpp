@@ -43,20 +43,20 @@ inline void cpu_relax() {
 #endif
 }
 
-// Polls ready() for up to spin_s seconds (a pause between polls, the CPU yielded every 64);
-// returns its last value.
+// Polls ready() for up to spin_s seconds, yielding the CPU after every poll: a process that
+// shares its core (the parent with one worker when the workers fill the cores) gets it back at
+// once, where yielding every 64 polls kept it waiting (docs/python.md); returns ready()'s last
+// value.
 template <typename F>
 bool spin(F&& ready, double spin_s) {
   if (ready()) return true;
   if (spin_s <= 0.0) return false;
   const auto end = Clock::now() + std::chrono::duration<double>(spin_s);
-  for (unsigned k = 1;; ++k) {
+  while (true) {
     cpu_relax();
     if (ready()) return true;
-    if (k % 64 == 0) {
-      if (Clock::now() >= end) return false;
-      sched_yield();
-    }
+    if (Clock::now() >= end) return false;
+    sched_yield();
   }
 }
 

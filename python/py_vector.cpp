@@ -296,7 +296,6 @@ void bind(py::module_& m) {
       .def("run_and_wait", &Block::run_and_wait, py::arg("host_env"), py::arg("seq"),
            py::arg("spin_s"), py::arg("slice_s"))
       .def("first_failed", &Block::first_failed)
-      .def("run_here", &Block::run_here, py::arg("env"), py::arg("index"))
       .def("finish", &Block::finish, py::arg("index"), py::arg("status"));
 }
 

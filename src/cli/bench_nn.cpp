@@ -13,9 +13,9 @@
 namespace cavg::cli {
 
 void use_bench_backend(const std::string& name) {
+  if (name.empty()) return use_nn_backend(Config{});  // the config's default, as a run gets it
   use_nn_threads();
-  // No --backend: the config's default (nn.backend), as a training run gets it.
-  const auto b = nn::parse_backend(name.empty() ? to_string(default_nn_backend()) : name);
+  const auto b = nn::parse_backend(name);
   if (!b) throw UsageError("cavg bench: --backend takes eigen or xsmm, not '" + name + "'");
   if (!nn::backend_available(*b))
     throw UsageError("cavg bench: --backend xsmm: this cavg was built without libxsmm");
